@@ -1,0 +1,81 @@
+cmake_minimum_required(VERSION 3.25)
+project(klimt VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(KLIMT_BUILD_TESTS "Build the tests" ON)
+option(KLIMT_BUILD_BENCH "Build the benchmarks" ON)
+option(KLIMT_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(urdfdom REQUIRED CONFIG)
+find_package(CLI11 REQUIRED CONFIG)
+find_package(nlohmann_json 3.10 REQUIRED CONFIG)
+pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
+pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
+
+# Project code: warnings are errors. Applied per target so that third-party code is not affected.
+set(KLIMT_WARNINGS -Wall -Wextra -Werror)
+if(KLIMT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# klimt::core — chain, model, kinematics, io
+add_library(klimt_core
+  src/chain/error.cpp
+  src/chain/attribute.cpp
+  src/chain/chain.cpp
+  src/chain/classify.cpp
+  src/chain/mount.cpp
+  src/model/compile.cpp
+  src/model/coupling.cpp
+  src/kinematics/fk.cpp
+  src/io/resources.cpp
+  src/io/yaml_robot.cpp
+  src/io/urdf_read.cpp
+  src/io/urdf_write.cpp
+  src/io/load.cpp
+)
+add_library(klimt::core ALIAS klimt_core)
+target_include_directories(klimt_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                      PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(klimt_core PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(klimt_core PUBLIC Eigen3::Eigen
+  PRIVATE yaml-cpp urdfdom::urdfdom_model PkgConfig::MUPARSER PkgConfig::TINYXML)
+
+# The command-line tool: build/klimt
+add_executable(klimt
+  src/cli/main.cpp
+  src/cli/common.cpp
+  src/cli/cmd_info.cpp
+  src/cli/cmd_check.cpp
+  src/cli/cmd_fk.cpp
+  src/cli/cmd_convert.cpp
+  src/cli/cmd_mount.cpp
+)
+target_include_directories(klimt PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(klimt PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(klimt PRIVATE klimt::core CLI11::CLI11 nlohmann_json::nlohmann_json)
+set_target_properties(klimt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+if(KLIMT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(KLIMT_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

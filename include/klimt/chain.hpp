@@ -1,0 +1,247 @@
+// The chain structure of "A General Approach for Modeling Robots" (KLIMT), definitions 1-7.
+//
+// A chain K = (B, L) has bases B_i = (b_name, b_att) and links Omega = (l_name, j_value, D, E, S).
+// A link and its joint are one unit: the link's joint moves it about (or along) its axis in the
+// frame that its predecessor's attribute (or its base's b_att) gives. Successors that are not
+// links are end effectors: RTCP (another chain can be mounted there) or VTCP (nothing can).
+//
+// Chains are name-based and editable; compile() (model.hpp) turns one into an index-based Model
+// and does all validation once.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <array>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace klimt {
+
+enum class JointType { Revolute, Continuous, Prismatic, Fixed, Floating };
+
+/// "revolute", "continuous", "prismatic", "fixed", "floating".
+const char* to_string(JointType type);
+/// Parses a joint type name; throws klimt::Error naming `context` on an unknown one.
+JointType joint_type_from_string(const std::string& name, const std::string& context);
+/// True for revolute, continuous and prismatic joints (one coordinate each).
+bool is_scalar(JointType type);
+
+enum class DhConvention {
+  Standard,  ///< Rz(theta) Tz(d) Tx(a) Rx(alpha)
+  Modified,  ///< Craig: Rx(alpha) Tx(a) Rz(theta) Tz(d)
+};
+const char* to_string(DhConvention convention);
+
+/// One row of Denavit-Hartenberg parameters, always with its convention named.
+struct DhRow {
+  double a = 0, alpha = 0, d = 0, theta = 0;
+  DhConvention convention = DhConvention::Standard;
+  Eigen::Isometry3d transform() const;
+};
+
+/// Pose given as xyz + rpy (URDF order: roll about X, pitch about Y, yaw about Z, fixed axes).
+struct Origin {
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rpy = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d transform() const;
+  static Origin from_transform(const Eigen::Isometry3d& X);
+};
+
+/// The attribute a_i of a successor, or b_att of a base: the relation between two frames.
+/// It is a product of elementary steps (origins and DH rows), applied left to right; the files
+/// give one step, and mounting composes a_RTCP with b_att by concatenation, which keeps both
+/// exactly so that separate() can undo it.
+struct Attribute {
+  struct Step {
+    bool is_dh = false;
+    Origin origin;  ///< when !is_dh
+    DhRow dh;       ///< when is_dh
+  };
+  std::vector<Step> steps;  ///< empty: identity
+
+  static Attribute from_origin(const Origin& origin);
+  static Attribute from_dh(const DhRow& row);
+  Eigen::Isometry3d transform() const;
+  /// a_first followed by a_second.
+  static Attribute compose(const Attribute& first, const Attribute& second);
+  /// True when every step is an origin (so the whole can be written as one origin).
+  bool all_origins() const;
+};
+
+/// Limits of a joint (part of E). Absent values mean "not given".
+struct Limits {
+  std::optional<double> lower, upper, velocity, acceleration, jerk, effort;
+};
+
+/// Mass properties (part of E), in the link frame.
+struct Inertial {
+  double mass = 0;
+  Origin origin;  ///< centre of mass and orientation of the inertia frame
+  /// ixx iyy izz ixy ixz iyz about the centre of mass, in the inertia frame.
+  std::array<double, 6> inertia{0, 0, 0, 0, 0, 0};
+};
+
+/// Visual or collision geometry (part of E), placed in the link frame.
+struct Geometry {
+  enum class Kind { Box, Cylinder, Sphere, Capsule, Mesh };
+  Kind kind = Kind::Box;
+  std::string name;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< box
+  double radius = 0, length = 0;                   ///< cylinder, sphere, capsule (along z)
+  std::string mesh_uri;                            ///< as written in the file
+  std::string mesh_path;                           ///< resolved absolute path
+  Eigen::Vector3d scale = Eigen::Vector3d::Ones();  ///< mesh scale (may be negative)
+  std::optional<Eigen::Vector4d> color;            ///< rgba
+  std::string material;
+  Origin origin;
+};
+
+/// The set D of a link: j_value = d_fct(values of the links named in `on`).
+/// Either an expression `fn` (muparser syntax; `x` is the input when there is one, x1..xm the
+/// inputs in order, and link names that are valid identifiers may be used too) or, when `fn` is
+/// empty, the linear form j = multiplier * x + offset of a single input (URDF's <mimic>).
+struct Dependency {
+  std::vector<std::string> on;
+  std::string fn;
+  double multiplier = 1, offset = 0;
+  bool empty() const { return on.empty(); }
+  bool is_linear_form() const { return fn.empty(); }
+};
+
+/// The joint of a link.
+struct Joint {
+  JointType type = JointType::Fixed;
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
+  std::string name;  ///< joint name where it differs from the link's (URDF); empty: the link's
+};
+
+/// One successor (n_i, a_i) of a link or, for bases, the attachment itself.
+struct Successor {
+  std::string name;
+  Attribute attribute;
+  /// For a second attachment of a link (a closed chain): "point" keeps the two frames'
+  /// origins together, "fixed" the whole frames. Ignored on the first (tree) attachment.
+  std::string closure = "point";
+  int line = 0;  ///< line in the source file; 0 when unknown
+};
+
+/// The extension set E of a link.
+struct Extensions {
+  Limits limits;
+  std::optional<Inertial> inertial;
+  std::vector<Geometry> visual, collision;
+  std::map<std::string, std::string> extras;  ///< free-form
+};
+
+/// A link Omega = (l_name, j_value, D, E, S) together with its joint.
+struct Link {
+  std::string name;
+  Joint joint;
+  double value = 0;  ///< j_value: the initial joint value
+  Dependency depends;
+  Extensions ext;
+  std::vector<Successor> successors;
+  int line = 0;  ///< line in the source file where it is defined; 0 when unknown
+  /// The joint's user-facing name: joint.name if set, else the link's name.
+  const std::string& joint_name() const { return joint.name.empty() ? name : joint.name; }
+};
+
+/// A base B = (b_name, b_att): b_name names the link or end effector it carries, b_att its
+/// pose in the global frame. Bases are fixed and attached to each other by definition.
+struct Base {
+  std::string name;
+  Attribute attribute;
+  int line = 0;  ///< line in the source file; 0 when unknown
+};
+
+enum class EndEffectorKind { RTCP, VTCP };
+const char* to_string(EndEffectorKind kind);
+
+struct EndEffector {
+  std::string name;
+  EndEffectorKind kind = EndEffectorKind::VTCP;
+  int line = 0;  ///< line in the source file; 0 when unknown
+};
+
+/// What mount() did, so that separate() can undo it exactly.
+struct MountRecord {
+  std::string guest;      ///< the guest chain's name; also its prefix for clashing names
+  std::string host_link;  ///< link that held the RTCP ("" when the RTCP sat on a base)
+  EndEffector rtcp;       ///< the consumed end effector
+  Attribute rtcp_attribute;
+  std::vector<Base> guest_bases;  ///< the guest's bases as they were
+  std::map<std::string, std::string> renamed;  ///< new name -> original name
+  std::vector<std::string> links, end_effectors;  ///< guest elements (new names)
+};
+
+/// A chain K = (B, L) with its end effectors.
+struct Chain {
+  std::string name;
+  std::vector<Base> bases;
+  std::vector<Link> links;
+  std::vector<EndEffector> end_effectors;
+  std::vector<MountRecord> mounts;
+  std::string source;  ///< file it came from, for messages; may be empty
+
+  const Link* find_link(const std::string& name) const;
+  Link* find_link(const std::string& name);
+  const EndEffector* find_end_effector(const std::string& name) const;
+  /// Finds a link by its joint name (URDF) or its own name.
+  const Link* find_joint(const std::string& name) const;
+};
+
+// ---- Definition 2: chain arithmetic -------------------------------------------------------
+
+/// Element-of: a base or a link of that name (with equal content when `element_of(K, Omega)`).
+bool has_base(const Chain& chain, const Base& base);
+bool has_link(const Chain& chain, const Link& link);
+
+/// Sub chain: `sub` is a chain and every element of `sub` is an element of `chain`. Links
+/// compare by name, j_value, D, E and those successors that lie inside `sub`; attributes compare
+/// by their transforms to 1e-12.
+bool is_sub_chain(const Chain& sub, const Chain& chain);
+/// Equality: each is a sub chain of the other.
+bool equal(const Chain& a, const Chain& b);
+/// True sub chain: sub chain and not equal.
+bool is_true_sub_chain(const Chain& sub, const Chain& chain);
+/// Junction (B1 u B2, L1 u L2). Elements present in both must be equal; a name that means two
+/// different things is an error.
+Chain junction(const Chain& a, const Chain& b);
+
+// ---- Definition 3: classification ---------------------------------------------------------
+
+struct Classification {
+  bool is_true = false;       ///< every base is attached to exactly one link
+  bool connected = false;     ///< true, and every two links are joined through links
+  bool simple = false;        ///< connected, no link attached to more than two elements
+  bool open = false;          ///< connected, and no sub chain is closed
+  bool closed = false;        ///< connected, every link attached to two distinct elements
+  bool partly_closed = false; ///< connected, an open sub chain not inside a closed one
+};
+/// Classifies a chain by definition 3 (simple, open, closed and partly closed are defined for
+/// connected chains only and are false otherwise).
+Classification classify(const Chain& chain);
+
+/// Theorem 4: for each link, the shortest simple open chain connecting it to a base, as the
+/// list of names from the base to the link. Ties go to the earlier base / successor in file
+/// order. Throws klimt::Error for a link without a path to a base.
+struct OpenChain {
+  std::string link;
+  std::vector<std::string> path;  ///< base name, then links, ending with `link`
+};
+std::vector<OpenChain> decompose(const Chain& chain);
+
+// ---- Section 3.3: mounting --------------------------------------------------------------
+
+/// Mounts `guest` on the RTCP `rtcp` of `host`: every base of the guest becomes a successor of
+/// the element that holds the RTCP, with attribute a_RTCP followed by b_att. The RTCP is
+/// consumed. Guest names that clash with host names get the prefix `guest.name + "/"`.
+/// Throws klimt::Error when `rtcp` is unknown or a VTCP.
+Chain mount(const Chain& host, const std::string& rtcp, const Chain& guest);
+
+/// Undoes a mount: returns {host, guest}, equal (definition 2) to the chains given to mount().
+/// `guest` is the guest's name as recorded by mount().
+std::pair<Chain, Chain> separate(const Chain& assembly, const std::string& guest);
+
+}  // namespace klimt

@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Configures and builds klimt into build/ (Ninja, ccache). Extra arguments go to CMake.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+ninja -C build -j"$(nproc)"

@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# Installs every system dependency klimt needs from Debian 12 packages.
+# Idempotent: packages already present are left as they are.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake ninja-build ccache pkg-config git
+  libeigen3-dev            # linear algebra
+  libyaml-cpp-dev          # klimt YAML robot and scene files
+  libmuparser-dev          # expressions of dependent joints
+  liburdfdom-dev           # URDF reader
+  libtinyxml-dev           # walk URDF XML for file order and line numbers
+  libcli11-dev             # command line
+  nlohmann-json3-dev       # JSON output
+  libgtest-dev libgmock-dev  # tests
+  libbenchmark-dev         # bench/
+  liborocos-kdl-dev libkdl-parser-dev  # peer library for benchmarks and cross-checks
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+echo "install-deps: installing ${missing[*]}"
+$SUDO apt-get update -qq
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

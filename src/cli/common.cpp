@@ -1,0 +1,88 @@
+#include "cli/common.hpp"
+
+#include <cmath>
+#include <cstdlib>
+
+#include "klimt/error.hpp"
+
+namespace klimt::cli {
+
+void add_package_path(CLI::App* sub, Globals& globals) {
+  sub->add_option("--package-path", globals.package_path,
+                  "Folder searched for package:// URIs (repeatable; also KLIMT_PACKAGE_PATH)");
+}
+
+Chain load_chain(const std::string& path, const Globals& globals) {
+  LoadOptions options;
+  options.package_path = globals.package_path;
+  return load_robot(path, options);
+}
+
+namespace {
+
+double parse_number(const std::string& text, const std::string& what) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || !end || *end != '\0' || !std::isfinite(v))
+    throw Error("--q: " + what + " '" + text + "' is not a finite number");
+  return v;
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == sep) {
+      out.push_back(cur);
+      cur.clear();
+    } else if (c != ' ') {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+}  // namespace
+
+Eigen::VectorXd parse_q(const Model& model, const std::string& spec) {
+  Eigen::VectorXd q = model.q_initial;
+  if (spec.empty()) return q;
+  const std::vector<std::string> items = split(spec, ',');
+  if (spec.find('=') == std::string::npos) {
+    if (static_cast<int>(items.size()) != model.nq) {
+      std::string names;
+      for (int j : model.independent) names += (names.empty() ? "" : ", ") + model.joints[j].name;
+      throw Error("--q: " + std::to_string(items.size()) + " values given, the model has " +
+                  std::to_string(model.nq) + " independent coordinates (" + names + ")");
+    }
+    for (int i = 0; i < model.nq; ++i) q[i] = parse_number(items[i], "value " + std::to_string(i + 1));
+    return q;
+  }
+  for (const std::string& item : items) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos) throw Error("--q: '" + item + "' is not NAME=VALUE (do not mix both forms)");
+    const std::string name = item.substr(0, eq);
+    const int j = model.joint_index(name);
+    if (j < 0) throw Error("--q: no joint named '" + name + "'");
+    const JointInfo& ji = model.joints[j];
+    if (ji.iq < 0) throw Error("--q: joint '" + name + "' is dependent; give the joints it depends on");
+    if (ji.nq != 1) throw Error("--q: joint '" + name + "' is floating; give all values in order instead");
+    q[ji.iq] = parse_number(item.substr(eq + 1), "value of '" + name + "'");
+  }
+  return q;
+}
+
+nlohmann::json pose_json(const std::string& name, const Eigen::Isometry3d& X) {
+  const Eigen::Quaterniond quat(X.linear());
+  nlohmann::json m = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) m.push_back(X.matrix()(r, c));
+  const Eigen::Vector3d p = X.translation();
+  return {{"frame", name},
+          {"xyz", {p.x(), p.y(), p.z()}},
+          {"quat_wxyz", {quat.w(), quat.x(), quat.y(), quat.z()}},
+          {"matrix", m}};
+}
+
+}  // namespace klimt::cli

@@ -1,0 +1,43 @@
+// Shared pieces of the subcommands: loading, parsing joint values, JSON of poses.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <Eigen/Geometry>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "klimt/chain.hpp"
+#include "klimt/io.hpp"
+#include "klimt/model.hpp"
+
+namespace klimt::cli {
+
+/// Options every subcommand shares.
+struct Globals {
+  std::vector<std::string> package_path;
+};
+
+/// What a subcommand does once its arguments are parsed; returns the exit code.
+using Action = std::function<int()>;
+
+/// Adds `--package-path` to a subcommand.
+void add_package_path(CLI::App* sub, Globals& globals);
+
+Chain load_chain(const std::string& path, const Globals& globals);
+
+/// Joint values: "V1,V2,..." (independent joints in order) or "NAME=V,..." (joint or link
+/// names; others keep their initial values). Throws klimt::Error on a bad list.
+Eigen::VectorXd parse_q(const Model& model, const std::string& spec);
+
+/// {"frame", "xyz", "quat_wxyz", "matrix"} of a pose.
+nlohmann::json pose_json(const std::string& name, const Eigen::Isometry3d& X);
+
+void add_info(CLI::App& app, Globals& globals, Action& action);
+void add_check(CLI::App& app, Globals& globals, Action& action);
+void add_fk(CLI::App& app, Globals& globals, Action& action);
+void add_convert(CLI::App& app, Globals& globals, Action& action);
+void add_mount(CLI::App& app, Globals& globals, Action& action);
+
+}  // namespace klimt::cli

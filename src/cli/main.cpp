@@ -1,0 +1,36 @@
+// klimt: the command-line tool. Thin over the library: parse, call, print.
+// Exit codes: 0 ok, 1 bad input or failed run, 2 usage.
+#include <iostream>
+
+#include "cli/common.hpp"
+#include "klimt/error.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"klimt: model, compose and compute robot manipulators and grippers"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "klimt 0.1.0");
+  klimt::cli::Globals globals;
+  klimt::cli::Action action;
+  klimt::cli::add_info(app, globals, action);
+  klimt::cli::add_check(app, globals, action);
+  klimt::cli::add_fk(app, globals, action);
+  klimt::cli::add_convert(app, globals, action);
+  klimt::cli::add_mount(app, globals, action);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {
+    return app.exit(e);  // --help, --version
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+  try {
+    return action ? action() : 2;
+  } catch (const klimt::Error& e) {
+    std::cerr << "error: " << e.what() << '\n';
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << '\n';
+    return 1;
+  }
+}

@@ -1,0 +1,75 @@
+// Loading and saving robot files by extension.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "io/mesh_paths.hpp"
+#include "klimt/error.hpp"
+#include "klimt/io.hpp"
+
+namespace klimt {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string extension(const std::string& path) {
+  std::string ext = fs::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+bool is_urdf(const std::string& ext) { return ext == ".urdf" || ext == ".xml"; }
+bool is_yaml(const std::string& ext) { return ext == ".yaml" || ext == ".yml"; }
+
+}  // namespace
+
+Chain load_robot(const std::string& path, const LoadOptions& options) {
+  const std::string ext = extension(path);
+  if (!is_urdf(ext) && !is_yaml(ext))
+    throw Error(path + ": unknown robot file type '" + ext + "' (expected .urdf, .xml, .yaml or .yml)");
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error(path + ": no such file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot be read");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  if (text.find('\0') != std::string::npos) throw Error(path + ": not a text file (binary data)");
+  return is_urdf(ext) ? read_urdf(text, path, options) : read_yaml_robot(text, path, options);
+}
+
+void save_robot(const Chain& chain, const std::string& path) {
+  const std::string ext = extension(path);
+  fs::path out(path);
+  const std::string dir = out.has_parent_path() ? fs::absolute(out.parent_path()).string() : fs::current_path().string();
+  std::string text;
+  if (is_urdf(ext)) text = write_urdf(chain, dir);
+  else if (is_yaml(ext)) text = write_yaml_robot(chain, dir);
+  else throw Error(path + ": unknown robot file type '" + ext + "' (expected .urdf or .yaml)");
+  // Write next to the target, then rename: a failure never leaves a half-written file.
+  const fs::path tmp = out.string() + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw Error(path + ": cannot be written");
+    f << text;
+    f.close();
+    if (!f) {
+      fs::remove(tmp);
+      throw Error(path + ": writing failed");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, out, ec);
+  if (ec) {
+    fs::remove(tmp);
+    throw Error(path + ": cannot be written (" + ec.message() + ")");
+  }
+}
+
+std::string detail::mesh_reference(const Geometry& g, const std::string& out_dir) {
+  if (g.mesh_uri.rfind("package://", 0) == 0 || fs::path(g.mesh_uri).is_absolute()) return g.mesh_uri;
+  if (out_dir.empty() || g.mesh_path.empty()) return g.mesh_uri;
+  return fs::path(g.mesh_path).lexically_relative(fs::absolute(out_dir)).string();
+}
+
+}  // namespace klimt

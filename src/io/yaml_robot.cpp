@@ -1,0 +1,695 @@
+// klimt YAML robot files: reader (strict: unknown keys are errors with their line) and writer.
+// The schema mirrors the paper's chain structure; it is documented in README.md.
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <initializer_list>
+#include <muParser.h>
+#include <set>
+
+#include "io/mesh_paths.hpp"
+#include "klimt/error.hpp"
+#include "klimt/io.hpp"
+
+namespace klimt {
+namespace {
+
+namespace fs = std::filesystem;
+
+class Reader {
+ public:
+  Reader(std::string source, LoadOptions options) : source_(std::move(source)), options_(std::move(options)) {}
+
+  Chain read(const std::string& text) {
+    YAML::Node root;
+    try {
+      root = YAML::Load(text);
+    } catch (const YAML::Exception& e) {
+      throw Error(source_ + ":" + std::to_string(e.mark.line + 1) + ": invalid YAML: " + e.msg);
+    }
+    if (!root.IsMap()) fail(root, "expected a robot description (a map with name, links, bases, ...)");
+    keys(root, "robot", {"name", "links", "bases", "end_effectors", "dh_table", "mounts"});
+    Chain c;
+    c.source = source_;
+    c.name = root["name"] ? str(root["name"], "robot", "name") : fs::path(source_).stem().string();
+    if (root["dh_table"]) {
+      if (root["links"] || root["bases"])
+        fail(root["dh_table"], "dh_table cannot be combined with links or bases");
+      read_dh_table(root["dh_table"], c);
+    } else {
+      for (const YAML::Node& n : seq(root["links"], "robot", "links")) c.links.push_back(read_link(n));
+      for (const YAML::Node& n : seq(root["bases"], "robot", "bases")) c.bases.push_back(read_base(n));
+    }
+    for (const YAML::Node& n : seq(root["end_effectors"], "robot", "end_effectors"))
+      c.end_effectors.push_back(read_end_effector(n));
+    for (const YAML::Node& n : seq(root["mounts"], "robot", "mounts")) c.mounts.push_back(read_mount(n));
+    return c;
+  }
+
+ private:
+  std::string source_;
+  LoadOptions options_;
+
+  static int line(const YAML::Node& n) { return n.Mark().line >= 0 ? n.Mark().line + 1 : 0; }
+
+  [[noreturn]] void fail(const YAML::Node& n, const std::string& what) const {
+    const int l = line(n);
+    throw Error(source_ + (l > 0 ? ":" + std::to_string(l) : "") + ": " + what);
+  }
+
+  void keys(const YAML::Node& n, const std::string& ctx, std::initializer_list<const char*> allowed) const {
+    if (!n.IsMap()) fail(n, ctx + ": expected a map");
+    for (const auto& kv : n) {
+      const std::string k = kv.first.as<std::string>();
+      bool ok = false;
+      std::string list;
+      for (const char* a : allowed) {
+        ok = ok || k == a;
+        list += (list.empty() ? "" : ", ") + std::string(a);
+      }
+      if (!ok) fail(kv.first, ctx + ": unknown key '" + k + "' (expected one of: " + list + ")");
+    }
+  }
+
+  std::vector<YAML::Node> seq(const YAML::Node& n, const std::string& ctx, const std::string& key) const {
+    std::vector<YAML::Node> out;
+    if (!n || n.IsNull()) return out;
+    if (!n.IsSequence()) fail(n, ctx + ": '" + key + "' must be a list");
+    for (const auto& e : n) out.push_back(e);
+    return out;
+  }
+
+  std::string str(const YAML::Node& n, const std::string& ctx, const std::string& key) const {
+    if (!n.IsScalar()) fail(n, ctx + ": '" + key + "' must be a text value");
+    return n.Scalar();
+  }
+
+  // Numbers, also YAML's .nan/.inf and simple expressions such as "pi/2".
+  double num(const YAML::Node& n, const std::string& ctx, const std::string& key) const {
+    if (!n || !n.IsScalar()) fail(n, ctx + ": '" + key + "' must be a number");
+    std::string s = n.Scalar();
+    if (s == ".nan" || s == ".NaN" || s == ".NAN") return std::nan("");
+    if (s == ".inf" || s == "+.inf" || s == ".Inf") return INFINITY;
+    if (s == "-.inf" || s == "-.Inf") return -INFINITY;
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (end && *end == '\0' && !s.empty()) return v;
+    try {
+      mu::Parser p;
+      p.DefineConst("pi", M_PI);
+      p.SetExpr(s);
+      return p.Eval();
+    } catch (const mu::Parser::exception_type&) {
+      fail(n, ctx + ": '" + key + "' is '" + s + "' (expected a number)");
+    }
+  }
+
+  Eigen::Vector3d vec3(const YAML::Node& n, const std::string& ctx, const std::string& key) const {
+    if (!n.IsSequence() || n.size() != 3) fail(n, ctx + ": '" + key + "' must be a list of 3 numbers");
+    return {num(n[0], ctx, key), num(n[1], ctx, key), num(n[2], ctx, key)};
+  }
+
+  Origin origin(const YAML::Node& n, const std::string& ctx) const {
+    keys(n, ctx + " origin", {"xyz", "rpy"});
+    Origin o;
+    if (n["xyz"]) o.xyz = vec3(n["xyz"], ctx, "xyz");
+    if (n["rpy"]) o.rpy = vec3(n["rpy"], ctx, "rpy");
+    return o;
+  }
+
+  DhRow dh(const YAML::Node& n, const YAML::Node& convention, const std::string& ctx) const {
+    keys(n, ctx + " dh", {"a", "alpha", "d", "theta"});
+    DhRow r;
+    if (n["a"]) r.a = num(n["a"], ctx, "a");
+    if (n["alpha"]) r.alpha = num(n["alpha"], ctx, "alpha");
+    if (n["d"]) r.d = num(n["d"], ctx, "d");
+    if (n["theta"]) r.theta = num(n["theta"], ctx, "theta");
+    r.convention = dh_convention(convention, ctx);
+    return r;
+  }
+
+  DhConvention dh_convention(const YAML::Node& n, const std::string& ctx) const {
+    if (!n) fail(n, ctx + ": a DH attribute needs 'convention: standard' or 'convention: modified'");
+    const std::string s = str(n, ctx, "convention");
+    if (s == "standard") return DhConvention::Standard;
+    if (s == "modified") return DhConvention::Modified;
+    fail(n, ctx + ": convention '" + s + "' (expected standard or modified)");
+  }
+
+  // An attribute inside a map that may hold origin, dh + convention, or steps.
+  Attribute attribute(const YAML::Node& n, const std::string& ctx) const {
+    const int forms = (n["origin"] ? 1 : 0) + (n["dh"] ? 1 : 0) + (n["steps"] ? 1 : 0);
+    if (forms > 1) fail(n, ctx + ": give one of origin, dh or steps");
+    if (n["origin"]) return Attribute::from_origin(origin(n["origin"], ctx));
+    if (n["dh"]) return Attribute::from_dh(dh(n["dh"], n["convention"], ctx));
+    if (n["convention"]) fail(n["convention"], ctx + ": 'convention' without 'dh'");
+    Attribute a;
+    for (const YAML::Node& s : seq(n["steps"], ctx, "steps")) {
+      keys(s, ctx + " step", {"origin", "dh", "convention"});
+      Attribute one = attribute(s, ctx);
+      a.steps.insert(a.steps.end(), one.steps.begin(), one.steps.end());
+    }
+    return a;
+  }
+
+  Limits limits(const YAML::Node& n, const std::string& ctx) const {
+    keys(n, ctx + " limits", {"lower", "upper", "velocity", "acceleration", "jerk", "effort"});
+    Limits l;
+    auto opt = [&](const char* k, std::optional<double>& v) {
+      if (n[k]) v = num(n[k], ctx, k);
+    };
+    opt("lower", l.lower);
+    opt("upper", l.upper);
+    opt("velocity", l.velocity);
+    opt("acceleration", l.acceleration);
+    opt("jerk", l.jerk);
+    opt("effort", l.effort);
+    return l;
+  }
+
+  Inertial inertial(const YAML::Node& n, const std::string& ctx) const {
+    keys(n, ctx + " inertial", {"mass", "com", "rpy", "inertia"});
+    Inertial in;
+    if (!n["mass"]) fail(n, ctx + ": inertial needs 'mass'");
+    in.mass = num(n["mass"], ctx, "mass");
+    if (n["com"]) in.origin.xyz = vec3(n["com"], ctx, "com");
+    if (n["rpy"]) in.origin.rpy = vec3(n["rpy"], ctx, "rpy");
+    if (n["inertia"]) {
+      const YAML::Node& I = n["inertia"];
+      if (!I.IsSequence() || I.size() != 6)
+        fail(I, ctx + ": 'inertia' must be 6 numbers: ixx iyy izz ixy ixz iyz");
+      for (int i = 0; i < 6; ++i) in.inertia[i] = num(I[i], ctx, "inertia");
+    }
+    return in;
+  }
+
+  Geometry geometry(const YAML::Node& n, const std::string& ctx) const {
+    keys(n, ctx + " geometry", {"box", "cylinder", "sphere", "capsule", "mesh", "origin", "color", "material", "name"});
+    Geometry g;
+    int shapes = 0;
+    if (n["box"]) {
+      ++shapes;
+      g.kind = Geometry::Kind::Box;
+      g.size = vec3(n["box"], ctx, "box");
+    }
+    auto round = [&](const char* key, Geometry::Kind kind, bool has_length) {
+      if (!n[key]) return;
+      ++shapes;
+      g.kind = kind;
+      const YAML::Node& s = n[key];
+      if (s.IsScalar() && !has_length) {
+        g.radius = num(s, ctx, key);
+        return;
+      }
+      if (has_length) keys(s, ctx + " " + key, {"radius", "length"});
+      else keys(s, ctx + " " + key, {"radius"});
+      if (!s["radius"]) fail(s, ctx + ": " + key + " needs 'radius'");
+      g.radius = num(s["radius"], ctx, "radius");
+      if (has_length) {
+        if (!s["length"]) fail(s, ctx + ": " + key + " needs 'length'");
+        g.length = num(s["length"], ctx, "length");
+      }
+    };
+    round("cylinder", Geometry::Kind::Cylinder, true);
+    round("sphere", Geometry::Kind::Sphere, false);
+    round("capsule", Geometry::Kind::Capsule, true);
+    if (n["mesh"]) {
+      ++shapes;
+      g.kind = Geometry::Kind::Mesh;
+      const YAML::Node& m = n["mesh"];
+      if (m.IsScalar()) {
+        g.mesh_uri = m.Scalar();
+      } else {
+        keys(m, ctx + " mesh", {"file", "scale"});
+        if (!m["file"]) fail(m, ctx + ": mesh needs 'file'");
+        g.mesh_uri = str(m["file"], ctx, "file");
+        if (m["scale"]) g.scale = vec3(m["scale"], ctx, "scale");
+      }
+      if (options_.check_meshes) {
+        g.mesh_path = resolve_resource(g.mesh_uri, source_, options_, ctx);
+      } else {
+        try {
+          g.mesh_path = resolve_resource(g.mesh_uri, source_, options_, ctx);
+        } catch (const Error&) {
+        }
+      }
+    }
+    if (shapes != 1) fail(n, ctx + ": a geometry needs exactly one of box, cylinder, sphere, capsule, mesh");
+    if (n["origin"]) g.origin = origin(n["origin"], ctx);
+    if (n["color"]) {
+      const YAML::Node& c = n["color"];
+      if (!c.IsSequence() || (c.size() != 3 && c.size() != 4)) fail(c, ctx + ": 'color' must be [r, g, b] or [r, g, b, a]");
+      Eigen::Vector4d rgba(1, 1, 1, 1);
+      for (size_t i = 0; i < c.size(); ++i) rgba[static_cast<int>(i)] = num(c[i], ctx, "color");
+      g.color = rgba;
+    }
+    if (n["material"]) g.material = str(n["material"], ctx, "material");
+    if (n["name"]) g.name = str(n["name"], ctx, "name");
+    return g;
+  }
+
+  Link read_link(const YAML::Node& n) {
+    if (!n.IsMap() || !n["name"]) fail(n, "link: needs a 'name'");
+    Link l;
+    l.line = line(n);
+    l.name = str(n["name"], "link", "name");
+    const std::string ctx = "link '" + l.name + "'";
+    keys(n, ctx, {"name", "joint", "value", "depends", "limits", "inertial", "visual", "collision", "extras", "successors"});
+    if (n["joint"]) {
+      const YAML::Node& j = n["joint"];
+      keys(j, ctx + " joint", {"type", "axis", "name"});
+      if (!j["type"]) fail(j, ctx + ": joint needs a 'type'");
+      try {
+        l.joint.type = joint_type_from_string(str(j["type"], ctx, "type"), ctx);
+      } catch (const Error& e) {
+        fail(j["type"], e.what());
+      }
+      if (j["axis"]) l.joint.axis = vec3(j["axis"], ctx, "axis");
+      if (j["name"]) l.joint.name = str(j["name"], ctx, "joint name");
+    }
+    if (n["value"]) l.value = num(n["value"], ctx, "value");
+    if (n["depends"]) {
+      const YAML::Node& d = n["depends"];
+      keys(d, ctx + " depends", {"on", "fn", "multiplier", "offset"});
+      if (!d["on"]) fail(d, ctx + ": depends needs 'on' (the links it depends on)");
+      if (d["on"].IsScalar()) {
+        l.depends.on.push_back(d["on"].Scalar());
+      } else {
+        for (const YAML::Node& o : seq(d["on"], ctx, "on")) l.depends.on.push_back(str(o, ctx, "on"));
+      }
+      if (l.depends.on.empty()) fail(d, ctx + ": depends: 'on' is empty");
+      if (d["fn"] && (d["multiplier"] || d["offset"]))
+        fail(d, ctx + ": depends: give either 'fn' or 'multiplier'/'offset'");
+      if (d["fn"]) {
+        l.depends.fn = str(d["fn"], ctx, "fn");
+        if (l.depends.fn.empty()) fail(d["fn"], ctx + ": depends: 'fn' is empty");
+      }
+      if (d["multiplier"]) l.depends.multiplier = num(d["multiplier"], ctx, "multiplier");
+      if (d["offset"]) l.depends.offset = num(d["offset"], ctx, "offset");
+    }
+    if (n["limits"]) l.ext.limits = limits(n["limits"], ctx);
+    if (n["inertial"]) l.ext.inertial = inertial(n["inertial"], ctx);
+    for (const YAML::Node& g : seq(n["visual"], ctx, "visual")) l.ext.visual.push_back(geometry(g, ctx));
+    for (const YAML::Node& g : seq(n["collision"], ctx, "collision")) l.ext.collision.push_back(geometry(g, ctx));
+    if (n["extras"]) {
+      if (!n["extras"].IsMap()) fail(n["extras"], ctx + ": 'extras' must be a map");
+      for (const auto& kv : n["extras"]) {
+        YAML::Emitter e;
+        e << kv.second;
+        l.ext.extras[kv.first.as<std::string>()] = kv.second.IsScalar() ? kv.second.Scalar() : e.c_str();
+      }
+    }
+    for (const YAML::Node& s : seq(n["successors"], ctx, "successors")) {
+      if (!s.IsMap() || !s["name"]) fail(s, ctx + ": a successor needs a 'name'");
+      keys(s, ctx + " successor", {"name", "origin", "dh", "convention", "steps", "closure"});
+      Successor succ;
+      succ.line = line(s);
+      succ.name = str(s["name"], ctx, "successor name");
+      succ.attribute = attribute(s, ctx + " successor '" + succ.name + "'");
+      if (s["closure"]) succ.closure = str(s["closure"], ctx, "closure");
+      l.successors.push_back(succ);
+    }
+    return l;
+  }
+
+  Base read_base(const YAML::Node& n) const {
+    if (!n.IsMap() || !n["name"]) fail(n, "base: needs a 'name' (the link or end effector it carries)");
+    Base b;
+    b.line = line(n);
+    b.name = str(n["name"], "base", "name");
+    keys(n, "base '" + b.name + "'", {"name", "origin", "dh", "convention", "steps"});
+    b.attribute = attribute(n, "base '" + b.name + "'");
+    return b;
+  }
+
+  EndEffector read_end_effector(const YAML::Node& n) const {
+    if (!n.IsMap() || !n["name"]) fail(n, "end effector: needs a 'name'");
+    EndEffector e;
+    e.line = line(n);
+    e.name = str(n["name"], "end effector", "name");
+    const std::string ctx = "end effector '" + e.name + "'";
+    keys(n, ctx, {"name", "kind"});
+    if (!n["kind"]) fail(n, ctx + ": needs 'kind: RTCP' or 'kind: VTCP'");
+    const std::string k = str(n["kind"], ctx, "kind");
+    if (k == "RTCP") e.kind = EndEffectorKind::RTCP;
+    else if (k == "VTCP") e.kind = EndEffectorKind::VTCP;
+    else fail(n["kind"], ctx + ": kind '" + k + "' (expected RTCP or VTCP)");
+    return e;
+  }
+
+  MountRecord read_mount(const YAML::Node& n) const {
+    keys(n, "mount", {"guest", "host_link", "rtcp", "guest_bases", "renamed", "links", "end_effectors"});
+    MountRecord r;
+    if (!n["guest"] || !n["rtcp"]) fail(n, "mount: needs 'guest' and 'rtcp'");
+    r.guest = str(n["guest"], "mount", "guest");
+    const std::string ctx = "mount '" + r.guest + "'";
+    if (n["host_link"]) r.host_link = str(n["host_link"], ctx, "host_link");
+    const YAML::Node& rt = n["rtcp"];
+    keys(rt, ctx + " rtcp", {"name", "origin", "dh", "convention", "steps"});
+    if (!rt["name"]) fail(rt, ctx + ": rtcp needs a 'name'");
+    r.rtcp.name = str(rt["name"], ctx, "rtcp name");
+    r.rtcp.kind = EndEffectorKind::RTCP;
+    r.rtcp_attribute = attribute(rt, ctx + " rtcp");
+    for (const YAML::Node& b : seq(n["guest_bases"], ctx, "guest_bases")) r.guest_bases.push_back(read_base(b));
+    if (n["renamed"]) {
+      if (!n["renamed"].IsMap()) fail(n["renamed"], ctx + ": 'renamed' must be a map new: old");
+      for (const auto& kv : n["renamed"]) r.renamed[kv.first.as<std::string>()] = kv.second.as<std::string>();
+    }
+    for (const YAML::Node& x : seq(n["links"], ctx, "links")) r.links.push_back(str(x, ctx, "links"));
+    for (const YAML::Node& x : seq(n["end_effectors"], ctx, "end_effectors"))
+      r.end_effectors.push_back(str(x, ctx, "end_effectors"));
+    return r;
+  }
+
+  // The DH shorthand for serial arms. Standard: link i carries joint i about z of DH frame i-1,
+  // and row i is the attribute from link i to link i+1. Modified (Craig): row i is the
+  // attribute into link i, whose joint moves about z of DH frame i.
+  void read_dh_table(const YAML::Node& t, Chain& c) {
+    keys(t, "dh_table", {"convention", "rows", "end_effector", "base"});
+    const DhConvention conv = dh_convention(t["convention"], "dh_table");
+    const std::vector<YAML::Node> rows = seq(t["rows"], "dh_table", "rows");
+    if (rows.empty()) fail(t, "dh_table: 'rows' is empty");
+    Attribute base_att;
+    if (t["base"]) {
+      keys(t["base"], "dh_table base", {"origin"});
+      if (t["base"]["origin"]) base_att = Attribute::from_origin(origin(t["base"]["origin"], "dh_table base"));
+    }
+    std::vector<DhRow> dh_rows;
+    for (const YAML::Node& r : rows) {
+      if (!r.IsMap() || !r["name"]) fail(r, "dh_table: a row needs a 'name'");
+      Link l;
+      l.line = line(r);
+      l.name = str(r["name"], "dh_table row", "name");
+      const std::string ctx = "dh_table row '" + l.name + "'";
+      keys(r, ctx, {"name", "type", "a", "alpha", "d", "theta", "value", "limits", "inertial", "visual", "collision", "joint_name"});
+      l.joint.type = JointType::Revolute;
+      if (r["type"]) {
+        try {
+          l.joint.type = joint_type_from_string(str(r["type"], ctx, "type"), ctx);
+        } catch (const Error& e) {
+          fail(r["type"], e.what());
+        }
+      }
+      if (r["joint_name"]) l.joint.name = str(r["joint_name"], ctx, "joint_name");
+      l.joint.axis = Eigen::Vector3d::UnitZ();
+      DhRow row;
+      row.convention = conv;
+      if (r["a"]) row.a = num(r["a"], ctx, "a");
+      if (r["alpha"]) row.alpha = num(r["alpha"], ctx, "alpha");
+      if (r["d"]) row.d = num(r["d"], ctx, "d");
+      if (r["theta"]) row.theta = num(r["theta"], ctx, "theta");
+      dh_rows.push_back(row);
+      if (r["value"]) l.value = num(r["value"], ctx, "value");
+      if (r["limits"]) l.ext.limits = limits(r["limits"], ctx);
+      if (r["inertial"]) l.ext.inertial = inertial(r["inertial"], ctx);
+      for (const YAML::Node& g : seq(r["visual"], ctx, "visual")) l.ext.visual.push_back(geometry(g, ctx));
+      for (const YAML::Node& g : seq(r["collision"], ctx, "collision")) l.ext.collision.push_back(geometry(g, ctx));
+      c.links.push_back(l);
+    }
+    const size_t n = c.links.size();
+    EndEffector ee;
+    Attribute ee_origin;
+    bool has_ee = false;
+    if (t["end_effector"]) {
+      const YAML::Node& e = t["end_effector"];
+      keys(e, "dh_table end_effector", {"name", "kind", "origin"});
+      if (!e["name"]) fail(e, "dh_table end_effector: needs a 'name'");
+      ee = read_end_effector_inline(e);
+      if (e["origin"]) ee_origin = Attribute::from_origin(origin(e["origin"], "dh_table end_effector"));
+      has_ee = true;
+    }
+    Base base;
+    base.name = c.links[0].name;
+    base.line = line(t);
+    if (conv == DhConvention::Standard) {
+      base.attribute = base_att;
+      for (size_t i = 0; i + 1 < n; ++i)
+        c.links[i].successors.push_back({c.links[i + 1].name, Attribute::from_dh(dh_rows[i]), "point", c.links[i + 1].line});
+      if (has_ee)
+        c.links[n - 1].successors.push_back({ee.name, Attribute::compose(Attribute::from_dh(dh_rows[n - 1]), ee_origin), "point", ee.line});
+    } else {
+      base.attribute = Attribute::compose(base_att, Attribute::from_dh(dh_rows[0]));
+      for (size_t i = 0; i + 1 < n; ++i)
+        c.links[i].successors.push_back({c.links[i + 1].name, Attribute::from_dh(dh_rows[i + 1]), "point", c.links[i + 1].line});
+      if (has_ee) c.links[n - 1].successors.push_back({ee.name, ee_origin, "point", ee.line});
+    }
+    c.bases.push_back(base);
+    if (has_ee) c.end_effectors.push_back(ee);
+  }
+
+  EndEffector read_end_effector_inline(const YAML::Node& n) const {
+    EndEffector e;
+    e.line = line(n);
+    e.name = str(n["name"], "end effector", "name");
+    e.kind = EndEffectorKind::RTCP;
+    if (n["kind"]) {
+      const std::string k = str(n["kind"], "end effector '" + e.name + "'", "kind");
+      if (k == "VTCP") e.kind = EndEffectorKind::VTCP;
+      else if (k != "RTCP") fail(n["kind"], "end effector '" + e.name + "': kind '" + k + "' (expected RTCP or VTCP)");
+    }
+    return e;
+  }
+};
+
+// ---- writer -------------------------------------------------------------------------------
+
+void emit_num(YAML::Emitter& e, double v) { e << format_number(v); }
+
+void emit_vec(YAML::Emitter& e, const Eigen::Vector3d& v) {
+  e << YAML::Flow << YAML::BeginSeq;
+  for (int i = 0; i < 3; ++i) emit_num(e, v[i]);
+  e << YAML::EndSeq;
+}
+
+void emit_origin(YAML::Emitter& e, const Origin& o) {
+  e << YAML::Key << "origin" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  e << YAML::Key << "xyz" << YAML::Value;
+  emit_vec(e, o.xyz);
+  if (!o.rpy.isZero(0)) {
+    e << YAML::Key << "rpy" << YAML::Value;
+    emit_vec(e, o.rpy);
+  }
+  e << YAML::EndMap;
+}
+
+void emit_step(YAML::Emitter& e, const Attribute::Step& s) {
+  if (!s.is_dh) {
+    emit_origin(e, s.origin);
+    return;
+  }
+  e << YAML::Key << "dh" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  e << YAML::Key << "a" << YAML::Value;
+  emit_num(e, s.dh.a);
+  e << YAML::Key << "alpha" << YAML::Value;
+  emit_num(e, s.dh.alpha);
+  e << YAML::Key << "d" << YAML::Value;
+  emit_num(e, s.dh.d);
+  e << YAML::Key << "theta" << YAML::Value;
+  emit_num(e, s.dh.theta);
+  e << YAML::EndMap;
+  e << YAML::Key << "convention" << YAML::Value << to_string(s.dh.convention);
+}
+
+// Writes the attribute's keys into the current map.
+void emit_attribute(YAML::Emitter& e, const Attribute& a) {
+  if (a.steps.empty()) {
+    emit_origin(e, Origin{});
+  } else if (a.steps.size() == 1) {
+    emit_step(e, a.steps[0]);
+  } else {
+    e << YAML::Key << "steps" << YAML::Value << YAML::BeginSeq;
+    for (const Attribute::Step& s : a.steps) {
+      e << YAML::Flow << YAML::BeginMap;
+      emit_step(e, s);
+      e << YAML::EndMap;
+    }
+    e << YAML::EndSeq;
+  }
+}
+
+void emit_geometry(YAML::Emitter& e, const Geometry& g, const std::string& out_dir) {
+  e << YAML::Flow << YAML::BeginMap;
+  switch (g.kind) {
+    case Geometry::Kind::Box:
+      e << YAML::Key << "box" << YAML::Value;
+      emit_vec(e, g.size);
+      break;
+    case Geometry::Kind::Sphere:
+      e << YAML::Key << "sphere" << YAML::Value << YAML::BeginMap << YAML::Key << "radius" << YAML::Value;
+      emit_num(e, g.radius);
+      e << YAML::EndMap;
+      break;
+    case Geometry::Kind::Cylinder:
+    case Geometry::Kind::Capsule:
+      e << YAML::Key << (g.kind == Geometry::Kind::Cylinder ? "cylinder" : "capsule") << YAML::Value
+        << YAML::BeginMap << YAML::Key << "radius" << YAML::Value;
+      emit_num(e, g.radius);
+      e << YAML::Key << "length" << YAML::Value;
+      emit_num(e, g.length);
+      e << YAML::EndMap;
+      break;
+    case Geometry::Kind::Mesh:
+      e << YAML::Key << "mesh" << YAML::Value << YAML::BeginMap << YAML::Key << "file" << YAML::Value
+        << detail::mesh_reference(g, out_dir);
+      if (g.scale != Eigen::Vector3d::Ones()) {
+        e << YAML::Key << "scale" << YAML::Value;
+        emit_vec(e, g.scale);
+      }
+      e << YAML::EndMap;
+      break;
+  }
+  if (!g.origin.xyz.isZero(0) || !g.origin.rpy.isZero(0)) emit_origin(e, g.origin);
+  if (g.color) {
+    e << YAML::Key << "color" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (int i = 0; i < 4; ++i) emit_num(e, (*g.color)[i]);
+    e << YAML::EndSeq;
+  }
+  if (!g.material.empty()) e << YAML::Key << "material" << YAML::Value << g.material;
+  if (!g.name.empty()) e << YAML::Key << "name" << YAML::Value << g.name;
+  e << YAML::EndMap;
+}
+
+void emit_link(YAML::Emitter& e, const Link& l, const std::string& out_dir) {
+  e << YAML::BeginMap;
+  e << YAML::Key << "name" << YAML::Value << l.name;
+  e << YAML::Key << "joint" << YAML::Value << YAML::Flow << YAML::BeginMap;
+  e << YAML::Key << "type" << YAML::Value << to_string(l.joint.type);
+  if (l.joint.type != JointType::Fixed && l.joint.type != JointType::Floating) {
+    e << YAML::Key << "axis" << YAML::Value;
+    emit_vec(e, l.joint.axis);
+  }
+  if (!l.joint.name.empty()) e << YAML::Key << "name" << YAML::Value << l.joint.name;
+  e << YAML::EndMap;
+  if (l.value != 0) {
+    e << YAML::Key << "value" << YAML::Value;
+    emit_num(e, l.value);
+  }
+  if (!l.depends.empty()) {
+    e << YAML::Key << "depends" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    e << YAML::Key << "on" << YAML::Value << YAML::Flow << l.depends.on;
+    if (l.depends.is_linear_form()) {
+      e << YAML::Key << "multiplier" << YAML::Value;
+      emit_num(e, l.depends.multiplier);
+      e << YAML::Key << "offset" << YAML::Value;
+      emit_num(e, l.depends.offset);
+    } else {
+      e << YAML::Key << "fn" << YAML::Value << YAML::DoubleQuoted << l.depends.fn;
+    }
+    e << YAML::EndMap;
+  }
+  const Limits& lim = l.ext.limits;
+  if (lim.lower || lim.upper || lim.velocity || lim.acceleration || lim.jerk || lim.effort) {
+    e << YAML::Key << "limits" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    auto opt = [&](const char* k, const std::optional<double>& v) {
+      if (!v) return;
+      e << YAML::Key << k << YAML::Value;
+      emit_num(e, *v);
+    };
+    opt("lower", lim.lower);
+    opt("upper", lim.upper);
+    opt("velocity", lim.velocity);
+    opt("acceleration", lim.acceleration);
+    opt("jerk", lim.jerk);
+    opt("effort", lim.effort);
+    e << YAML::EndMap;
+  }
+  if (l.ext.inertial) {
+    const Inertial& in = *l.ext.inertial;
+    e << YAML::Key << "inertial" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    e << YAML::Key << "mass" << YAML::Value;
+    emit_num(e, in.mass);
+    e << YAML::Key << "com" << YAML::Value;
+    emit_vec(e, in.origin.xyz);
+    if (!in.origin.rpy.isZero(0)) {
+      e << YAML::Key << "rpy" << YAML::Value;
+      emit_vec(e, in.origin.rpy);
+    }
+    e << YAML::Key << "inertia" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (double v : in.inertia) emit_num(e, v);
+    e << YAML::EndSeq << YAML::EndMap;
+  }
+  for (const char* kind : {"visual", "collision"}) {
+    const auto& list = std::string(kind) == "visual" ? l.ext.visual : l.ext.collision;
+    if (list.empty()) continue;
+    e << YAML::Key << kind << YAML::Value << YAML::BeginSeq;
+    for (const Geometry& g : list) emit_geometry(e, g, out_dir);
+    e << YAML::EndSeq;
+  }
+  if (!l.ext.extras.empty()) {
+    e << YAML::Key << "extras" << YAML::Value << YAML::BeginMap;
+    for (const auto& [k, v] : l.ext.extras) e << YAML::Key << k << YAML::Value << v;
+    e << YAML::EndMap;
+  }
+  if (!l.successors.empty()) {
+    e << YAML::Key << "successors" << YAML::Value << YAML::BeginSeq;
+    for (const Successor& s : l.successors) {
+      e << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << s.name;
+      emit_attribute(e, s.attribute);
+      if (s.closure != "point") e << YAML::Key << "closure" << YAML::Value << s.closure;
+      e << YAML::EndMap;
+    }
+    e << YAML::EndSeq;
+  }
+  e << YAML::EndMap;
+}
+
+void emit_base(YAML::Emitter& e, const Base& b) {
+  e << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << b.name;
+  emit_attribute(e, b.attribute);
+  e << YAML::EndMap;
+}
+
+}  // namespace
+
+Chain read_yaml_robot(const std::string& text, const std::string& source, const LoadOptions& options) {
+  return Reader(source, options).read(text);
+}
+
+std::string write_yaml_robot(const Chain& chain, const std::string& out_dir) {
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  e << YAML::Key << "name" << YAML::Value << chain.name;
+  e << YAML::Key << "links" << YAML::Value << YAML::BeginSeq;
+  for (const Link& l : chain.links) emit_link(e, l, out_dir);
+  e << YAML::EndSeq;
+  if (!chain.end_effectors.empty()) {
+    e << YAML::Key << "end_effectors" << YAML::Value << YAML::BeginSeq;
+    for (const EndEffector& ee : chain.end_effectors)
+      e << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << ee.name << YAML::Key
+        << "kind" << YAML::Value << to_string(ee.kind) << YAML::EndMap;
+    e << YAML::EndSeq;
+  }
+  e << YAML::Key << "bases" << YAML::Value << YAML::BeginSeq;
+  for (const Base& b : chain.bases) emit_base(e, b);
+  e << YAML::EndSeq;
+  if (!chain.mounts.empty()) {
+    e << YAML::Key << "mounts" << YAML::Value << YAML::BeginSeq;
+    for (const MountRecord& r : chain.mounts) {
+      e << YAML::BeginMap;
+      e << YAML::Key << "guest" << YAML::Value << r.guest;
+      if (!r.host_link.empty()) e << YAML::Key << "host_link" << YAML::Value << r.host_link;
+      e << YAML::Key << "rtcp" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "name"
+        << YAML::Value << r.rtcp.name;
+      emit_attribute(e, r.rtcp_attribute);
+      e << YAML::EndMap;
+      e << YAML::Key << "guest_bases" << YAML::Value << YAML::BeginSeq;
+      for (const Base& b : r.guest_bases) emit_base(e, b);
+      e << YAML::EndSeq;
+      if (!r.renamed.empty()) {
+        e << YAML::Key << "renamed" << YAML::Value << YAML::BeginMap;
+        for (const auto& [k, v] : r.renamed) e << YAML::Key << k << YAML::Value << v;
+        e << YAML::EndMap;
+      }
+      e << YAML::Key << "links" << YAML::Value << YAML::Flow << r.links;
+      e << YAML::Key << "end_effectors" << YAML::Value << YAML::Flow << r.end_effectors;
+      e << YAML::EndMap;
+    }
+    e << YAML::EndSeq;
+  }
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+}  // namespace klimt

@@ -1,0 +1,421 @@
+// compile(Chain) -> Model. All validation of a chain happens here, once; the algorithms then
+// trust the Model.
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <set>
+#include <unordered_map>
+
+#include "chain/graph.hpp"
+#include "klimt/error.hpp"
+#include "klimt/kinematics.hpp"
+#include "klimt/model.hpp"
+#include "model/coupling.hpp"
+
+namespace klimt {
+namespace {
+
+// Builds "FILE:LINE: " prefixes for messages.
+struct Context {
+  const Chain& chain;
+  std::string where(int line) const {
+    std::string file = chain.source.empty() ? "chain '" + chain.name + "'" : chain.source;
+    return line > 0 ? file + ":" + std::to_string(line) : file;
+  }
+  [[noreturn]] void fail(int line, const std::string& what) const { throw Error(where(line) + ": " + what); }
+};
+
+void check_finite(const Context& ctx, int line, const std::string& element, const std::string& field,
+                  double v) {
+  if (!std::isfinite(v))
+    ctx.fail(line, element + ": " + field + " is " + format_number(v) + " (must be a finite number)");
+}
+
+void check_finite(const Context& ctx, int line, const std::string& element, const std::string& field,
+                  const Eigen::Vector3d& v) {
+  for (int i = 0; i < 3; ++i) check_finite(ctx, line, element, field + "[" + std::to_string(i) + "]", v[i]);
+}
+
+void check_origin(const Context& ctx, int line, const std::string& element, const std::string& field,
+                  const Origin& o) {
+  check_finite(ctx, line, element, field + " xyz", o.xyz);
+  check_finite(ctx, line, element, field + " rpy", o.rpy);
+}
+
+void check_attribute(const Context& ctx, int line, const std::string& element, const Attribute& a) {
+  for (const Attribute::Step& s : a.steps) {
+    if (s.is_dh) {
+      check_finite(ctx, line, element, "dh a", s.dh.a);
+      check_finite(ctx, line, element, "dh alpha", s.dh.alpha);
+      check_finite(ctx, line, element, "dh d", s.dh.d);
+      check_finite(ctx, line, element, "dh theta", s.dh.theta);
+    } else {
+      check_origin(ctx, line, element, "origin", s.origin);
+    }
+  }
+}
+
+void check_geometry(const Context& ctx, int line, const std::string& element, const Geometry& g) {
+  check_origin(ctx, line, element, "geometry origin", g.origin);
+  check_finite(ctx, line, element, "geometry size", g.size);
+  check_finite(ctx, line, element, "geometry radius", g.radius);
+  check_finite(ctx, line, element, "geometry length", g.length);
+  check_finite(ctx, line, element, "mesh scale", g.scale);
+  if ((g.size.array() < 0).any() || g.radius < 0 || g.length < 0)
+    ctx.fail(line, element + ": geometry dimensions must not be negative");
+  if (g.kind == Geometry::Kind::Mesh && g.mesh_uri.empty() && g.mesh_path.empty())
+    ctx.fail(line, element + ": mesh without a file name");
+}
+
+void check_link(const Context& ctx, const Link& l) {
+  const std::string el = "link '" + l.name + "'";
+  if (l.name.empty()) ctx.fail(l.line, "a link without a name");
+  check_finite(ctx, l.line, el, "value", l.value);
+  check_finite(ctx, l.line, el, "joint axis", l.joint.axis);
+  if (l.joint.type != JointType::Fixed && l.joint.type != JointType::Floating &&
+      l.joint.axis.norm() < 1e-12)
+    ctx.fail(l.line, el + ": joint axis is zero");
+  const Limits& lim = l.ext.limits;
+  auto fin = [&](const std::optional<double>& v, const char* name, bool positive) {
+    if (!v) return;
+    check_finite(ctx, l.line, el, std::string("limit ") + name, *v);
+    if (positive && *v <= 0)
+      ctx.fail(l.line, el + ": limit " + name + " is " + format_number(*v) + " (must be positive)");
+  };
+  fin(lim.lower, "lower", false);
+  fin(lim.upper, "upper", false);
+  fin(lim.velocity, "velocity", true);
+  fin(lim.acceleration, "acceleration", true);
+  fin(lim.jerk, "jerk", true);
+  fin(lim.effort, "effort", true);
+  if (lim.lower && lim.upper && *lim.lower > *lim.upper)
+    ctx.fail(l.line, el + ": lower limit " + format_number(*lim.lower) + " is above upper limit " +
+                         format_number(*lim.upper));
+  if (l.ext.inertial) {
+    const Inertial& in = *l.ext.inertial;
+    check_finite(ctx, l.line, el, "mass", in.mass);
+    check_origin(ctx, l.line, el, "inertial origin", in.origin);
+    for (int i = 0; i < 6; ++i) check_finite(ctx, l.line, el, "inertia", in.inertia[i]);
+    if (in.mass < 0) ctx.fail(l.line, el + ": negative mass " + format_number(in.mass));
+    for (int i = 0; i < 3; ++i)
+      if (in.inertia[i] < 0)
+        ctx.fail(l.line, el + ": negative principal inertia " + format_number(in.inertia[i]));
+    const double a = in.inertia[0], b = in.inertia[1], c = in.inertia[2];
+    const double slack = 1e-9 * (a + b + c);
+    if (a + b < c - slack || b + c < a - slack || a + c < b - slack)
+      warn(ctx.where(l.line) + ": " + el + ": inertia violates the triangle inequality (not physical)");
+  }
+  for (const Geometry& g : l.ext.visual) check_geometry(ctx, l.line, el, g);
+  for (const Geometry& g : l.ext.collision) check_geometry(ctx, l.line, el, g);
+  for (const Successor& s : l.successors) check_attribute(ctx, s.line ? s.line : l.line, el, s.attribute);
+  if (!l.depends.empty()) {
+    check_finite(ctx, l.line, el, "dependency multiplier", l.depends.multiplier);
+    check_finite(ctx, l.line, el, "dependency offset", l.depends.offset);
+  }
+}
+
+// Checks names: duplicates, unknown successors and bases, end effectors attached exactly once.
+void check_names(const Context& ctx, const Chain& chain) {
+  std::unordered_map<std::string, int> links, ees;
+  for (const Link& l : chain.links)
+    if (!links.emplace(l.name, l.line).second) ctx.fail(l.line, "duplicate link name '" + l.name + "'");
+  for (const EndEffector& e : chain.end_effectors) {
+    if (e.name.empty()) ctx.fail(e.line, "an end effector without a name");
+    if (!ees.emplace(e.name, e.line).second) ctx.fail(e.line, "duplicate end effector name '" + e.name + "'");
+    if (links.count(e.name)) ctx.fail(e.line, "'" + e.name + "' is both a link and an end effector");
+  }
+  std::unordered_map<std::string, int> ee_attached;
+  std::set<std::string> base_names;
+  for (const Base& b : chain.bases) {
+    if (!base_names.insert(b.name).second) ctx.fail(b.line, "duplicate base '" + b.name + "'");
+    check_attribute(ctx, b.line, "base '" + b.name + "'", b.attribute);
+    if (ees.count(b.name)) {
+      ++ee_attached[b.name];
+    } else if (!links.count(b.name)) {
+      ctx.fail(b.line, "base '" + b.name + "': no link or end effector of that name");
+    }
+  }
+  for (const Link& l : chain.links) {
+    std::set<std::string> seen;
+    for (const Successor& s : l.successors) {
+      const int line = s.line ? s.line : l.line;
+      if (s.name == l.name) ctx.fail(line, "link '" + l.name + "' names itself as successor");
+      if (!seen.insert(s.name).second)
+        ctx.fail(line, "link '" + l.name + "': successor '" + s.name + "' listed twice");
+      if (ees.count(s.name)) {
+        ++ee_attached[s.name];
+      } else if (!links.count(s.name)) {
+        ctx.fail(line, "link '" + l.name + "': unknown successor '" + s.name + "'");
+      }
+      if (s.closure != "point" && s.closure != "fixed")
+        ctx.fail(line, "link '" + l.name + "': successor '" + s.name + "': closure '" + s.closure +
+                           "' (expected point or fixed)");
+    }
+  }
+  for (const EndEffector& e : chain.end_effectors) {
+    const int n = ee_attached[e.name];
+    if (n == 0) ctx.fail(e.line, "end effector '" + e.name + "' is not attached to a link or base");
+    if (n > 1) ctx.fail(e.line, "end effector '" + e.name + "' is attached " + std::to_string(n) + " times");
+  }
+}
+
+Eigen::Matrix3d inertia_matrix(const Inertial& in) {
+  const auto& I = in.inertia;  // ixx iyy izz ixy ixz iyz
+  Eigen::Matrix3d M;
+  M << I[0], I[3], I[4], I[3], I[1], I[5], I[4], I[5], I[2];
+  const Eigen::Matrix3d R = in.origin.transform().linear();
+  return R * M * R.transpose();
+}
+
+}  // namespace
+
+Model compile(const Chain& chain) {
+  const Context ctx{chain};
+  if (chain.bases.empty()) ctx.fail(0, "chain '" + chain.name + "' has no base");
+  check_names(ctx, chain);
+  for (const Link& l : chain.links) check_link(ctx, l);
+
+  const detail::AttachmentGraph graph = detail::build_graph(chain);
+  const detail::ShortestPaths sp = detail::shortest_paths(graph);
+  for (int i = 0; i < graph.nlinks; ++i)
+    if (sp.depth[graph.link_node(i)] < 0)
+      ctx.fail(chain.links[i].line, "link '" + chain.links[i].name + "' has no path to a base");
+
+  Model m;
+  m.name = chain.name;
+  m.source = chain.source;
+
+  // Bodies: depth-first preorder over the spanning tree of shortest paths, so that every
+  // subtree is a contiguous range of bodies.
+  std::vector<std::vector<int>> children(graph.nbases + graph.nlinks);
+  for (int node = 0; node < graph.nbases + graph.nlinks; ++node)
+    for (const auto& e : graph.out[node])
+      if (sp.parent[e.to] == node && sp.successor[e.to] == e.successor) children[node].push_back(e.to);
+  std::vector<int> body_of_link(graph.nlinks, -1);
+  std::function<void(int, int)> visit = [&](int node, int parent_body) {
+    const int li = node - graph.nbases;
+    const Link& l = chain.links[li];
+    Body b;
+    b.name = l.name;
+    b.parent = parent_body;
+    b.source_link = li;
+    const int pnode = sp.parent[node];
+    b.X_PJ = graph.is_base(pnode)
+                 ? chain.bases[pnode].attribute.transform()
+                 : chain.links[pnode - graph.nbases].successors[sp.successor[node]].attribute.transform();
+    if (l.ext.inertial) {
+      b.mass = l.ext.inertial->mass;
+      b.com = l.ext.inertial->origin.xyz;
+      b.inertia = inertia_matrix(*l.ext.inertial);
+    }
+    body_of_link[li] = static_cast<int>(m.bodies.size());
+    m.bodies.push_back(b);
+    m.visual.push_back(l.ext.visual);
+    m.collision.push_back(l.ext.collision);
+    const int self = body_of_link[li];
+    for (int c : children[node]) visit(c, self);
+  };
+  for (int b = 0; b < graph.nbases; ++b)
+    for (int c : children[b]) visit(c, -1);
+
+  // Joints with coordinates, in body order.
+  for (int bi = 0; bi < static_cast<int>(m.bodies.size()); ++bi) {
+    const Link& l = chain.links[m.bodies[bi].source_link];
+    if (l.joint.type == JointType::Fixed) continue;
+    JointInfo j;
+    j.name = l.joint_name();
+    j.body = bi;
+    j.type = l.joint.type;
+    j.axis = l.joint.type == JointType::Floating ? Eigen::Vector3d::UnitZ() : l.joint.axis.normalized();
+    j.nq = j.type == JointType::Floating ? 7 : 1;
+    j.nv = j.type == JointType::Floating ? 6 : 1;
+    j.iq_all = m.nq_all;
+    j.iv_all = m.nv_all;
+    m.nq_all += j.nq;
+    m.nv_all += j.nv;
+    const Limits& lim = l.ext.limits;
+    if (j.type == JointType::Revolute || j.type == JointType::Prismatic) {
+      j.lower = lim.lower.value_or(-kInf);
+      j.upper = lim.upper.value_or(kInf);
+    }
+    j.velocity = lim.velocity.value_or(kInf);
+    j.acceleration = lim.acceleration.value_or(kInf);
+    j.jerk = lim.jerk.value_or(kInf);
+    j.effort = lim.effort.value_or(kInf);
+    j.initial = l.value;
+    if (l.depends.empty() && (l.value < j.lower || l.value > j.upper))
+      warn(ctx.where(l.line) + ": link '" + l.name + "': value " + format_number(l.value) +
+           " is outside its limits [" + format_number(j.lower) + ", " + format_number(j.upper) + "]");
+    m.bodies[bi].joint = static_cast<int>(m.joints.size());
+    m.joints.push_back(j);
+  }
+
+  // Dependencies: check inputs, then order them so that inputs are evaluated first.
+  std::vector<int> link_joint(chain.links.size(), -1);
+  for (int ji = 0; ji < static_cast<int>(m.joints.size()); ++ji)
+    link_joint[m.bodies[m.joints[ji].body].source_link] = ji;
+  std::vector<std::vector<int>> deps(m.joints.size());
+  for (int li = 0; li < graph.nlinks; ++li) {
+    const Link& l = chain.links[li];
+    if (l.depends.empty()) continue;
+    const std::string el = "link '" + l.name + "'";
+    if (!is_scalar(l.joint.type))
+      ctx.fail(l.line, el + ": a " + std::string(to_string(l.joint.type)) + " joint cannot depend on others");
+    for (const std::string& name : l.depends.on) {
+      auto it = graph.link_index.find(name);
+      if (it == graph.link_index.end()) ctx.fail(l.line, el + ": dependency on unknown link '" + name + "'");
+      const int ji = link_joint[it->second];
+      if (ji < 0 || !is_scalar(m.joints[ji].type))
+        ctx.fail(l.line, el + ": depends on link '" + name + "', which has no revolute, continuous or prismatic joint");
+      if (it->second == li) ctx.fail(l.line, el + ": depends on itself");
+      deps[link_joint[li]].push_back(ji);
+    }
+    if (l.depends.is_linear_form() && l.depends.on.size() != 1)
+      ctx.fail(l.line, el + ": a dependency without 'fn' needs exactly one input, has " +
+                           std::to_string(l.depends.on.size()));
+  }
+  // Topological order of dependent joints (depth first, cycle detection).
+  std::vector<int> state(m.joints.size(), 0);  // 0 new, 1 on stack, 2 done
+  std::vector<int> order, stack;
+  std::function<void(int)> dfs = [&](int ji) {
+    if (state[ji] == 2) return;
+    if (state[ji] == 1) {
+      std::string cycle;
+      auto start = std::find(stack.begin(), stack.end(), ji);
+      for (auto it = start; it != stack.end(); ++it) cycle += "'" + m.joints[*it].name + "' -> ";
+      cycle += "'" + m.joints[ji].name + "'";
+      const Link& l = chain.links[m.bodies[m.joints[ji].body].source_link];
+      ctx.fail(l.line, "dependency cycle: " + cycle);
+    }
+    state[ji] = 1;
+    stack.push_back(ji);
+    for (int d : deps[ji]) dfs(d);
+    stack.pop_back();
+    state[ji] = 2;
+    if (!deps[ji].empty()) order.push_back(ji);
+  };
+  for (int ji = 0; ji < static_cast<int>(m.joints.size()); ++ji) dfs(ji);
+
+  for (int ji : order) {
+    const Link& l = chain.links[m.bodies[m.joints[ji].body].source_link];
+    Coupling c;
+    c.joint = ji;
+    c.inputs = deps[ji];
+    if (l.depends.is_linear_form()) {
+      c.linear = true;
+      c.multiplier = l.depends.multiplier;
+      c.offset = l.depends.offset;
+    } else {
+      c.fn = l.depends.fn;
+      detail::Expression e(c.fn, l.depends.on, ctx.where(l.line) + ": link '" + l.name + "'");
+      // An expression that is affine in its one input is handled exactly, like a mimic.
+      if (e.size() == 1) {
+        auto f = [&](double x) {
+          e.inputs()[0] = x;
+          return e.eval();
+        };
+        const double f0 = f(0), k = f(1) - f0;
+        bool affine = std::isfinite(f0) && std::isfinite(k);
+        for (double x : {-3.0, -1.0, 0.5, 2.0, 7.0})
+          affine = affine && std::abs(f(x) - (f0 + k * x)) <= 1e-12 * (1 + std::abs(f0) + std::abs(k * x));
+        if (affine) {
+          c.linear = true;
+          c.multiplier = k;
+          c.offset = f0;
+        }
+      }
+    }
+    m.joints[ji].coupling = static_cast<int>(m.couplings.size());
+    m.couplings.push_back(c);
+  }
+  for (int ji = 0; ji < static_cast<int>(m.joints.size()); ++ji) {
+    JointInfo& j = m.joints[ji];
+    if (j.coupling >= 0) continue;
+    j.iq = m.nq;
+    j.iv = m.nv;
+    m.nq += j.nq;
+    m.nv += j.nv;
+    m.independent.push_back(ji);
+  }
+  m.q_initial = Eigen::VectorXd::Zero(m.nq);
+  for (int ji : m.independent) {
+    const JointInfo& j = m.joints[ji];
+    if (j.type == JointType::Floating) {
+      m.q_initial[j.iq + 3] = 1;
+    } else {
+      m.q_initial[j.iq] = j.initial;
+    }
+  }
+
+  // Loop closures: every attachment that the spanning tree did not use.
+  for (int node = 0; node < graph.nbases + graph.nlinks; ++node)
+    for (const auto& e : graph.out[node]) {
+      if (sp.parent[e.to] == node && sp.successor[e.to] == e.successor) continue;
+      LoopClosure lc;
+      lc.body_b = body_of_link[e.to - graph.nbases];
+      if (graph.is_base(node)) {
+        lc.body_a = -1;
+        lc.X_AF = chain.bases[node].attribute.transform();
+      } else {
+        const Successor& s = chain.links[node - graph.nbases].successors[e.successor];
+        lc.body_a = body_of_link[node - graph.nbases];
+        lc.X_AF = s.attribute.transform();
+        lc.fixed = s.closure == "fixed";
+      }
+      m.closures.push_back(lc);
+    }
+
+  // End effectors: frames fixed to the body (or base) that carries them.
+  for (const EndEffector& e : chain.end_effectors) {
+    FrameInfo f;
+    f.name = e.name;
+    f.kind = e.kind;
+    for (const Base& b : chain.bases)
+      if (b.name == e.name) f.X_BF = b.attribute.transform();
+    for (int li = 0; li < graph.nlinks; ++li)
+      for (const Successor& s : chain.links[li].successors)
+        if (s.name == e.name) {
+          f.body = body_of_link[li];
+          f.X_BF = s.attribute.transform();
+        }
+    m.frames.push_back(f);
+  }
+
+  m.classification = classify(chain);
+  m.open_chains = decompose(chain);
+
+  // Expressions must evaluate to finite values at the initial configuration.
+  Data data(m);
+  expand_dependent(m, data, m.q_initial);
+  for (const Coupling& c : m.couplings) {
+    const double v = data.q_all[m.joints[c.joint].iq_all];
+    if (!std::isfinite(v)) {
+      const Link& l = chain.links[m.bodies[m.joints[c.joint].body].source_link];
+      ctx.fail(l.line, "link '" + l.name + "': dependency gives " + format_number(v) +
+                           " at the initial configuration");
+    }
+  }
+  return m;
+}
+
+int Model::body_index(const std::string& n) const {
+  for (int i = 0; i < static_cast<int>(bodies.size()); ++i)
+    if (bodies[i].name == n) return i;
+  return -1;
+}
+
+int Model::frame_index(const std::string& n) const {
+  for (int i = 0; i < static_cast<int>(frames.size()); ++i)
+    if (frames[i].name == n) return i;
+  return -1;
+}
+
+int Model::joint_index(const std::string& n) const {
+  for (int i = 0; i < static_cast<int>(joints.size()); ++i)
+    if (joints[i].name == n) return i;
+  for (int i = 0; i < static_cast<int>(joints.size()); ++i)
+    if (bodies[joints[i].body].name == n) return i;
+  return -1;
+}
+
+}  // namespace klimt

@@ -1,0 +1,26 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+get_filename_component(KLIMT_SHARED_ROBOTS ${CMAKE_SOURCE_DIR}/../shared/robots ABSOLUTE)
+
+function(klimt_test name)
+  add_executable(${name} ${ARGN})
+  target_compile_options(${name} PRIVATE ${KLIMT_WARNINGS})
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE klimt::core nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}"
+    KLIMT_CLI="$<TARGET_FILE:klimt>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+klimt_test(unit_tests
+  unit/chain_test.cpp
+  unit/model_test.cpp
+  unit/kinematics_test.cpp
+  unit/yaml_test.cpp
+  unit/urdf_test.cpp
+)
+klimt_test(conformance_tests conformance/robots_test.cpp)
+klimt_test(integration_tests integration/cli_test.cpp)

@@ -1,0 +1,4 @@
+name: zero_axis
+links:
+  - {name: a, joint: {type: prismatic, axis: [0, 0, 0]}}
+bases: [{name: a}]

@@ -1,0 +1,145 @@
+// The command-line tool end to end: exit codes, messages, JSON.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "test_support.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code = -1;
+  bool signaled = false;
+  std::string out, err;
+};
+
+// Runs the CLI with a time limit; stdout and stderr are captured separately.
+CliRun klimt_cli(const std::string& args) {
+  const fs::path dir = fs::temp_directory_path() / ("klimt_cli_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string out = (dir / "out").string(), err = (dir / "err").string();
+  const std::string cmd = "timeout 60 " + std::string(KLIMT_CLI) + " " + args + " >" + out + " 2>" + err;
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.signaled = WIFSIGNALED(status) || (WIFEXITED(status) && WEXITSTATUS(status) >= 124);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  auto slurp = [](const std::string& p) {
+    std::ifstream f(p);
+    std::stringstream s;
+    s << f.rdbuf();
+    return s.str();
+  };
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+std::string src(const std::string& rel) { return klimt::test::source_path(rel); }
+
+TEST(Cli, EveryMalformedFileGivesExit1AndOneMessageNamingTheFile) {
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(src("tests/data/bad"))) {
+    const std::string path = entry.path().string();
+    SCOPED_TRACE(path);
+    const CliRun r = klimt_cli("check " + path);
+    EXPECT_FALSE(r.signaled);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(entry.path().filename().string()), std::string::npos) << r.err;
+    ++files;
+  }
+  EXPECT_GE(files, 15);
+}
+
+TEST(Cli, InfoOfTheM1OnM2Assembly) {
+  const fs::path dir = fs::temp_directory_path() / "klimt_cli_mount";
+  fs::create_directories(dir);
+  const std::string k = (dir / "m1_on_m2.yaml").string();
+  CliRun r = klimt_cli("mount " + src("assets/paper/m2.yaml") + " RTCP " + src("assets/paper/m1.yaml") + " -o " + k);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = klimt_cli("info " + k + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["name"], "m2");
+  EXPECT_EQ(j["dof"], 2);
+  EXPECT_EQ(j["links"], 3);
+  EXPECT_EQ(j["bases"], nlohmann::json::array({"bottom"}));
+  ASSERT_EQ(j["joints"].size(), 3u);
+  EXPECT_EQ(j["joints"][2]["name"], "left");
+  EXPECT_EQ(j["joints"][2]["dependent"], true);
+  EXPECT_EQ(j["joints"][2]["depends_on"], nlohmann::json::array({"right"}));
+  EXPECT_EQ(j["end_effectors"][0]["name"], "VTCP");
+  EXPECT_EQ(j["end_effectors"][0]["kind"], "VTCP");
+  EXPECT_EQ(j["class"]["open"], true);
+  EXPECT_EQ(j["class"]["simple"], false);
+  EXPECT_EQ(j["open_chains"][2]["path"], nlohmann::json::array({"bottom", "bottom", "left"}));
+
+  r = klimt_cli("separate " + k + " m1 -o " + (dir / "parts").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "parts" / "m1.yaml"));
+  EXPECT_TRUE(fs::exists(dir / "parts" / "m2.yaml"));
+  r = klimt_cli("mount " + src("assets/paper/m1.yaml") + " VTCP " + src("assets/paper/m2.yaml") + " -o " +
+                (dir / "never.yaml").string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("VTCP"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "never.yaml"));
+  fs::remove_all(dir);
+}
+
+TEST(Cli, FkByNameAndByOrder) {
+  const std::string m2 = src("assets/paper/m2.yaml");
+  CliRun a = klimt_cli("fk " + m2 + " --q 0.5 --frame RTCP --json");
+  CliRun b = klimt_cli("fk " + m2 + " --q bottom=0.5 --frame RTCP --json");
+  ASSERT_EQ(a.code, 0) << a.err;
+  ASSERT_EQ(b.code, 0) << b.err;
+  const nlohmann::json ja = nlohmann::json::parse(a.out), jb = nlohmann::json::parse(b.out);
+  EXPECT_EQ(ja, jb);
+  EXPECT_EQ(ja["frame"], "RTCP");
+  EXPECT_NEAR(ja["xyz"][2].get<double>(), 0.1, 1e-15);
+  EXPECT_NEAR(ja["quat_wxyz"][0].get<double>(), std::cos(0.25), 1e-15);
+  EXPECT_NEAR(ja["quat_wxyz"][3].get<double>(), std::sin(0.25), 1e-15);
+  EXPECT_EQ(ja["matrix"].size(), 16u);
+
+  CliRun all = klimt_cli("fk " + m2 + " --json");
+  ASSERT_EQ(all.code, 0);
+  EXPECT_EQ(nlohmann::json::parse(all.out).size(), 2u);  // link bottom and the RTCP
+
+  for (const char* bad : {"--q 1,2", "--q nope=1", "--q abc", "--q bottom=nan", "--frame nothing"}) {
+    SCOPED_TRACE(bad);
+    const CliRun r = klimt_cli("fk " + m2 + " " + bad);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u);
+  }
+}
+
+TEST(Cli, UsageErrorsExitWith2) {
+  EXPECT_EQ(klimt_cli("").code, 2);
+  EXPECT_EQ(klimt_cli("frobnicate").code, 2);
+  EXPECT_EQ(klimt_cli("fk").code, 2);
+  EXPECT_EQ(klimt_cli("info --help").code, 0);
+  EXPECT_EQ(klimt_cli("check " + src("assets/paper/m1.yaml") + " --strict").code, 0);
+}
+
+TEST(Cli, ConvertRoundTripKeepsFk) {
+  const fs::path dir = fs::temp_directory_path() / "klimt_cli_convert";
+  fs::create_directories(dir);
+  const std::string urdf = (dir / "m2.urdf").string(), yaml = (dir / "m2.yaml").string();
+  ASSERT_EQ(klimt_cli("convert " + src("assets/paper/m2.yaml") + " " + urdf).code, 0);
+  ASSERT_EQ(klimt_cli("convert " + urdf + " " + yaml).code, 0);
+  const CliRun a = klimt_cli("fk " + src("assets/paper/m2.yaml") + " --q 0.3 --frame RTCP --json");
+  const CliRun b = klimt_cli("fk " + yaml + " --q 0.3 --frame RTCP --json");
+  ASSERT_EQ(a.code, 0);
+  ASSERT_EQ(b.code, 0) << b.err;
+  const auto ja = nlohmann::json::parse(a.out), jb = nlohmann::json::parse(b.out);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(ja["xyz"][i].get<double>(), jb["xyz"][i].get<double>(), 1e-12);
+  fs::remove_all(dir);
+}
+
+}  // namespace

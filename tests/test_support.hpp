@@ -1,0 +1,50 @@
+// Shared test helpers: a fixture that fails a test on any unexpected warning, and file paths.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "klimt/error.hpp"
+
+namespace klimt::test {
+
+/// Fails the test when a warning was reported that the test did not take with take_warnings().
+class Fixture : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    previous_ = set_warning_handler([this](const std::string& w) { warnings_.push_back(w); });
+  }
+  void TearDown() override {
+    set_warning_handler(previous_);
+    for (const std::string& w : warnings_) ADD_FAILURE() << "unexpected warning: " << w;
+  }
+  /// Returns the warnings so far and forgets them (they are then expected).
+  std::vector<std::string> take_warnings() {
+    std::vector<std::string> w;
+    w.swap(warnings_);
+    return w;
+  }
+
+ private:
+  std::vector<std::string> warnings_;
+  WarningHandler previous_;
+};
+
+inline std::string source_path(const std::string& rel) { return std::string(KLIMT_SOURCE_DIR) + "/" + rel; }
+inline std::string robot_path(const std::string& rel) { return std::string(KLIMT_SHARED_ROBOTS) + "/" + rel; }
+
+/// Checks that `fn` throws klimt::Error whose message contains every one of `parts`.
+template <class F>
+void expect_error(F&& fn, const std::vector<std::string>& parts) {
+  try {
+    fn();
+    ADD_FAILURE() << "expected klimt::Error";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    for (const std::string& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
+  }
+}
+
+}  // namespace klimt::test
