@@ -21,6 +21,12 @@ klimt_test(unit_tests
   unit/kinematics_test.cpp
   unit/yaml_test.cpp
   unit/urdf_test.cpp
+  unit/assets_test.cpp
 )
 klimt_test(conformance_tests conformance/robots_test.cpp)
 klimt_test(integration_tests integration/cli_test.cpp)
+
+# Counts malloc calls; the sanitizers replace malloc themselves, so not in that build.
+if(NOT KLIMT_SANITIZE)
+  klimt_test(alloc_tests unit/no_alloc_test.cpp)
+endif()

@@ -88,7 +88,9 @@ struct Geometry {
   Kind kind = Kind::Box;
   std::string name;
   Eigen::Vector3d size = Eigen::Vector3d::Zero();  ///< box
-  double radius = 0, length = 0;                   ///< cylinder, sphere, capsule (along z)
+  /// Cylinder, sphere, capsule, along z and centred at the origin. A capsule's length is its
+  /// straight part, between the centres of its two end spheres (total length + 2 radius).
+  double radius = 0, length = 0;
   std::string mesh_uri;                            ///< as written in the file
   std::string mesh_path;                           ///< resolved absolute path
   Eigen::Vector3d scale = Eigen::Vector3d::Ones();  ///< mesh scale (may be negative)
@@ -187,7 +189,7 @@ struct Chain {
   const Link* find_link(const std::string& name) const;
   Link* find_link(const std::string& name);
   const EndEffector* find_end_effector(const std::string& name) const;
-  /// Finds a link by its joint name (URDF) or its own name.
+  /// Finds a link by its joint name (URDF; movable joints first) or its own name.
   const Link* find_joint(const std::string& name) const;
 };
 

@@ -56,6 +56,9 @@ const EndEffector* Chain::find_end_effector(const std::string& n) const {
 }
 
 const Link* Chain::find_joint(const std::string& n) const {
+  // Movable joints first: URDFs name fixed joints after unrelated links (minitaur).
+  for (const Link& l : links)
+    if (l.joint.type != JointType::Fixed && l.joint_name() == n) return &l;
   for (const Link& l : links)
     if (l.joint_name() == n) return &l;
   return find_link(n);

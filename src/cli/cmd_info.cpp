@@ -57,8 +57,9 @@ void print_text(const nlohmann::json& j) {
     std::cout << ' ' << k << '=' << (j["class"][k].get<bool>() ? "yes" : "no");
   std::cout << "\nopen chains (theorem 4):\n";
   for (const auto& oc : j["open_chains"]) {
-    std::cout << "  " << oc["link"].get<std::string>() << ":";
-    for (const auto& p : oc["path"]) std::cout << ' ' << p.get<std::string>();
+    // The path starts at a base, which is named after the element it carries.
+    std::cout << "  " << oc["link"].get<std::string>() << ": base(" << oc["path"][0].get<std::string>() << ")";
+    for (size_t i = 1; i < oc["path"].size(); ++i) std::cout << " -> " << oc["path"][i].get<std::string>();
     std::cout << "\n";
   }
 }

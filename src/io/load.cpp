@@ -67,9 +67,11 @@ void save_robot(const Chain& chain, const std::string& path) {
 }
 
 std::string detail::mesh_reference(const Geometry& g, const std::string& out_dir) {
-  if (g.mesh_uri.rfind("package://", 0) == 0 || fs::path(g.mesh_uri).is_absolute()) return g.mesh_uri;
+  if (g.mesh_uri.rfind("package://", 0) == 0 || g.mesh_uri.rfind("file://", 0) == 0 ||
+      fs::path(g.mesh_uri).is_absolute())
+    return g.mesh_uri;
   if (out_dir.empty() || g.mesh_path.empty()) return g.mesh_uri;
-  return fs::path(g.mesh_path).lexically_relative(fs::absolute(out_dir)).string();
+  return fs::path(g.mesh_path).lexically_relative(fs::absolute(out_dir).lexically_normal()).string();
 }
 
 }  // namespace klimt

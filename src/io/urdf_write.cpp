@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "io/mesh_paths.hpp"
+#include "model/coupling.hpp"
 #include "klimt/error.hpp"
 #include "klimt/io.hpp"
 
@@ -362,14 +363,16 @@ class Writer {
   void write_mimic(const Link& link) {
     const Dependency& d = link.depends;
     const std::string what = "link " + quoted(link.name) + ": dependency";
-    if (!d.is_linear_form()) {
-      fail(what + " '" + d.fn +
-           "' is an expression; URDF's <mimic> only expresses "
-           "multiplier * x + offset of one joint");
-    }
     if (d.on.size() != 1) {
       fail(what + " has " + std::to_string(d.on.size()) +
            " inputs; URDF's <mimic> takes exactly one joint");
+    }
+    // An affine expression ("0.8*x", "-x") is written as the mimic it is.
+    const auto linear = detail::linear_dependency(d, label_ + ": " + what);
+    if (!linear) {
+      fail(what + " '" + d.fn +
+           "' is an expression; URDF's <mimic> only expresses "
+           "multiplier * x + offset of one joint");
     }
     auto it = link_index_.find(d.on.front());
     if (it == link_index_.end()) fail(what + " on unknown link " + quoted(d.on.front()));
@@ -377,7 +380,7 @@ class Writer {
       fail(what + " on the root link " + quoted(d.on.front()) + ", which has no URDF joint");
     }
     out_ << "    <mimic joint=\"" << xml_escape(chain_.links[it->second].joint_name())
-         << "\" multiplier=\"" << num(d.multiplier, what) << "\" offset=\"" << num(d.offset, what)
+         << "\" multiplier=\"" << num(linear->first, what) << "\" offset=\"" << num(linear->second, what)
          << "\"/>\n";
   }
 

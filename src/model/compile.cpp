@@ -309,20 +309,10 @@ Model compile(const Chain& chain) {
       c.fn = l.depends.fn;
       detail::Expression e(c.fn, l.depends.on, ctx.where(l.line) + ": link '" + l.name + "'");
       // An expression that is affine in its one input is handled exactly, like a mimic.
-      if (e.size() == 1) {
-        auto f = [&](double x) {
-          e.inputs()[0] = x;
-          return e.eval();
-        };
-        const double f0 = f(0), k = f(1) - f0;
-        bool affine = std::isfinite(f0) && std::isfinite(k);
-        for (double x : {-3.0, -1.0, 0.5, 2.0, 7.0})
-          affine = affine && std::abs(f(x) - (f0 + k * x)) <= 1e-12 * (1 + std::abs(f0) + std::abs(k * x));
-        if (affine) {
-          c.linear = true;
-          c.multiplier = k;
-          c.offset = f0;
-        }
+      if (const auto lin = detail::affine_form(e)) {
+        c.linear = true;
+        c.multiplier = lin->first;
+        c.offset = lin->second;
       }
     }
     m.joints[ji].coupling = static_cast<int>(m.couplings.size());

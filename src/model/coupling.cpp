@@ -3,6 +3,7 @@
 #include <muParser.h>
 
 #include <cctype>
+#include <cmath>
 
 #include "klimt/error.hpp"
 #include "klimt/kinematics.hpp"
@@ -50,6 +51,26 @@ double Expression::eval() {
   } catch (const mu::Parser::exception_type&) {
     return std::numeric_limits<double>::quiet_NaN();
   }
+}
+
+std::optional<std::pair<double, double>> affine_form(Expression& e) {
+  if (e.size() != 1) return std::nullopt;
+  auto f = [&](double x) {
+    e.inputs()[0] = x;
+    return e.eval();
+  };
+  const double f0 = f(0), k = f(1) - f0;
+  if (!std::isfinite(f0) || !std::isfinite(k)) return std::nullopt;
+  for (double x : {-3.0, -1.0, 0.5, 2.0, 7.0})
+    if (std::abs(f(x) - (f0 + k * x)) > 1e-12 * (1 + std::abs(f0) + std::abs(k * x))) return std::nullopt;
+  return std::make_pair(k, f0);
+}
+
+std::optional<std::pair<double, double>> linear_dependency(const Dependency& d, const std::string& context) {
+  if (d.on.size() != 1) return std::nullopt;
+  if (d.is_linear_form()) return std::make_pair(d.multiplier, d.offset);
+  Expression e(d.fn, d.on, context);
+  return affine_form(e);
 }
 
 }  // namespace klimt::detail

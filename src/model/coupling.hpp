@@ -2,8 +2,12 @@
 #pragma once
 
 #include <memory>
+#include <optional>
+#include <utility>
 #include <string>
 #include <vector>
+
+#include "klimt/chain.hpp"
 
 namespace klimt::detail {
 
@@ -27,6 +31,15 @@ class Expression {
   std::unique_ptr<Impl> impl_;
   std::vector<double> inputs_;
 };
+
+/// multiplier and offset when `e` (one input) is affine: f(x) = multiplier * x + offset at every
+/// sample point to 1e-12 relative; nullopt otherwise.
+std::optional<std::pair<double, double>> affine_form(Expression& e);
+
+/// The dependency as multiplier and offset of its single input, when it is given so or its
+/// expression is affine; nullopt otherwise. Throws klimt::Error (with `context`) on a bad
+/// expression.
+std::optional<std::pair<double, double>> linear_dependency(const Dependency& d, const std::string& context);
 
 }  // namespace klimt::detail
 

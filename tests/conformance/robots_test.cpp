@@ -5,6 +5,7 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "klimt/chain.hpp"
 #include "klimt/error.hpp"
 #include "klimt/io.hpp"
+#include "klimt/kinematics.hpp"
 #include "klimt/model.hpp"
 
 #ifndef KLIMT_SHARED_ROBOTS
@@ -128,6 +130,35 @@ TEST_P(Robots, LoadsCompilesAndResolvesMeshes) {
   EXPECT_GT(meshes, 0);
 }
 
+// URDF -> Chain -> URDF gives an equal chain and the same FK at random configurations.
+TEST_P(Robots, UrdfRoundTripKeepsChainAndFk) {
+  const RobotRow& row = GetParam();
+  QuietWarnings warnings;
+  const std::string path = std::string(KLIMT_SHARED_ROBOTS) + "/" + row.urdf;
+  const klimt::Chain chain = klimt::load_robot(path);
+  const std::string text = klimt::write_urdf(chain, fs::path(path).parent_path().string());
+  const klimt::Chain back = klimt::read_urdf(text, path);
+  EXPECT_TRUE(klimt::equal(chain, back));
+  EXPECT_EQ(klimt::write_urdf(back, fs::path(path).parent_path().string()), text);  // stable
+  const klimt::Model a = klimt::compile(chain), b = klimt::compile(back);
+  ASSERT_EQ(a.nq, b.nq);
+  klimt::Data da(a), db(b);
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 20; ++trial) {
+    Eigen::VectorXd q = a.q_initial;
+    for (int i : a.independent) {
+      const klimt::JointInfo& j = a.joints[i];
+      if (j.nq != 1) continue;
+      std::uniform_real_distribution<double> u(std::max(j.lower, -M_PI), std::min(j.upper, M_PI));
+      q[j.iq] = u(rng);
+    }
+    klimt::fk(a, da, q);
+    klimt::fk(b, db, q);
+    for (size_t k = 0; k < a.bodies.size(); ++k)
+      ASSERT_LT((da.X_WB[k].matrix() - db.X_WB[k].matrix()).cwiseAbs().maxCoeff(), 1e-12) << a.bodies[k].name;
+  }
+}
+
 // Facts of particular files that the reader must get right.
 TEST(RobotFacts, AbbEffortZeroMeansNoEffortLimit) {
   QuietWarnings warnings;
@@ -174,6 +205,9 @@ TEST(RobotFacts, PandaFingerMimicsTheOther) {
   EXPECT_EQ(finger2->depends.offset, 0.0);
 }
 
+// Printed in test logs instead of the row's bytes.
+void PrintTo(const RobotRow& row, std::ostream* os) { *os << row.name; }
+
 std::string test_name(const testing::TestParamInfo<RobotRow>& info) {
   std::string n = info.param.name;
   for (char& ch : n)
@@ -183,5 +217,61 @@ std::string test_name(const testing::TestParamInfo<RobotRow>& info) {
 
 INSTANTIATE_TEST_SUITE_P(SharedRobots, Robots, testing::ValuesIn(read_table()), test_name);
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(Robots);
+
+}  // namespace
+
+// The DH facts of ../shared/robots/README.md, through both the maker's URDF and klimt's
+// dh_table file, at random configurations inside the limits (fixed seed).
+namespace {
+
+struct DhFact {
+  const char* name;
+  const char* urdf;
+  const char* dh_file;
+  const char* from;  ///< URDF link the DH base frame is
+  const char* to;    ///< URDF link the DH end effector is
+  const char* ee;
+};
+
+void PrintTo(const DhFact& fact, std::ostream* os) { *os << fact.name; }
+
+class DhFacts : public testing::TestWithParam<DhFact> {};
+
+TEST_P(DhFacts, UrdfAndDhTableAgreeTo1e9) {
+  const DhFact& f = GetParam();
+  klimt::set_warning_handler([](const std::string&) {});
+  const klimt::Model urdf = klimt::compile(klimt::load_robot(std::string(KLIMT_SHARED_ROBOTS) + "/" + f.urdf));
+  const klimt::Model dh = klimt::compile(klimt::load_robot(std::string(KLIMT_SOURCE_DIR) + "/" + f.dh_file));
+  klimt::set_warning_handler({});
+  const int from = urdf.body_index(f.from), to = urdf.body_index(f.to), ee = dh.frame_index(f.ee);
+  ASSERT_GE(from, 0);
+  ASSERT_GE(to, 0);
+  ASSERT_GE(ee, 0);
+  klimt::Data du(urdf), dd(dh);
+  std::mt19937 rng(42);
+  for (int trial = 0; trial < 200; ++trial) {
+    Eigen::VectorXd qd(dh.nq);
+    for (int i = 0; i < dh.nq; ++i) {
+      const klimt::JointInfo& j = dh.joints[dh.independent[i]];
+      std::uniform_real_distribution<double> u(std::max(j.lower, -M_PI), std::min(j.upper, M_PI));
+      qd[i] = u(rng);
+    }
+    // The same arm joints, by position in the chain, in the URDF (fingers keep their values).
+    Eigen::VectorXd qu = urdf.q_initial;
+    for (int i = 0; i < dh.nq; ++i) qu[i] = qd[i];
+    klimt::fk(urdf, du, qu);
+    klimt::fk(dh, dd, qd);
+    const Eigen::Isometry3d X_urdf = du.X_WB[from].inverse() * du.X_WB[to];
+    const Eigen::Isometry3d X_dh = dd.X_WF[ee];
+    EXPECT_LT((X_urdf.matrix() - X_dh.matrix()).cwiseAbs().maxCoeff(), 1e-9) << "trial " << trial;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    SharedRobots, DhFacts,
+    testing::Values(DhFact{"ur5", "ur5/ur_description/urdf/ur5.urdf", "assets/robots/ur5_dh.yaml", "base", "tool0", "tool0"},
+                    DhFact{"panda", "franka_panda/example-robot-data/robots/panda_description/urdf/panda.urdf",
+                           "assets/robots/panda_dh.yaml", "panda_link0", "panda_link8", "flange"}),
+    [](const testing::TestParamInfo<DhFact>& info) { return std::string(info.param.name); });
 
 }  // namespace

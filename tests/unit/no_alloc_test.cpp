@@ -1,0 +1,91 @@
+// Hot paths do not allocate: every malloc in the process is counted while fk() and
+// coupling_jacobian() run. (Not built with the sanitizers, which own malloc.)
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+
+#include "klimt/io.hpp"
+#include "klimt/kinematics.hpp"
+#include "test_support.hpp"
+
+extern "C" void* __libc_malloc(size_t size);
+extern "C" void* __libc_calloc(size_t n, size_t size);
+extern "C" void* __libc_realloc(void* p, size_t size);
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+// Every allocation, operator new and Eigen's included, goes through these.
+extern "C" void* malloc(size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+extern "C" void* calloc(size_t n, size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(n, size);
+}
+extern "C" void* realloc(void* p, size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, size);
+}
+
+namespace klimt {
+namespace {
+
+long allocations() { return g_allocations.load(); }
+
+TEST(NoAlloc, CounterSeesAllocations) {
+  const long before = allocations();
+  // Through a volatile pointer, so that the compiler cannot elide the allocation.
+  static std::vector<double>* volatile escape = nullptr;
+  escape = new std::vector<double>(100);
+  delete escape;
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(static_cast<int>(allocations() % 7) + 50);
+  EXPECT_GE(allocations() - before, 3);  // the vector object, its buffer, Eigen's buffer
+  EXPECT_EQ(v.size() >= 50, true);
+}
+
+TEST(NoAlloc, FkAndCouplingJacobian) {
+  set_warning_handler([](const std::string&) {});
+  for (const std::string& path :
+       {test::source_path("assets/robots/ur5_dh.yaml"),
+        test::robot_path("robotiq_2f85/robotiq_2f_85_gripper_visualization/urdf/robotiq_arg2f_85_model.urdf"),
+        test::robot_path("franka_panda/example-robot-data/robots/panda_description/urdf/panda.urdf")}) {
+    SCOPED_TRACE(path);
+    const Model m = compile(load_robot(path));
+    Data d(m);
+    Eigen::VectorXd q = m.q_initial;
+    fk(m, d, q);  // warm up
+    const long before = allocations();
+    for (int i = 0; i < 100; ++i) {
+      q[0] += 1e-3;
+      fk(m, d, q);
+      coupling_jacobian(m, d);
+    }
+    EXPECT_EQ(allocations() - before, 0);
+  }
+  // An expression dependency (muparser) evaluates without allocating too.
+  const Model m = compile(read_yaml_robot(R"(
+name: expr
+links:
+  - {name: a, joint: {type: revolute}, successors: [{name: b}]}
+  - {name: b, joint: {type: revolute}, depends: {on: [a], fn: "sin(x)*0.5 + x^2"}}
+bases: [{name: a}]
+)", "expr.yaml"));
+  Data d(m);
+  Eigen::VectorXd q = m.q_initial;
+  fk(m, d, q);
+  const long before = allocations();
+  for (int i = 0; i < 100; ++i) {
+    q[0] += 1e-3;
+    fk(m, d, q);
+    coupling_jacobian(m, d);
+  }
+  EXPECT_EQ(allocations() - before, 0);
+  set_warning_handler({});
+}
+
+}  // namespace
+}  // namespace klimt
