@@ -1,7 +1,13 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-get_filename_component(KLIMT_SHARED_ROBOTS ${CMAKE_SOURCE_DIR}/../shared/robots ABSOLUTE)
+# The real robots (test data, never copied into the project) live beside the checkout.
+get_filename_component(_klimt_robots_default ${CMAKE_SOURCE_DIR}/../shared/robots ABSOLUTE)
+set(KLIMT_SHARED_ROBOTS ${_klimt_robots_default} CACHE PATH "Folder of the shared real robots (../shared/robots)")
+if(NOT EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
+  message(FATAL_ERROR "The conformance tests need the shared robots at ${KLIMT_SHARED_ROBOTS} "
+                      "(set -DKLIMT_SHARED_ROBOTS=DIR, or -DKLIMT_BUILD_TESTS=OFF)")
+endif()
 
 function(klimt_test name)
   add_executable(${name} ${ARGN})
@@ -22,6 +28,7 @@ klimt_test(unit_tests
   unit/yaml_test.cpp
   unit/urdf_test.cpp
   unit/assets_test.cpp
+  unit/robustness_test.cpp
 )
 klimt_test(conformance_tests conformance/robots_test.cpp)
 klimt_test(integration_tests integration/cli_test.cpp)
