@@ -72,6 +72,10 @@ target_compile_options(klimt PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(klimt PRIVATE klimt::core CLI11::CLI11 nlohmann_json::nlohmann_json)
 set_target_properties(klimt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# The real robots (test data, never copied into the project) live beside the checkout.
+get_filename_component(_klimt_robots_default ${CMAKE_SOURCE_DIR}/../shared/robots ABSOLUTE)
+set(KLIMT_SHARED_ROBOTS ${_klimt_robots_default} CACHE PATH "Folder of the shared real robots (../shared/robots)")
+
 if(KLIMT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

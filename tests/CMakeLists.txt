@@ -1,9 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# The real robots (test data, never copied into the project) live beside the checkout.
-get_filename_component(_klimt_robots_default ${CMAKE_SOURCE_DIR}/../shared/robots ABSOLUTE)
-set(KLIMT_SHARED_ROBOTS ${_klimt_robots_default} CACHE PATH "Folder of the shared real robots (../shared/robots)")
 if(NOT EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   message(FATAL_ERROR "The conformance tests need the shared robots at ${KLIMT_SHARED_ROBOTS} "
                       "(set -DKLIMT_SHARED_ROBOTS=DIR, or -DKLIMT_BUILD_TESTS=OFF)")
