@@ -1,11 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-if(NOT EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
-  message(FATAL_ERROR "The conformance tests need the shared robots at ${KLIMT_SHARED_ROBOTS} "
-                      "(set -DKLIMT_SHARED_ROBOTS=DIR, or -DKLIMT_BUILD_TESTS=OFF)")
-endif()
-
 function(klimt_test name)
   add_executable(${name} ${ARGN})
   target_compile_options(${name} PRIVATE ${KLIMT_WARNINGS})
@@ -27,7 +22,15 @@ klimt_test(unit_tests
   unit/assets_test.cpp
   unit/robustness_test.cpp
 )
-klimt_test(conformance_tests conformance/robots_test.cpp)
+if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
+  klimt_test(conformance_tests conformance/robots_test.cpp)
+else()
+  # Not skipped: without the real robots the test run fails and says why.
+  message(WARNING "No shared robots at ${KLIMT_SHARED_ROBOTS}: the conformance tests will fail "
+                  "(set -DKLIMT_SHARED_ROBOTS=DIR or the environment variable KLIMT_SHARED_ROBOTS)")
+  add_test(NAME conformance_shared_robots_missing
+           COMMAND sh -c "echo 'error: no shared robots at ${KLIMT_SHARED_ROBOTS}'; exit 1")
+endif()
 klimt_test(integration_tests integration/cli_test.cpp)
 
 # Counts malloc calls; the sanitizers replace malloc themselves, so not in that build.
