@@ -44,6 +44,8 @@ add_library(klimt_core
   src/model/compile.cpp
   src/model/coupling.cpp
   src/kinematics/fk.cpp
+  src/kinematics/jacobian.cpp
+  src/kinematics/ik.cpp
   src/io/resources.cpp
   src/io/yaml_robot.cpp
   src/io/urdf_read.cpp
@@ -66,6 +68,7 @@ add_executable(klimt
   src/cli/cmd_fk.cpp
   src/cli/cmd_convert.cpp
   src/cli/cmd_mount.cpp
+  src/cli/cmd_ik.cpp
 )
 target_include_directories(klimt PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt PRIVATE ${KLIMT_WARNINGS})

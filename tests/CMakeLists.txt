@@ -21,6 +21,8 @@ klimt_test(unit_tests
   unit/urdf_test.cpp
   unit/assets_test.cpp
   unit/robustness_test.cpp
+  unit/jacobian_test.cpp
+  unit/ik_test.cpp
 )
 if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   klimt_test(conformance_tests conformance/robots_test.cpp)

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <string>
 
 #include "klimt/model.hpp"
 
@@ -24,6 +25,41 @@ void fk_from_all(const Model& model, Data& data);
 
 /// The motion of a joint for coordinates q (nq entries at q[0]): joint frame -> body frame.
 Eigen::Isometry3d joint_motion(const JointInfo& joint, const double* q);
+
+/// A frame of the model: a body (link) or an end effector.
+struct FrameId {
+  int body = -1;   ///< body index, when this names a link
+  int frame = -1;  ///< end-effector index, when this names an end effector
+  bool valid() const { return body >= 0 || frame >= 0; }
+};
+
+/// Looks up a link or end-effector name; invalid FrameId when there is none.
+FrameId find_frame(const Model& model, const std::string& name);
+
+/// World pose of a frame after fk().
+const Eigen::Isometry3d& frame_pose(const Data& data, FrameId frame);
+
+enum class Expressed {
+  World,  ///< rows in world axes
+  Local,  ///< rows in the frame's own axes
+};
+
+/// Geometric Jacobian of `frame` with respect to the independent velocities (6 x model.nv):
+/// rows 0-2 the linear velocity of the frame's origin, rows 3-5 its angular velocity, in world
+/// or local axes. Dependent joints enter through d q_all / d q (data.dqall_dq), which this
+/// function updates. Call fk() first. No allocation.
+void jacobian(const Model& model, Data& data, FrameId frame, Expressed expressed,
+              Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J);
+
+/// The same with respect to all joint velocities (6 x model.nv_all), dependent joints as
+/// separate columns. Call fk() first. No allocation.
+void jacobian_all(const Model& model, const Data& data, FrameId frame, Expressed expressed,
+                  Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J);
+
+/// Spatial velocity [v; w] of `frame` for independent velocities `v` (after fk()): J v.
+/// No allocation.
+Eigen::Matrix<double, 6, 1> frame_velocity(const Model& model, Data& data, FrameId frame, Expressed expressed,
+                                           const Eigen::Ref<const Eigen::VectorXd>& v);
 
 /// Residuals of the loop closures at the current data.X_WB: position error (m) per closure and,
 /// for fixed closures, the orientation error angle (rad) added to it.

@@ -123,6 +123,8 @@ struct Data {
   std::vector<Eigen::Isometry3d> X_WF;  ///< world pose of each frame (end effector)
   /// d q_all / d q (nv_all x nv): the chain rule from independent to all velocities.
   Eigen::MatrixXd dqall_dq;
+  /// Jacobian workspace with respect to all velocities (6 x nv_all).
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J_all;
   /// Coupling derivatives d f / d input, one vector per coupling.
   std::vector<Eigen::VectorXd> coupling_gradient;
 

@@ -39,5 +39,6 @@ void add_check(CLI::App& app, Globals& globals, Action& action);
 void add_fk(CLI::App& app, Globals& globals, Action& action);
 void add_convert(CLI::App& app, Globals& globals, Action& action);
 void add_mount(CLI::App& app, Globals& globals, Action& action);
+void add_ik(CLI::App& app, Globals& globals, Action& action);
 
 }  // namespace klimt::cli

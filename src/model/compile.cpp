@@ -318,6 +318,26 @@ Model compile(const Chain& chain) {
     m.joints[ji].coupling = static_cast<int>(m.couplings.size());
     m.couplings.push_back(c);
   }
+  // Limits of a dependent joint that its coupling can never satisfy (real URDFs have them: the
+  // Robotiq 2F-85's inner finger joints mimic with multiplier -1 but are limited to [0, 0.88])
+  // would freeze the chain; URDF tools ignore them, and so do we, with a warning.
+  for (const Coupling& c : m.couplings) {
+    if (!c.linear) continue;
+    JointInfo& d = m.joints[c.joint];
+    const JointInfo& in = m.joints[c.inputs[0]];
+    if (!std::isfinite(in.lower) || !std::isfinite(in.upper) || in.upper <= in.lower) continue;
+    if (!std::isfinite(d.lower) && !std::isfinite(d.upper)) continue;
+    double a = c.multiplier * in.lower + c.offset, b = c.multiplier * in.upper + c.offset;
+    if (a > b) std::swap(a, b);
+    const double overlap = std::min(b, d.upper) - std::max(a, d.lower);
+    if (overlap > 1e-9 * std::max(1.0, b - a)) continue;
+    const Link& l = chain.links[m.bodies[d.body].source_link];
+    warn(ctx.where(l.line) + ": joint '" + d.name + "': limits [" + format_number(d.lower) + ", " +
+         format_number(d.upper) + "] cannot hold while it follows '" + in.name + "' (values [" + format_number(a) +
+         ", " + format_number(b) + "]); its position limits are ignored");
+    d.lower = -kInf;
+    d.upper = kInf;
+  }
   for (int ji = 0; ji < static_cast<int>(m.joints.size()); ++ji) {
     JointInfo& j = m.joints[ji];
     if (j.coupling >= 0) continue;

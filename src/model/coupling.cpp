@@ -84,6 +84,7 @@ Data::Data(const Model& model)
       X_WB(model.bodies.size(), Eigen::Isometry3d::Identity()),
       X_WF(model.frames.size(), Eigen::Isometry3d::Identity()),
       dqall_dq(Eigen::MatrixXd::Zero(model.nv_all, model.nv)),
+      J_all(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv_all)),
       evaluators(new detail::CouplingEvaluators) {
   for (const Coupling& c : model.couplings) {
     coupling_gradient.push_back(Eigen::VectorXd::Zero(static_cast<int>(c.inputs.size())));

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdlib>
 
+#include "klimt/ik.hpp"
 #include "klimt/io.hpp"
 #include "klimt/kinematics.hpp"
 #include "test_support.hpp"
@@ -85,6 +86,43 @@ bases: [{name: a}]
   }
   EXPECT_EQ(allocations() - before, 0);
   set_warning_handler({});
+}
+
+TEST(NoAlloc, JacobianAndIkIterations) {
+  set_warning_handler([](const std::string&) {});
+  const Model m = compile(load_robot(
+      test::robot_path("franka_panda/example-robot-data/robots/panda_description/urdf/panda.urdf")));
+  set_warning_handler({});
+  Data d(m);
+  const FrameId tip = find_frame(m, "panda_link8");
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, m.nv);
+  fk(m, d, m.q_initial);
+  long before = allocations();
+  for (int i = 0; i < 100; ++i) jacobian(m, d, tip, Expressed::World, J);
+  EXPECT_EQ(allocations() - before, 0);
+
+  // An unreachable target keeps the solver iterating and restarting: the allocations of a
+  // solve (its result) must not grow with the number of iterations.
+  IkSolver solver(m);
+  IkTarget t;
+  t.frame = tip;
+  t.X_WT.translation() = Eigen::Vector3d(2, 0, 0.5);
+  const std::vector<IkTarget> targets{t};
+  IkOptions few, many;
+  few.max_restarts = 0;
+  few.max_iterations = 3;
+  many.max_restarts = 40;
+  many.time_budget = 1.0;
+  solver.solve(targets, m.q_initial, few);  // sizes the workspace for this target layout
+  before = allocations();
+  const IkResult a = solver.solve(targets, m.q_initial, few);
+  const long for_few = allocations() - before;
+  before = allocations();
+  const IkResult b = solver.solve(targets, m.q_initial, many);
+  const long for_many = allocations() - before;
+  EXPECT_GT(b.iterations, a.iterations + 10);
+  EXPECT_EQ(for_many, for_few);
+  EXPECT_LE(for_few, 3);  // the result's q and reason
 }
 
 }  // namespace

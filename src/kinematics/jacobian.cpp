@@ -1,0 +1,90 @@
+// Geometric Jacobians and frame velocities.
+#include "klimt/kinematics.hpp"
+
+namespace klimt {
+
+FrameId find_frame(const Model& model, const std::string& name) {
+  FrameId f;
+  f.body = model.body_index(name);
+  if (f.body < 0) f.frame = model.frame_index(name);
+  return f;
+}
+
+const Eigen::Isometry3d& frame_pose(const Data& data, FrameId frame) {
+  return frame.body >= 0 ? data.X_WB[frame.body] : data.X_WF[frame.frame];
+}
+
+void jacobian_all(const Model& model, const Data& data, FrameId frame, Expressed expressed,
+                  Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J) {
+  J.setZero();
+  const int body = frame.body >= 0 ? frame.body : model.frames[frame.frame].body;
+  const Eigen::Isometry3d& X_WF = frame_pose(data, frame);
+  const Eigen::Vector3d p_WF = X_WF.translation();
+  // Every joint between the frame and the world moves it.
+  for (int b = body; b >= 0; b = model.bodies[b].parent) {
+    const Body& bd = model.bodies[b];
+    if (bd.joint < 0) continue;
+    const JointInfo& j = model.joints[bd.joint];
+    // The joint frame in the world: the body frame before this joint's motion.
+    const Eigen::Isometry3d X_WJ = bd.parent < 0 ? bd.X_PJ : data.X_WB[bd.parent] * bd.X_PJ;
+    switch (j.type) {
+      case JointType::Revolute:
+      case JointType::Continuous: {
+        const Eigen::Vector3d w = X_WJ.linear() * j.axis;
+        J.col(j.iv_all).head<3>() = w.cross(p_WF - X_WJ.translation());
+        J.col(j.iv_all).tail<3>() = w;
+        break;
+      }
+      case JointType::Prismatic:
+        J.col(j.iv_all).head<3>() = X_WJ.linear() * j.axis;
+        break;
+      case JointType::Floating: {
+        // Velocities: linear velocity of the body origin and angular velocity, in joint axes.
+        const Eigen::Vector3d p_WB = data.X_WB[b].translation();
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector3d e = X_WJ.linear().col(k);
+          J.col(j.iv_all + k).head<3>() = e;
+          J.col(j.iv_all + 3 + k).head<3>() = e.cross(p_WF - p_WB);
+          J.col(j.iv_all + 3 + k).tail<3>() = e;
+        }
+        break;
+      }
+      case JointType::Fixed:
+        break;
+    }
+  }
+  if (expressed == Expressed::Local) {
+    const Eigen::Matrix3d R_FW = X_WF.linear().transpose();
+    for (int c = 0; c < J.cols(); ++c) {
+      J.col(c).head<3>() = R_FW * J.col(c).head<3>();
+      J.col(c).tail<3>() = R_FW * J.col(c).tail<3>();
+    }
+  }
+}
+
+void jacobian(const Model& model, Data& data, FrameId frame, Expressed expressed,
+              Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J) {
+  jacobian_all(model, data, frame, expressed, data.J_all);
+  if (model.couplings.empty()) {
+    // Independent coordinates are all coordinates, in the same order.
+    J = data.J_all;
+    return;
+  }
+  coupling_jacobian(model, data);
+  J.noalias() = data.J_all * data.dqall_dq;
+}
+
+Eigen::Matrix<double, 6, 1> frame_velocity(const Model& model, Data& data, FrameId frame, Expressed expressed,
+                                           const Eigen::Ref<const Eigen::VectorXd>& v) {
+  jacobian_all(model, data, frame, expressed, data.J_all);
+  coupling_jacobian(model, data);
+  Eigen::Matrix<double, 6, 1> out = Eigen::Matrix<double, 6, 1>::Zero();
+  // J_all * (dqall_dq * v), column by column, without a temporary vector.
+  for (int c = 0; c < model.nv_all; ++c) {
+    const double qd = data.dqall_dq.row(c).dot(v);
+    if (qd != 0) out += data.J_all.col(c) * qd;
+  }
+  return out;
+}
+
+}  // namespace klimt
