@@ -9,6 +9,7 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
 
+
 option(KLIMT_BUILD_TESTS "Build the tests" ON)
 option(KLIMT_BUILD_BENCH "Build the benchmarks" ON)
 option(KLIMT_SANITIZE "Build with -fsanitize=address,undefined" OFF)
@@ -53,6 +54,12 @@ add_library(klimt_core
   src/io/load.cpp
 )
 add_library(klimt::core ALIAS klimt_core)
+# The hot loops (fk, jacobian, ik, sincos) are written for the vectorizer, which GCC 12 runs
+# fully only at -O3 (project-wide -O3 trips GCC 12's false -Wrestrict warnings in std::string).
+if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
+  set_source_files_properties(src/kinematics/fk.cpp src/kinematics/jacobian.cpp src/kinematics/ik.cpp
+                              PROPERTIES COMPILE_OPTIONS "-O3")
+endif()
 target_include_directories(klimt_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt_core PRIVATE ${KLIMT_WARNINGS})

@@ -23,6 +23,7 @@ struct Body {
   std::string name;
   int parent = -1;               ///< index of the parent body; -1: attached to the world by a base
   Eigen::Isometry3d X_PJ;        ///< parent body frame (or world) -> joint frame
+  bool X_PJ_translation_only = false;  ///< its rotation is the identity (fk skips a product)
   int joint = -1;                ///< index into Model::joints; -1 for a fixed joint
   int source_link = -1;          ///< index of the link in the chain it came from
   // Mass properties in the body frame.
@@ -38,6 +39,9 @@ struct JointInfo {
   int body = -1;
   JointType type = JointType::Revolute;
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  ///< unit, in the joint frame
+  /// 0, 1, 2 when the axis is +-x, +-y, +-z (fk's fast path), -1 otherwise; axis_sign is its sign.
+  int axis_index = -1;
+  double axis_sign = 1;
   int nq = 1, nv = 1;       ///< coordinates: 7/6 for floating (xyz + quat_wxyz / twist)
   int iq_all = 0, iv_all = 0;  ///< offsets into all coordinates
   int iq = -1, iv = -1;     ///< offsets into independent coordinates; -1 when dependent
@@ -123,6 +127,8 @@ struct Data {
   std::vector<Eigen::Isometry3d> X_WF;  ///< world pose of each frame (end effector)
   /// d q_all / d q (nv_all x nv): the chain rule from independent to all velocities.
   Eigen::MatrixXd dqall_dq;
+  /// sin and cos of every coordinate, filled by fk (workspace).
+  Eigen::VectorXd sin_q, cos_q;
   /// Jacobian workspace with respect to all velocities (6 x nv_all).
   Eigen::Matrix<double, 6, Eigen::Dynamic> J_all;
   /// Coupling derivatives d f / d input, one vector per coupling.

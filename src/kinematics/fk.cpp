@@ -1,5 +1,6 @@
 // Forward kinematics: body and end-effector poses from joint coordinates.
 #include "klimt/kinematics.hpp"
+#include "kinematics/sincos.hpp"
 
 namespace klimt {
 
@@ -23,20 +24,109 @@ Eigen::Isometry3d joint_motion(const JointInfo& joint, const double* q) {
   return X;
 }
 
+namespace {
+
+// Poses are Eigen::Isometry3d: a column-major 4x4 whose bottom row stays (0 0 0 1). The hot
+// loop works on the raw 3x4 part; Eigen's expression templates on blocks of a 4x4 cost several
+// times more instructions here.
+inline double* raw(Eigen::Isometry3d& X) { return X.matrix().data(); }
+inline const double* raw(const Eigen::Isometry3d& X) { return X.matrix().data(); }
+
+// Columns of a pose as one 4-wide vector each (GCC/Clang vector extension: SSE2 pairs by
+// default, one AVX register in the avx2 clone of fk_from_all).
+typedef double v4 __attribute__((vector_size(32), aligned(8)));
+// The helpers below are always inlined, so their vector ABI never crosses a call.
+#pragma GCC diagnostic ignored "-Wpsabi"
+#define KLIMT_INLINE inline __attribute__((always_inline))
+
+KLIMT_INLINE v4 load(const double* p) {
+  v4 v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+KLIMT_INLINE void store(double* p, v4 v) { __builtin_memcpy(p, &v, sizeof v); }
+
+// C = A * B; each column of C is a combination of A's columns. Bottom rows stay (0 0 0 1).
+KLIMT_INLINE void compose(const double* A, const double* B, double* C) {
+  const v4 a0 = load(A), a1 = load(A + 4), a2 = load(A + 8), a3 = load(A + 12);
+  for (int c = 0; c < 3; ++c) store(C + 4 * c, a0 * B[4 * c] + a1 * B[4 * c + 1] + a2 * B[4 * c + 2]);
+  store(C + 12, a0 * B[12] + a1 * B[13] + a2 * B[14] + a3);
+}
+
+// C = A followed by a pure translation t.
+KLIMT_INLINE void translate(const double* A, const Eigen::Vector3d& t, double* C) {
+  const v4 a0 = load(A), a1 = load(A + 4), a2 = load(A + 8), a3 = load(A + 12);
+  store(C, a0);
+  store(C + 4, a1);
+  store(C + 8, a2);
+  store(C + 12, a0 * t[0] + a1 * t[1] + a2 * t[2] + a3);
+}
+
+// Rotation columns of C <- C * Rot(axis k, angle) for a coordinate axis: two columns change.
+KLIMT_INLINE void rotate_about_axis(double* C, int k, double s, double c) {
+  double* pa = C + 4 * ((k + 1) % 3);  // x: (y, z), y: (z, x), z: (x, y)
+  double* pb = C + 4 * ((k + 2) % 3);
+  const v4 a = load(pa), b = load(pb);
+  store(pa, a * c + b * s);
+  store(pb, b * c - a * s);
+}
+
+}  // namespace
+
+// Compiled twice (AVX2+FMA and baseline x86-64), picked once at load time by the CPU.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
 void fk_from_all(const Model& model, Data& data) {
   const int n = static_cast<int>(model.bodies.size());
+  // All sines and cosines in one vectorized pass (for every coordinate; cheaper than sorting
+  // out which are angles).
+  detail::sincos_many(data.q_all.data(), data.sin_q.data(), data.cos_q.data(), model.nq_all);
   for (int i = 0; i < n; ++i) {
     const Body& b = model.bodies[i];
-    Eigen::Isometry3d X = b.parent < 0 ? b.X_PJ : data.X_WB[b.parent] * b.X_PJ;
-    if (b.joint >= 0) {
-      const JointInfo& j = model.joints[b.joint];
-      X = X * joint_motion(j, data.q_all.data() + j.iq_all);
+    double* C = raw(data.X_WB[i]);
+    // The joint frame: parent pose times the attachment.
+    if (b.parent < 0) {
+      data.X_WB[i] = b.X_PJ;
+    } else if (b.X_PJ_translation_only) {
+      translate(raw(data.X_WB[b.parent]), b.X_PJ.translation(), C);
+    } else {
+      compose(raw(data.X_WB[b.parent]), raw(b.X_PJ), C);
     }
-    data.X_WB[i] = X;
+    if (b.joint < 0) continue;
+    // Then the joint's motion.
+    const JointInfo& j = model.joints[b.joint];
+    const double q = data.q_all[j.iq_all];
+    switch (j.type) {
+      case JointType::Revolute:
+      case JointType::Continuous: {
+        if (j.axis_index >= 0) {
+          rotate_about_axis(C, j.axis_index, j.axis_sign * data.sin_q[j.iq_all], data.cos_q[j.iq_all]);
+        } else {
+          Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
+          M.linear() = Eigen::AngleAxisd(q, j.axis).toRotationMatrix();
+          const Eigen::Isometry3d X = data.X_WB[i];
+          compose(raw(X), raw(M), C);
+        }
+        break;
+      }
+      case JointType::Prismatic:
+        store(C + 12, load(C + 12) + (load(C) * j.axis[0] + load(C + 4) * j.axis[1] + load(C + 8) * j.axis[2]) * q);
+        break;
+      case JointType::Floating: {
+        const Eigen::Isometry3d M = joint_motion(j, data.q_all.data() + j.iq_all);
+        const Eigen::Isometry3d X = data.X_WB[i];
+        compose(raw(X), raw(M), C);
+        break;
+      }
+      case JointType::Fixed:
+        break;
+    }
   }
   for (size_t f = 0; f < model.frames.size(); ++f) {
     const FrameInfo& fr = model.frames[f];
-    data.X_WF[f] = fr.body < 0 ? fr.X_BF : data.X_WB[fr.body] * fr.X_BF;
+    if (fr.body < 0) data.X_WF[f] = fr.X_BF;
+    else compose(raw(data.X_WB[fr.body]), raw(fr.X_BF), raw(data.X_WF[f]));
   }
 }
 

@@ -208,6 +208,7 @@ Model compile(const Chain& chain) {
       b.com = l.ext.inertial->origin.xyz;
       b.inertia = inertia_matrix(*l.ext.inertial);
     }
+    b.X_PJ_translation_only = b.X_PJ.linear() == Eigen::Matrix3d::Identity();
     body_of_link[li] = static_cast<int>(m.bodies.size());
     m.bodies.push_back(b);
     m.visual.push_back(l.ext.visual);
@@ -227,6 +228,13 @@ Model compile(const Chain& chain) {
     j.body = bi;
     j.type = l.joint.type;
     j.axis = l.joint.type == JointType::Floating ? Eigen::Vector3d::UnitZ() : l.joint.axis.normalized();
+    for (int k = 0; k < 3; ++k)
+      if (std::abs(std::abs(j.axis[k]) - 1) < 1e-15 && j.axis.norm() - std::abs(j.axis[k]) < 1e-15) {
+        j.axis_index = k;
+        j.axis_sign = j.axis[k] > 0 ? 1 : -1;
+        j.axis = Eigen::Vector3d::Zero();
+        j.axis[k] = j.axis_sign;  // exactly
+      }
     j.nq = j.type == JointType::Floating ? 7 : 1;
     j.nv = j.type == JointType::Floating ? 6 : 1;
     j.iq_all = m.nq_all;

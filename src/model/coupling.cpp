@@ -84,6 +84,8 @@ Data::Data(const Model& model)
       X_WB(model.bodies.size(), Eigen::Isometry3d::Identity()),
       X_WF(model.frames.size(), Eigen::Isometry3d::Identity()),
       dqall_dq(Eigen::MatrixXd::Zero(model.nv_all, model.nv)),
+      sin_q(Eigen::VectorXd::Zero(model.nq_all)),
+      cos_q(Eigen::VectorXd::Zero(model.nq_all)),
       J_all(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv_all)),
       evaluators(new detail::CouplingEvaluators) {
   for (const Coupling& c : model.couplings) {
@@ -113,7 +115,7 @@ double evaluate_coupling(const Model& model, Data& data, int index) {
 void expand_dependent(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q) {
   for (int j : model.independent) {
     const JointInfo& ji = model.joints[j];
-    data.q_all.segment(ji.iq_all, ji.nq) = q.segment(ji.iq, ji.nq);
+    for (int k = 0; k < ji.nq; ++k) data.q_all[ji.iq_all + k] = q[ji.iq + k];
   }
   for (int c = 0; c < static_cast<int>(model.couplings.size()); ++c)
     data.q_all[model.joints[model.couplings[c].joint].iq_all] = evaluate_coupling(model, data, c);
