@@ -134,7 +134,9 @@ void add_ik(CLI::App& app, Globals& globals, Action& action) {
               const std::vector<double> sv = numbers("seed", static_cast<size_t>(m.nq));
               s = Eigen::Map<const Eigen::VectorXd>(sv.data(), m.nq);
             }
-            jobs.emplace_back(pose_from(numbers("xyz", 3), numbers("quat_wxyz", 4), what), s);
+            const std::vector<double> xyz = numbers("xyz", 3);  // in this order, for the message
+            const std::vector<double> quat = numbers("quat_wxyz", 4);
+            jobs.emplace_back(pose_from(xyz, quat, what), s);
           }
         }
         nlohmann::json out = nlohmann::json::array();

@@ -25,22 +25,25 @@ void jacobian_all(const Model& model, const Data& data, FrameId frame, Expressed
     const Body& bd = model.bodies[b];
     if (bd.joint < 0) continue;
     const JointInfo& j = model.joints[bd.joint];
-    // The joint frame in the world: the body frame before this joint's motion.
-    const Eigen::Isometry3d X_WJ = bd.parent < 0 ? bd.X_PJ : data.X_WB[bd.parent] * bd.X_PJ;
+    // A joint's motion leaves its own axis (and a revolute joint's origin) in place, so the
+    // body pose after the motion gives them.
+    const Eigen::Isometry3d& X_WB = data.X_WB[b];
     switch (j.type) {
       case JointType::Revolute:
       case JointType::Continuous: {
-        const Eigen::Vector3d w = X_WJ.linear() * j.axis;
-        J.col(j.iv_all).head<3>() = w.cross(p_WF - X_WJ.translation());
+        const Eigen::Vector3d w = j.axis_index >= 0 ? Eigen::Vector3d(j.axis_sign * X_WB.linear().col(j.axis_index))
+                                                    : Eigen::Vector3d(X_WB.linear() * j.axis);
+        J.col(j.iv_all).head<3>() = w.cross(p_WF - X_WB.translation());
         J.col(j.iv_all).tail<3>() = w;
         break;
       }
       case JointType::Prismatic:
-        J.col(j.iv_all).head<3>() = X_WJ.linear() * j.axis;
+        J.col(j.iv_all).head<3>() = X_WB.linear() * j.axis;
         break;
       case JointType::Floating: {
         // Velocities: linear velocity of the body origin and angular velocity, in joint axes.
-        const Eigen::Vector3d p_WB = data.X_WB[b].translation();
+        const Eigen::Isometry3d X_WJ = bd.parent < 0 ? bd.X_PJ : data.X_WB[bd.parent] * bd.X_PJ;
+        const Eigen::Vector3d p_WB = X_WB.translation();
         for (int k = 0; k < 3; ++k) {
           const Eigen::Vector3d e = X_WJ.linear().col(k);
           J.col(j.iv_all + k).head<3>() = e;

@@ -142,4 +142,56 @@ TEST(Cli, ConvertRoundTripKeepsFk) {
   fs::remove_all(dir);
 }
 
+TEST(Cli, IkSolvesABatchThatFkConfirms) {
+  const fs::path dir = fs::temp_directory_path() / "klimt_cli_ik";
+  fs::create_directories(dir);
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  // Targets from FK at known configurations.
+  nlohmann::json targets = nlohmann::json::array();
+  for (const char* q : {"0.1,-1.0,1.2,-0.3,0.8,0.2", "-0.8,-1.6,0.4,0.9,-1.1,2.0", "1.5,-0.5,-1.0,0.0,0.5,-0.7"}) {
+    const CliRun f = klimt_cli("fk " + ur5 + " --q " + q + " --frame tool0 --json");
+    ASSERT_EQ(f.code, 0) << f.err;
+    const auto j = nlohmann::json::parse(f.out);
+    targets.push_back({{"xyz", j["xyz"]}, {"quat_wxyz", j["quat_wxyz"]}});
+  }
+  targets.push_back({{"xyz", {2.0, 0, 0.3}}, {"quat_wxyz", {1, 0, 0, 0}}});  // out of reach
+  const std::string file = (dir / "targets.json").string();
+  std::ofstream(file) << targets.dump();
+  const CliRun r = klimt_cli("ik " + ur5 + " --frame tool0 --targets " + file + " --json");
+  EXPECT_EQ(r.code, 1);  // not every target was reached
+  const auto results = nlohmann::json::parse(r.out);
+  ASSERT_EQ(results.size(), 4u);
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(results[i]["success"].get<bool>()) << results[i].dump();
+    std::string q;
+    for (const char* name : {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
+                             "wrist_2_joint", "wrist_3_joint"})
+      q += (q.empty() ? "" : ",") + std::string(name) + "=" + std::to_string(results[i]["q"][name].get<double>());
+    const CliRun f = klimt_cli("fk " + ur5 + " --q " + q + " --frame tool0 --json");
+    const auto j = nlohmann::json::parse(f.out);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(j["xyz"][k].get<double>(), targets[i]["xyz"][k].get<double>(), 1e-5);
+  }
+  EXPECT_FALSE(results[3]["success"].get<bool>());
+  EXPECT_TRUE(results[3].contains("reason"));
+
+  std::ofstream(file) << "[{\"xyz\": [1, 2]}]";
+  const CliRun bad = klimt_cli("ik " + ur5 + " --frame tool0 --targets " + file);
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("targets.json: entry 0: 'xyz'"), std::string::npos) << bad.err;
+  const CliRun nonunit = klimt_cli("ik " + ur5 + " --frame tool0 --target 0.3,0,0.3,2,0,0,0");
+  EXPECT_EQ(nonunit.code, 1);
+  EXPECT_NE(nonunit.err.find("unit quaternion"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST(Cli, IkBenchReportsTheProtocolFigures) {
+  const CliRun r = klimt_cli("ik-bench " + src("assets/robots/puma560.yaml") + " --frame tool0 --samples 200 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["samples"], 200);
+  EXPECT_GE(j["solve_rate"].get<double>(), 0.98);
+  EXPECT_LE(j["median_us"].get<double>(), j["p99_us"].get<double>());
+  EXPECT_GT(j["mean_us"].get<double>(), 0);
+}
+
 }  // namespace
