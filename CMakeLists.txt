@@ -52,6 +52,9 @@ add_library(klimt_core
   src/io/urdf_read.cpp
   src/io/urdf_write.cpp
   src/io/load.cpp
+  src/trajectory/profiles.cpp
+  src/trajectory/plan.cpp
+  src/trajectory/program.cpp
 )
 add_library(klimt::core ALIAS klimt_core)
 # The hot loops (fk, jacobian, ik, sincos) are written for the vectorizer, which GCC 12 runs
@@ -76,6 +79,7 @@ add_executable(klimt
   src/cli/cmd_convert.cpp
   src/cli/cmd_mount.cpp
   src/cli/cmd_ik.cpp
+  src/cli/cmd_plan.cpp
 )
 target_include_directories(klimt PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt PRIVATE ${KLIMT_WARNINGS})

@@ -5,6 +5,10 @@ target_link_libraries(bench_fk PRIVATE klimt::core benchmark::benchmark)
 target_compile_definitions(bench_fk PRIVATE KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
 
+add_executable(bench_profiles bench_profiles.cpp)
+target_compile_options(bench_profiles PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(bench_profiles PRIVATE klimt::core benchmark::benchmark)
+
 # klimt-compare: klimt side by side with Orocos KDL (Debian: liborocos-kdl-dev, libkdl-parser-dev).
 # kdl_parser is found by plain paths: its CMake config (find_package(kdl_parser CONFIG)) pulls in
 # urdf -> pluginlib -> ament_cmake, which stops the whole configure with a hard error when the

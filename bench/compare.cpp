@@ -400,8 +400,9 @@ class CountingFk : public KDL::ChainFkSolverPos {
 
 // maxiter for NR_JL. Its iterations cost more once it is stuck against a limit (the pseudo-
 // inverse's SVD takes more sweeps), and those are the solves that run to maxiter. So: a first
-// guess from the mean cost of an iteration, then two corrections so that 90% of the calibration
-// solves that fail (run to maxiter) end within the 5 ms budget.
+// guess from the mean cost of an iteration, then three corrections so that 90% of the calibration
+// solves that fail (run to maxiter) end within the 5 ms budget; the smaller of the last two
+// estimates, since the machine's speed drifts.
 int nrjl_maxiter(const Robot& R, const KDL::JntArray& lo, const KDL::JntArray& hi, std::mt19937_64& rng) {
   KDL::ChainFkSolverPos_recursive fk(R.chain);
   CountingFk counting(R.chain);
@@ -413,8 +414,8 @@ int nrjl_maxiter(const Robot& R, const KDL::JntArray& lo, const KDL::JntArray& h
     random_configuration(R, rng, q, qk);
     fk.JntToCart(qk, t);
   }
-  int maxiter = 100;
-  for (int round = 0; round < 3; ++round) {
+  int maxiter = 100, smallest = 1 << 30;
+  for (int round = 0; round < 4; ++round) {
     KDL::ChainIkSolverPos_NR_JL nr(R.chain, lo, hi, counting, vel, static_cast<unsigned>(maxiter), kTol);
     std::vector<double> failing;
     double us_all = 0;
@@ -434,8 +435,9 @@ int nrjl_maxiter(const Robot& R, const KDL::JntArray& lo, const KDL::JntArray& h
       scale = kBudget * 1e6 / failing[static_cast<size_t>(0.9 * static_cast<double>(failing.size() - 1))];
     }
     maxiter = std::max(1, static_cast<int>(maxiter * scale));
+    if (round >= 2) smallest = std::min(smallest, maxiter);  // the more cautious of the last two
   }
-  return maxiter;
+  return smallest;
 }
 
 std::vector<IkStats> run_ik(const Robot& R, int samples, unsigned seed) {

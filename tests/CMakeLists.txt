@@ -23,6 +23,8 @@ klimt_test(unit_tests
   unit/robustness_test.cpp
   unit/jacobian_test.cpp
   unit/ik_test.cpp
+  unit/profiles_test.cpp
+  unit/trajectory_test.cpp
 )
 if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   klimt_test(conformance_tests conformance/robots_test.cpp)

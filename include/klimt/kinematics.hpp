@@ -46,8 +46,8 @@ enum class Expressed {
 
 /// Geometric Jacobian of `frame` with respect to the independent velocities (6 x model.nv):
 /// rows 0-2 the linear velocity of the frame's origin, rows 3-5 its angular velocity, in world
-/// or local axes. Dependent joints enter through d q_all / d q (data.dqall_dq), which this
-/// function updates. Call fk() first. No allocation.
+/// or local axes. Dependent joints enter through the chain rule (exact for linear couplings,
+/// central differences of the expression otherwise). Call fk() first. No allocation.
 void jacobian(const Model& model, Data& data, FrameId frame, Expressed expressed,
               Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J);
 

@@ -40,5 +40,6 @@ void add_fk(CLI::App& app, Globals& globals, Action& action);
 void add_convert(CLI::App& app, Globals& globals, Action& action);
 void add_mount(CLI::App& app, Globals& globals, Action& action);
 void add_ik(CLI::App& app, Globals& globals, Action& action);
+void add_plan(CLI::App& app, Globals& globals, Action& action);
 
 }  // namespace klimt::cli

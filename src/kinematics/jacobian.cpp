@@ -73,8 +73,24 @@ void jacobian(const Model& model, Data& data, FrameId frame, Expressed expressed
     J = data.J_all;
     return;
   }
-  coupling_jacobian(model, data);
-  J.noalias() = data.J_all * data.dqall_dq;
+  // Chain rule: a dependent joint's column moves onto the columns of its inputs, times df/dx.
+  // Dependents go in reverse evaluation order, so that a coupling of couplings passes its
+  // column all the way down to independent joints.
+  bool all_linear = true;
+  for (const Coupling& c : model.couplings) all_linear = all_linear && c.linear;
+  if (!all_linear) coupling_jacobian(model, data);  // the gradients of the expressions
+  for (int ci = static_cast<int>(model.couplings.size()) - 1; ci >= 0; --ci) {
+    const Coupling& c = model.couplings[ci];
+    const int dep = model.joints[c.joint].iv_all;
+    for (size_t k = 0; k < c.inputs.size(); ++k) {
+      const double g = c.linear ? c.multiplier : data.coupling_gradient[ci][static_cast<int>(k)];
+      data.J_all.col(model.joints[c.inputs[k]].iv_all) += g * data.J_all.col(dep);
+    }
+  }
+  for (int ji : model.independent) {
+    const JointInfo& j = model.joints[ji];
+    J.middleCols(j.iv, j.nv) = data.J_all.middleCols(j.iv_all, j.nv);
+  }
 }
 
 Eigen::Matrix<double, 6, 1> frame_velocity(const Model& model, Data& data, FrameId frame, Expressed expressed,

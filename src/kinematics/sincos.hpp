@@ -50,10 +50,14 @@ inline void sincos_many(const double* x, double* s, double* c, int n) {
   constexpr double P1 = 1.5707963267341256e+00, P2 = 6.077100506303966e-11, P3 = 2.0222662487959506e-21;
   constexpr double kRound = 6755399441055744.0;
   bool large = false;
+  for (int i = 0; i < n; ++i) large |= !(std::abs(x[i]) < 1e5);
   for (int i = 0; i < n; ++i) {
     const double xi = x[i];
-    large |= !(std::abs(xi) < 1e5);
-    const double k = (xi * kTwoOverPi + kRound) - kRound;
+    // k = round(x 2/pi); its low bits (the quadrant) sit in the mantissa of y.
+    const double y = xi * kTwoOverPi + kRound;
+    const double k = y - kRound;
+    long long bits;
+    __builtin_memcpy(&bits, &y, sizeof bits);
     const double r = ((xi - k * P1) - k * P2) - k * P3;
     const double r2 = r * r;
     const double sr = r + r * r2 * (-1.0 / 6 + r2 * (1.0 / 120 + r2 * (-1.0 / 5040 + r2 * (1.0 / 362880 +
@@ -62,12 +66,12 @@ inline void sincos_many(const double* x, double* s, double* c, int n) {
     const double cr = 1 + r2 * (-0.5 + r2 * (1.0 / 24 + r2 * (-1.0 / 720 + r2 * (1.0 / 40320 +
                       r2 * (-1.0 / 3628800 + r2 * (1.0 / 479001600 + r2 * (-1.0 / 87178291200 +
                       r2 * (1.0 / 20922789888000))))))));
-    // Quadrant q = k mod 4: (s, c) = (sr, cr), (cr, -sr), (-sr, -cr), (-cr, sr).
-    const double kq = k - 4 * std::floor(k * 0.25);  // 0, 1, 2 or 3, exactly
-    const bool odd = kq == 1 || kq == 3;
-    const double ss = odd ? cr : sr, cc = odd ? sr : cr;
-    s[i] = kq >= 2 ? -ss : ss;
-    c[i] = (kq == 1 || kq == 2) ? -cc : cc;
+    // Quadrant q = k mod 4: (s, c) = (sr, cr), (cr, -sr), (-sr, -cr), (-cr, sr). Plain selects,
+    // which the vectorizer turns into blends.
+    const long long quadrant = bits & 3;
+    const double ss = (quadrant & 1) ? cr : sr, cc = (quadrant & 1) ? sr : cr;
+    s[i] = (quadrant & 2) ? -ss : ss;
+    c[i] = ((quadrant + 1) & 2) ? -cc : cc;
   }
   if (large)
     for (int i = 0; i < n; ++i)

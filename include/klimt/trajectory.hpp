@@ -1,0 +1,122 @@
+// Motions (PTP, LIN, CIRC, gripper, wait), programs of motions, and their planning into a
+// joint trajectory of the independent coordinates.
+//
+// Every motion is planned rest to rest from the end of the previous one and contributes its
+// displacement Dq_k(t - t_k) to the trajectory: q(t) = q_start + sum_k Dq_k(t - t_k). Without
+// blending t_{k+1} = t_k + T_k; a blend radius starts the next motion early, so that the two
+// overlap and the sum is continuous in velocity (trajectory superposition).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "klimt/ik.hpp"
+#include "klimt/model.hpp"
+#include "klimt/profiles.hpp"
+
+namespace klimt {
+
+/// A Cartesian goal: position, and orientation unless `has_orientation` is false (then the
+/// orientation at the start of the motion is kept).
+struct CartesianGoal {
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+  bool has_orientation = false;
+};
+
+struct Motion {
+  enum class Kind { Ptp, Lin, Circ, Grip, Wait };
+  Kind kind = Kind::Ptp;
+  std::string label;  ///< for messages, e.g. "program.yaml:4: motion 2 (lin)"
+  /// PTP or GRIP to joint values: (independent joint index, value) pairs.
+  std::vector<std::pair<int, double>> joints;
+  std::optional<CartesianGoal> goal;  ///< PTP in Cartesian space, LIN, CIRC end point
+  Eigen::Vector3d via = Eigen::Vector3d::Zero();  ///< CIRC auxiliary point
+  /// PTP/GRIP: fraction of the joint velocity limits (KRL's percentage); LIN/CIRC: m/s.
+  double speed = 1.0;
+  /// PTP/GRIP: fraction of the joint acceleration limits; LIN/CIRC: m/s^2.
+  double accel = 1.0;
+  double blend = 0;     ///< blend radius into the next motion (m for the TCP, rad for joint moves)
+  double wait = 0;      ///< WAIT: seconds
+};
+
+struct PlanOptions {
+  std::string frame;           ///< the TCP of Cartesian motions (default: first RTCP, else last body)
+  double rate = 1000;          ///< Hz, for Cartesian motions' IK and for the samples
+  ProfileKind profile = ProfileKind::Trapezoidal;
+  double rotation_speed = 1.0;   ///< rad/s of the TCP orientation in LIN/CIRC
+  double rotation_accel = 4.0;   ///< rad/s^2
+  /// Largest joint step between two IK samples of a Cartesian motion before it counts as a
+  /// configuration jump (rad or m).
+  double max_joint_step = 0.05;
+};
+
+/// Defaults for joints without velocity / acceleration / jerk limits (rad or m per s^n).
+struct DefaultLimits {
+  static constexpr double revolute_velocity = 1.5708, revolute_acceleration = 5.0;
+  static constexpr double prismatic_velocity = 0.25, prismatic_acceleration = 1.0;
+  static constexpr double jerk_per_acceleration = 10.0;  ///< jerk = 10 * acceleration when not given
+};
+
+/// One planned motion: its displacement of the independent coordinates over local time.
+class MotionPlan {
+ public:
+  virtual ~MotionPlan() = default;
+  virtual double duration() const = 0;
+  /// Displacement, velocity and acceleration at local time t in [0, duration()].
+  virtual void sample(double t, Eigen::Ref<Eigen::VectorXd> dq, Eigen::Ref<Eigen::VectorXd> v,
+                      Eigen::Ref<Eigen::VectorXd> a) const = 0;
+};
+
+/// A planned program.
+class Trajectory {
+ public:
+  double duration() const { return duration_; }
+  /// Independent coordinates, velocities, accelerations at time t. No allocation.
+  void sample(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v, Eigen::Ref<Eigen::VectorXd> a) const;
+  const Eigen::VectorXd& start() const { return q0_; }
+  /// Start time and duration of each motion (waits included).
+  struct Span {
+    std::string label;
+    double start = 0, duration = 0;
+  };
+  const std::vector<Span>& spans() const { return spans_; }
+
+ private:
+  friend Trajectory plan(const Model&, const std::vector<Motion>&, const Eigen::VectorXd&, const PlanOptions&);
+  Eigen::VectorXd q0_;
+  std::vector<std::shared_ptr<const MotionPlan>> plans_;
+  std::vector<double> t0_;
+  std::vector<Span> spans_;
+  double duration_ = 0;
+  mutable Eigen::VectorXd dq_, dv_, da_;
+};
+
+/// Plans `motions` from `q_start` (independent coordinates). Throws klimt::Error naming the
+/// motion, the time and the joint when a motion cannot be planned: unreachable point,
+/// singularity on a line, joint limit, configuration jump.
+Trajectory plan(const Model& model, const std::vector<Motion>& motions, const Eigen::VectorXd& q_start,
+                const PlanOptions& options = {});
+
+/// Reads a program (a YAML list of motions) for `model`. Throws klimt::Error naming the file,
+/// line and entry.
+std::vector<Motion> read_program(const std::string& text, const std::string& source, const Model& model);
+
+/// A trajectory sampled at `rate` Hz into the shape of ROS's trajectory_msgs/JointTrajectory:
+/// every joint (dependent ones included) by name, positions, velocities, accelerations and
+/// time_from_start.
+struct JointTrajectory {
+  std::vector<std::string> joint_names;
+  struct Point {
+    std::vector<double> positions, velocities, accelerations;
+    double time_from_start = 0;
+  };
+  std::vector<Point> points;
+};
+JointTrajectory sample_joint_trajectory(const Model& model, const Trajectory& trajectory, double rate);
+
+}  // namespace klimt
