@@ -82,45 +82,55 @@ void fk_from_all(const Model& model, Data& data) {
   // All sines and cosines in one vectorized pass (for every coordinate; cheaper than sorting
   // out which are angles).
   detail::sincos_many(data.q_all.data(), data.sin_q.data(), data.cos_q.data(), model.nq_all);
+  alignas(32) double L[16];  // the body in its parent's frame: attachment times joint motion
   for (int i = 0; i < n; ++i) {
     const Body& b = model.bodies[i];
     double* C = raw(data.X_WB[i]);
-    // The joint frame: parent pose times the attachment.
+    // First the local pose L = X_PJ * motion(q), which does not depend on the parent: the
+    // CPU works on it while the parent's pose is still being computed. The chain of
+    // dependent work is then one product per body.
+    const double* local = raw(b.X_PJ);
+    if (b.joint >= 0) {
+      const JointInfo& j = model.joints[b.joint];
+      const double q = data.q_all[j.iq_all];
+      const double* A = raw(b.X_PJ);
+      switch (j.type) {
+        case JointType::Revolute:
+        case JointType::Continuous:
+          if (j.axis_index >= 0) {
+            for (int k = 0; k < 16; ++k) L[k] = A[k];
+            rotate_about_axis(L, j.axis_index, j.axis_sign * data.sin_q[j.iq_all], data.cos_q[j.iq_all]);
+          } else {
+            Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
+            M.linear() = Eigen::AngleAxisd(q, j.axis).toRotationMatrix();
+            compose(A, raw(M), L);
+            L[3] = L[7] = L[11] = 0;
+            L[15] = 1;
+          }
+          break;
+        case JointType::Prismatic:
+          for (int k = 0; k < 16; ++k) L[k] = A[k];
+          store(L + 12, load(A + 12) + (load(A) * j.axis[0] + load(A + 4) * j.axis[1] + load(A + 8) * j.axis[2]) * q);
+          L[15] = 1;
+          break;
+        case JointType::Floating: {
+          const Eigen::Isometry3d M = joint_motion(j, data.q_all.data() + j.iq_all);
+          compose(A, raw(M), L);
+          L[3] = L[7] = L[11] = 0;
+          L[15] = 1;
+          break;
+        }
+        case JointType::Fixed:
+          break;
+      }
+      local = L;
+    }
     if (b.parent < 0) {
-      data.X_WB[i] = b.X_PJ;
-    } else if (b.X_PJ_translation_only) {
+      for (int k = 0; k < 16; ++k) C[k] = local[k];
+    } else if (b.joint < 0 && b.X_PJ_translation_only) {
       translate(raw(data.X_WB[b.parent]), b.X_PJ.translation(), C);
     } else {
-      compose(raw(data.X_WB[b.parent]), raw(b.X_PJ), C);
-    }
-    if (b.joint < 0) continue;
-    // Then the joint's motion.
-    const JointInfo& j = model.joints[b.joint];
-    const double q = data.q_all[j.iq_all];
-    switch (j.type) {
-      case JointType::Revolute:
-      case JointType::Continuous: {
-        if (j.axis_index >= 0) {
-          rotate_about_axis(C, j.axis_index, j.axis_sign * data.sin_q[j.iq_all], data.cos_q[j.iq_all]);
-        } else {
-          Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
-          M.linear() = Eigen::AngleAxisd(q, j.axis).toRotationMatrix();
-          const Eigen::Isometry3d X = data.X_WB[i];
-          compose(raw(X), raw(M), C);
-        }
-        break;
-      }
-      case JointType::Prismatic:
-        store(C + 12, load(C + 12) + (load(C) * j.axis[0] + load(C + 4) * j.axis[1] + load(C + 8) * j.axis[2]) * q);
-        break;
-      case JointType::Floating: {
-        const Eigen::Isometry3d M = joint_motion(j, data.q_all.data() + j.iq_all);
-        const Eigen::Isometry3d X = data.X_WB[i];
-        compose(raw(X), raw(M), C);
-        break;
-      }
-      case JointType::Fixed:
-        break;
+      compose(raw(data.X_WB[b.parent]), local, C);
     }
   }
   for (size_t f = 0; f < model.frames.size(); ++f) {

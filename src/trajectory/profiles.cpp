@@ -215,7 +215,8 @@ void Profile::stretch_to(double duration) {
       } else {
         // Newton on g(w) = h/w^2 + 2w/k - T (k = sqrt(j)) from w0 = sqrt(h/T), where g(w0) > 0:
         // g is convex and decreasing up to the root, so the iterates rise monotonically to it
-        // (w0 is within a factor sqrt(2) of the root: converges in a handful of steps).
+        // (w0 is within a factor sqrt(2) of the root: converges in a handful of steps). After a
+        // step s the error is O(s^2 / w): a step below 1e-9 w leaves it at rounding level.
         const double k = std::sqrt(j);
         double w = std::sqrt(h / T);
         for (int it = 0; it < 60; ++it) {
@@ -223,7 +224,7 @@ void Profile::stretch_to(double duration) {
           const double g = h / w2 + 2 * w / k - T, gp = -2 * h / (w2 * w) + 2 / k;
           const double step = g / gp;
           w -= step;
-          if (!(std::abs(step) > 1e-16 * w)) break;
+          if (!(std::abs(step) > 1e-9 * w)) break;
         }
         v = w * w;
       }
