@@ -34,3 +34,8 @@ else()
     "kdl_parser (header: ${KDL_PARSER_INCLUDE_DIR}, library: ${KDL_PARSER_LIBRARY}, tinyxml2.h: "
     "${KLIMT_TINYXML2_INCLUDE_DIR}); apt-get install liborocos-kdl-dev libkdl-parser-dev")
 endif()
+
+add_executable(bench_trajectory bench_trajectory.cpp)
+target_compile_options(bench_trajectory PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(bench_trajectory PRIVATE klimt::core benchmark::benchmark)
+target_compile_definitions(bench_trajectory PRIVATE KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")

@@ -260,7 +260,14 @@ struct Planner {
         return std::make_shared<SampledMove>(dt, std::move(Q), std::move(V));
       }
       // Too fast for some joint: the line is slowed down (time scaling), never violated.
-      profile.stretch_to(T * ratio * 1.02);
+      // Velocity / r, acceleration / r^2, jerk / r^3 stretch the same profile r times in time.
+      const double r = ratio * 1.02;
+      for (AxisLimits* l : {&lin, &rot}) {
+        l->velocity /= r;
+        l->acceleration /= r * r;
+        l->jerk /= r * r * r;
+      }
+      profile = SyncProfile(options.profile, {0.0, 0.0}, {path.length, path.angle}, {lin, rot});
     }
     throw Error(m.label + ": cannot be slowed down enough to keep every joint within its velocity and acceleration limits");
   }

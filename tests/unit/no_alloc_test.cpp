@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 
 #include "klimt/ik.hpp"
 #include "klimt/io.hpp"
 #include "klimt/kinematics.hpp"
+#include "klimt/profiles.hpp"
 #include "test_support.hpp"
 
 extern "C" void* __libc_malloc(size_t size);
@@ -123,6 +125,25 @@ TEST(NoAlloc, JacobianAndIkIterations) {
   EXPECT_GT(b.iterations, a.iterations + 10);
   EXPECT_EQ(for_many, for_few);
   EXPECT_LE(for_few, 3);  // the result's q and reason
+}
+
+TEST(NoAlloc, ProfileSampleAndStretch) {
+  for (ProfileKind k : {ProfileKind::Trapezoidal, ProfileKind::DoubleS, ProfileKind::Quintic}) {
+    SyncProfile s(k, {0, 1, -2}, {1, 0.5, 2}, {{1, 2, 10}, {0.5, 1, 3}, {2, 4, 20}});
+    Profile p = s.axis(0);
+    AxisState out[3];
+    const double T = s.duration();
+    const long before = allocations();
+    double sum = 0;
+    for (int i = 0; i <= 100; ++i) {
+      s.sample(T * i / 100, out);
+      sum += out[2].p + p.sample(T * i / 100).v;
+    }
+    s.stretch_to(2 * T);
+    p.stretch_to(3 * T);
+    EXPECT_EQ(allocations() - before, 0);
+    EXPECT_TRUE(std::isfinite(sum));
+  }
 }
 
 }  // namespace
