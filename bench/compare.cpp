@@ -9,7 +9,7 @@
 // stops otherwise, since a comparison of different chains is worthless.
 //
 // Metrics (see bench/README.md for exactly what each side computes):
-//   fk             klimt::fk (every body and end effector of the whole model) vs
+//   fk             klimt::fk (every body and end effector of the arm's chain) vs
 //                  KDL::ChainFkSolverPos_recursive::JntToCart(q, Frame&) (the tip only) — the peer figure
 //   fk_all_frames  the same klimt::fk vs JntToCart(q, std::vector<Frame>&) (every segment of the chain)
 //   jacobian       klimt::fk + klimt::jacobian(tip, World) vs KDL::ChainJntToJacSolver::JntToJac
@@ -135,7 +135,11 @@ Robot load(const RobotSpec& spec) {
   klimt::Chain chain;
   try {
     chain = klimt::load_robot(spec.path);
-    R.model = klimt::compile(chain);
+    // The same chain as KDL's: theorem 4's simple open chains from the base to the tip and to
+    // the root, joined (the Panda's hand and fingers are not part of the arm's chain).
+    klimt::Chain arm = klimt::simple_open_chain(chain, spec.tip);
+    if (chain.find_link(spec.root)) arm = klimt::junction(arm, klimt::simple_open_chain(chain, spec.root));
+    R.model = klimt::compile(arm);
     R.urdf = spec.yaml ? klimt::write_urdf(chain) : read_text(spec.path);
   } catch (const std::exception& e) {
     fail(spec.name + ": " + e.what());
@@ -743,7 +747,7 @@ int main(int argc, char** argv) {
   std::printf("\nNotes:\n");
   for (const auto& n : notes) std::printf("  %s\n", n.c_str());
   std::printf(
-      "  fk: klimt computes every frame of the whole model; the KDL peer only the tip (fk_all_frames: every chain\n"
+      "  fk: klimt computes every frame of the chain root..tip (theorem 4's open chains); the KDL peer only the tip (fk_all_frames: every chain\n"
       "      segment). jacobian: klimt's time is fk + jacobian (KDL's JntToJac does its own FK).\n"
       "  ik: solved = KDL's FK of the answer within 1e-5 m and 1e-5 rad of the target and inside the URDF limits\n"
       "      (revolute angles brought into the limits by whole turns first). KDL LMA with unit weights L, maxiter =\n"

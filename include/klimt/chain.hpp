@@ -234,6 +234,11 @@ struct OpenChain {
 };
 std::vector<OpenChain> decompose(const Chain& chain);
 
+/// The simple open chain of theorem 4 that connects a link (or the link holding an end
+/// effector, which is kept) with a base, as a sub chain of `chain`: its base, the links on the
+/// path and only the successors along it. Throws klimt::Error for an unknown name.
+Chain simple_open_chain(const Chain& chain, const std::string& link_or_end_effector);
+
 // ---- Section 3.3: mounting --------------------------------------------------------------
 
 /// Mounts `guest` on the RTCP `rtcp` of `host`: every base of the guest becomes a successor of

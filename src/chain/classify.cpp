@@ -192,4 +192,44 @@ std::vector<OpenChain> decompose(const Chain& chain) {
   return result;
 }
 
+Chain simple_open_chain(const Chain& chain, const std::string& name) {
+  std::string link = name;
+  const EndEffector* ee = chain.find_end_effector(name);
+  if (ee) {
+    link.clear();
+    for (const Link& l : chain.links)
+      for (const Successor& s : l.successors)
+        if (s.name == name) link = l.name;
+  } else if (!chain.find_link(name)) {
+    throw Error((chain.source.empty() ? chain.name : chain.source) + ": no link or end effector named '" + name + "'");
+  }
+  Chain sub;
+  sub.name = chain.name;
+  sub.source = chain.source;
+  if (link.empty()) {  // an end effector carried by a base
+    for (const Base& b : chain.bases)
+      if (b.name == name) sub.bases.push_back(b);
+    sub.end_effectors.push_back(*ee);
+    return sub;
+  }
+  std::vector<std::string> path;
+  for (const OpenChain& oc : decompose(chain))
+    if (oc.link == link) path = oc.path;
+  for (const Base& b : chain.bases)
+    if (b.name == path[1]) {
+      sub.bases.push_back(b);
+      break;
+    }
+  for (size_t i = 1; i < path.size(); ++i) {
+    Link l = *chain.find_link(path[i]);
+    const std::string next = i + 1 < path.size() ? path[i + 1] : (ee ? name : "");
+    l.successors.erase(std::remove_if(l.successors.begin(), l.successors.end(),
+                                      [&](const Successor& s) { return s.name != next; }),
+                       l.successors.end());
+    sub.links.push_back(std::move(l));
+  }
+  if (ee) sub.end_effectors.push_back(*ee);
+  return sub;
+}
+
 }  // namespace klimt

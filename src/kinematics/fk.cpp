@@ -83,6 +83,7 @@ void fk_from_all(const Model& model, Data& data) {
   // out which are angles).
   detail::sincos_many(data.q_all.data(), data.sin_q.data(), data.cos_q.data(), model.nq_all);
   alignas(32) double L[16];  // the body in its parent's frame: attachment times joint motion
+  v4 c0{}, c1{}, c2{}, c3{};  // columns of the pose computed last
   for (int i = 0; i < n; ++i) {
     const Body& b = model.bodies[i];
     double* C = raw(data.X_WB[i]);
@@ -125,13 +126,36 @@ void fk_from_all(const Model& model, Data& data) {
       }
       local = L;
     }
-    if (b.parent < 0) {
-      for (int k = 0; k < 16; ++k) C[k] = local[k];
-    } else if (b.joint < 0 && b.X_PJ_translation_only) {
-      translate(raw(data.X_WB[b.parent]), b.X_PJ.translation(), C);
-    } else {
-      compose(raw(data.X_WB[b.parent]), local, C);
+    // The parent's columns: still in registers when it is the body just computed (serial
+    // chains), which saves the store-to-load round trip on the critical path.
+    if (b.parent != i - 1 && b.parent >= 0) {
+      const double* P = raw(data.X_WB[b.parent]);
+      c0 = load(P);
+      c1 = load(P + 4);
+      c2 = load(P + 8);
+      c3 = load(P + 12);
     }
+    if (b.parent < 0) {
+      c0 = load(local);
+      c1 = load(local + 4);
+      c2 = load(local + 8);
+      c3 = load(local + 12);
+    } else if (b.joint < 0 && b.X_PJ_translation_only) {
+      const Eigen::Vector3d& t = b.X_PJ.translation();
+      c3 = c0 * t[0] + c1 * t[1] + c2 * t[2] + c3;
+    } else {
+      const v4 n0 = c0 * local[0] + c1 * local[1] + c2 * local[2];
+      const v4 n1 = c0 * local[4] + c1 * local[5] + c2 * local[6];
+      const v4 n2 = c0 * local[8] + c1 * local[9] + c2 * local[10];
+      c3 = c0 * local[12] + c1 * local[13] + c2 * local[14] + c3;
+      c0 = n0;
+      c1 = n1;
+      c2 = n2;
+    }
+    store(C, c0);
+    store(C + 4, c1);
+    store(C + 8, c2);
+    store(C + 12, c3);
   }
   for (size_t f = 0; f < model.frames.size(); ++f) {
     const FrameInfo& fr = model.frames[f];

@@ -183,6 +183,22 @@ TEST_F(ChainTest, SubChainsAndJunction) {
   test::expect_error([&] { junction(other, serial); }, {"link 'a' differs"});
 }
 
+TEST_F(ChainTest, SimpleOpenChainToALinkOrEndEffector) {
+  const Chain tree = yaml(kTree);
+  const Chain ab = simple_open_chain(tree, "b");
+  EXPECT_TRUE(is_sub_chain(ab, tree));
+  ASSERT_EQ(ab.links.size(), 2u);
+  EXPECT_EQ(ab.links[0].successors.size(), 1u);  // a keeps only its successor b
+  const Classification c = classify(ab);
+  EXPECT_TRUE(c.simple && c.open);
+  const Chain k = mount(m2(), "RTCP", m1());
+  const Chain to_vtcp = simple_open_chain(k, "VTCP");
+  EXPECT_EQ(to_vtcp.links.size(), 1u);  // bottom carries the VTCP
+  ASSERT_EQ(to_vtcp.end_effectors.size(), 1u);
+  EXPECT_EQ(compile(to_vtcp).nq, 1);
+  test::expect_error([&] { simple_open_chain(tree, "zz"); }, {"no link or end effector named 'zz'"});
+}
+
 TEST_F(ChainTest, DhRowsFollowTheirConvention) {
   DhRow s{0.1, M_PI / 2, 0.2, 0.3, DhConvention::Standard};
   DhRow m{0.1, M_PI / 2, 0.2, 0.3, DhConvention::Modified};
