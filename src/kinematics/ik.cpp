@@ -68,7 +68,9 @@ IkSolver::IkSolver(const Model& model) : model_(model), data_(model) {
   q_ = q_try_ = q_best_ = model.q_initial;
   dq_ = g_ = z_ = Eigen::VectorXd::Zero(n);
   A_ = Eigen::MatrixXd::Zero(n, n);
-  llt_ = Eigen::LLT<Eigen::MatrixXd>(n);
+  // Size the factorisation once (compute() on a matrix of the right size; assigning an LLT(n)
+  // would copy its uninitialised status).
+  llt_.compute(Eigen::MatrixXd::Identity(n, n));
   Jf_ = Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv);
 }
 
@@ -128,7 +130,7 @@ IkResult IkSolver::solve(const std::vector<IkTarget>& targets, const Eigen::Vect
     J_ = Eigen::MatrixXd::Zero(m, n);
     B_ = Eigen::MatrixXd::Zero(m, m);
     y_ = u_ = Eigen::VectorXd::Zero(m);
-    llt_null_ = Eigen::LLT<Eigen::MatrixXd>(m);
+    llt_null_.compute(Eigen::MatrixXd::Identity(m, m));
   }
   rng_state_ = 0x9E3779B97F4A7C15ULL ^ (options.seed + 1);
 

@@ -184,6 +184,41 @@ TEST(Cli, IkSolvesABatchThatFkConfirms) {
   fs::remove_all(dir);
 }
 
+TEST(Cli, PlanWritesAJointTrajectory) {
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  const CliRun r = klimt_cli("plan " + ur5 + " " + src("scenes/programs/ur5_demo.yaml") + " --frame tool0 --rate 50 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["joint_names"].size(), 6u);
+  EXPECT_EQ(j["joint_names"][0], "shoulder_pan_joint");
+  const auto& pts = j["points"];
+  ASSERT_GT(pts.size(), 100u);
+  double last = -1;
+  for (const auto& p : pts) {
+    const double t = p["time_from_start"]["sec"].get<double>() + 1e-9 * p["time_from_start"]["nanosec"].get<double>();
+    EXPECT_GT(t, last);
+    last = t;
+    EXPECT_EQ(p["positions"].size(), 6u);
+    EXPECT_EQ(p["velocities"].size(), 6u);
+    EXPECT_EQ(p["accelerations"].size(), 6u);
+  }
+  const std::vector<double> home{0, -1.5708, 0, -1.5708, 0, 0};
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_NEAR(pts.back()["positions"][i].get<double>(), home[i], 1e-9);
+    EXPECT_NEAR(pts.back()["velocities"][i].get<double>(), 0, 1e-9);
+  }
+  const CliRun csv = klimt_cli("plan " + ur5 + " " + src("scenes/programs/ur5_demo.yaml") + " --frame tool0 --rate 10 --csv");
+  ASSERT_EQ(csv.code, 0);
+  EXPECT_EQ(csv.out.rfind("time,q:shoulder_pan_joint,", 0), 0u);
+  const fs::path bad = fs::temp_directory_path() / "klimt_bad_program.yaml";
+  std::ofstream(bad) << "- ptp: {to: [0, 0, 0, 0, 0, 0]}\n- lin: {to: {xyz: [3, 0, 0]}}\n";
+  const CliRun e = klimt_cli("plan " + ur5 + " " + bad.string() + " --frame tool0 --json -o " + (fs::temp_directory_path() / "never.json").string());
+  EXPECT_EQ(e.code, 1);
+  EXPECT_NE(e.err.find("klimt_bad_program.yaml:2: motion 2 (lin)"), std::string::npos) << e.err;
+  EXPECT_FALSE(fs::exists(fs::temp_directory_path() / "never.json"));
+  fs::remove(bad);
+}
+
 TEST(Cli, IkBenchReportsTheProtocolFigures) {
   const CliRun r = klimt_cli("ik-bench " + src("assets/robots/puma560.yaml") + " --frame tool0 --samples 200 --json");
   ASSERT_EQ(r.code, 0) << r.err;

@@ -76,8 +76,10 @@ TEST(Ik, RoundTripsOnEverySharedRobot) {
         target.position_only = c.frames.size() > 1 || c.name == "robotiq";  // hands: fingertip positions
         targets.push_back(target);
       }
+      // Bounded by restarts, not by time, so that slow (sanitizer) builds see the same search.
       IkOptions opt;
-      opt.time_budget = 0.05;
+      opt.time_budget = 60;
+      opt.max_restarts = 200;
       const IkResult r = solver.solve(targets, m.q_initial, opt);
       // Whatever the outcome: inside the limits, and the errors reported are the true ones.
       fk(m, check, r.q);
@@ -129,7 +131,8 @@ TEST(Ik, TargetsAtSingularities) {
     t.frame = tool;
     t.X_WT = frame_pose(d, tool);
     IkOptions opt;
-    opt.time_budget = 0.05;
+    opt.time_budget = 60;
+    opt.max_restarts = 200;
     const IkResult r = solver.solve({t}, m.q_initial, opt);
     EXPECT_TRUE(r.success) << r.reason << " pos " << r.pos_error << " rot " << r.rot_error;
   }
