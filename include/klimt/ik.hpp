@@ -69,7 +69,7 @@ class IkSolver {
   const Eigen::VectorXd& upper() const { return upper_; }
 
  private:
-  double error(const std::vector<IkTarget>& targets, const IkOptions& options, double& pos, double& rot);
+  double error(const std::vector<IkTarget>& targets, double& pos, double& rot);
   bool dependents_within_limits();
   void random_configuration(Eigen::VectorXd& q);
 

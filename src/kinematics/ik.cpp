@@ -99,7 +99,7 @@ bool IkSolver::dependents_within_limits() {
 
 // Weighted error of all targets at the current fk into e_try_; E = 1/2 e'e. Also the worst
 // unweighted position and orientation errors.
-double IkSolver::error(const std::vector<IkTarget>& targets, const IkOptions&, double& pos, double& rot) {
+double IkSolver::error(const std::vector<IkTarget>& targets, double& pos, double& rot) {
   pos = rot = 0;
   int row = 0;
   for (const IkTarget& t : targets) {
@@ -154,7 +154,7 @@ IkResult IkSolver::solve(const std::vector<IkTarget>& targets, const Eigen::Vect
     }
     fk(model_, data_, q_);
     double pos, rot;
-    double E = error(targets, options, pos, rot);
+    double E = error(targets, pos, rot);
     e_ = e_try_;
     double mu = 1.0;  // grows while steps are rejected
     bool need_jacobian = true;
@@ -226,7 +226,7 @@ IkResult IkSolver::solve(const std::vector<IkTarget>& targets, const Eigen::Vect
       }
       fk(model_, data_, q_try_);
       double pos_try, rot_try;
-      const double E_try = error(targets, options, pos_try, rot_try);
+      const double E_try = error(targets, pos_try, rot_try);
       if (E_try < E && dependents_within_limits()) {
         q_.swap(q_try_);
         e_ = e_try_;

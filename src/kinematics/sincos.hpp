@@ -1,45 +1,11 @@
-// sin and cos of one angle together, for the joint motions of fk (the largest single cost of a
-// small chain's fk with libm). Cody-Waite reduction by pi/2 in three parts, then the Taylor
-// series to x^17 / x^16 on [-pi/4, pi/4]: truncation below 5e-18, i.e. within 2 ulp of libm for
-// |x| < 1e5 rad. Beyond that, or for non-finite input, libm is used.
+// sin and cos of all joint angles at once, for fk (with libm they were the largest single cost
+// of a small chain's fk). Cody-Waite reduction by pi/2 in three parts (pi/2 split with 33-bit
+// heads, exact products for |k| < 2^20), then the Taylor series to x^17 / x^16 on [-pi/4, pi/4]:
+// truncation below 5e-18, i.e. within 2 ulp of libm for |x| < 1e5 rad. Beyond that, or for
+// non-finite input, libm is used.
 #pragma once
 
 #include <cmath>
-
-namespace klimt::detail {
-
-inline void sincos(double x, double& s, double& c) {
-  if (!(std::abs(x) < 1e5)) {
-    s = std::sin(x);
-    c = std::cos(x);
-    return;
-  }
-  // pi/2 = P1 + P2 + P3 with P1, P2 having trailing zero bits, so that k * P1 and k * P2 are exact.
-  constexpr double kTwoOverPi = 0.63661977236758134308;
-  constexpr double P1 = 1.5707963267341256e+00;
-  constexpr double P2 = 6.077100506303966e-11;
-  constexpr double P3 = 2.0222662487959506e-21;
-  // Round to nearest by the 1.5 * 2^52 trick (no libm call; exact for |k| < 2^51).
-  constexpr double kRound = 6755399441055744.0;
-  const double k = (x * kTwoOverPi + kRound) - kRound;
-  const double r = ((x - k * P1) - k * P2) - k * P3;
-  const double r2 = r * r;
-  // sin r = r (1 - r^2/3! + r^4/5! - ...), cos r = 1 - r^2/2! + r^4/4! - ...
-  const double sr = r + r * r2 * (-1.0 / 6 + r2 * (1.0 / 120 + r2 * (-1.0 / 5040 + r2 * (1.0 / 362880 +
-                    r2 * (-1.0 / 39916800 + r2 * (1.0 / 6227020800 + r2 * (-1.0 / 1307674368000 +
-                    r2 * (1.0 / 355687428096000))))))));
-  const double cr = 1 + r2 * (-0.5 + r2 * (1.0 / 24 + r2 * (-1.0 / 720 + r2 * (1.0 / 40320 +
-                    r2 * (-1.0 / 3628800 + r2 * (1.0 / 479001600 + r2 * (-1.0 / 87178291200 +
-                    r2 * (1.0 / 20922789888000))))))));
-  switch (static_cast<long>(k) & 3) {
-    case 0: s = sr; c = cr; break;
-    case 1: s = cr; c = -sr; break;
-    case 2: s = -sr; c = -cr; break;
-    default: s = -cr; c = sr; break;
-  }
-}
-
-}  // namespace klimt::detail
 
 namespace klimt::detail {
 

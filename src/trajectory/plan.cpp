@@ -49,9 +49,8 @@ Limits independent_limits(const Model& m) {
 // A joint-space move: every independent scalar coordinate on a synchronised profile.
 class JointMove final : public MotionPlan {
  public:
-  JointMove(SyncProfile profile, std::vector<int> iq, int nq) : profile_(std::move(profile)), iq_(std::move(iq)), state_(iq_.size()) {
-    (void)nq;
-  }
+  JointMove(SyncProfile profile, std::vector<int> iq)
+      : profile_(std::move(profile)), iq_(std::move(iq)), state_(iq_.size()) {}
   double duration() const override { return profile_.duration(); }
   void sample(double t, Eigen::Ref<Eigen::VectorXd> dq, Eigen::Ref<Eigen::VectorXd> v,
               Eigen::Ref<Eigen::VectorXd> a) const override {
@@ -186,7 +185,7 @@ struct Planner {
       a.jerk = m.accel * limits.jerk[k];
       lim.push_back(a);
     }
-    return std::make_shared<JointMove>(SyncProfile(options.profile, p0, p1, lim), limits.iq, model.nq);
+    return std::make_shared<JointMove>(SyncProfile(options.profile, p0, p1, lim), limits.iq);
   }
 
   std::string joint_at_limit(const Eigen::VectorXd& q) const {

@@ -6,6 +6,7 @@
 #include "klimt/io.hpp"
 #include "klimt/kinematics.hpp"
 #include "klimt/model.hpp"
+#include "kinematics/sincos.hpp"
 #include "test_support.hpp"
 
 namespace klimt {
@@ -25,6 +26,28 @@ links:
 end_effectors: [{name: tcp, kind: RTCP}]
 bases: [{name: l1, origin: {xyz: [0, 0, 0.5]}}]
 )";
+
+TEST_F(KinematicsTest, BatchedSinCosMatchesLibm) {
+  std::mt19937 rng(1);
+  std::vector<double> x(997), s(997), c(997);  // not a multiple of the vector width
+  for (double range : {1.0, 4.0, 100.0, 99999.0, 1e7}) {
+    std::uniform_real_distribution<double> u(-range, range);
+    double worst = 0;
+    for (int round = 0; round < 50; ++round) {
+      for (double& v : x) v = u(rng);
+      x[7] = 0;
+      x[8] = M_PI / 4;
+      x[9] = -M_PI / 2;
+      detail::sincos_many(x.data(), s.data(), c.data(), static_cast<int>(x.size()));
+      for (size_t i = 0; i < x.size(); ++i)
+        worst = std::max({worst, std::abs(s[i] - std::sin(x[i])), std::abs(c[i] - std::cos(x[i]))});
+    }
+    EXPECT_LE(worst, 2.3e-16) << "range " << range;
+  }
+  double nan_in[2] = {std::nan(""), INFINITY}, so[2], co[2];
+  detail::sincos_many(nan_in, so, co, 2);
+  EXPECT_TRUE(std::isnan(so[0]) && std::isnan(co[1]));
+}
 
 TEST_F(KinematicsTest, PlanarArmMatchesClosedForm) {
   const Model m = compile_yaml(k2R);
