@@ -62,13 +62,27 @@ KLIMT_INLINE void translate(const double* A, const Eigen::Vector3d& t, double* C
   store(C + 12, a0 * t[0] + a1 * t[1] + a2 * t[2] + a3);
 }
 
-// Rotation columns of C <- C * Rot(axis k, angle) for a coordinate axis: two columns change.
-KLIMT_INLINE void rotate_about_axis(double* C, int k, double s, double c) {
-  double* pa = C + 4 * ((k + 1) % 3);  // x: (y, z), y: (z, x), z: (x, y)
-  double* pb = C + 4 * ((k + 2) % 3);
-  const v4 a = load(pa), b = load(pb);
-  store(pa, a * c + b * s);
-  store(pb, b * c - a * s);
+// L = A * Rot(axis k, angle) for a coordinate axis: two columns change, the others are copied.
+KLIMT_INLINE void rotate_about_axis(const double* A, int k, double s, double c, double* L) {
+  const v4 a0 = load(A), a1 = load(A + 4), a2 = load(A + 8);
+  store(L + 12, load(A + 12));
+  switch (k) {
+    case 0:  // x: columns y, z
+      store(L, a0);
+      store(L + 4, a1 * c + a2 * s);
+      store(L + 8, a2 * c - a1 * s);
+      break;
+    case 1:  // y: columns z, x
+      store(L + 4, a1);
+      store(L + 8, a2 * c + a0 * s);
+      store(L, a0 * c - a2 * s);
+      break;
+    default:  // z: columns x, y
+      store(L + 8, a2);
+      store(L, a0 * c + a1 * s);
+      store(L + 4, a1 * c - a0 * s);
+      break;
+  }
 }
 
 }  // namespace
@@ -99,8 +113,7 @@ void fk_from_all(const Model& model, Data& data) {
         case JointType::Revolute:
         case JointType::Continuous:
           if (j.axis_index >= 0) {
-            for (int k = 0; k < 16; ++k) L[k] = A[k];
-            rotate_about_axis(L, j.axis_index, j.axis_sign * data.sin_q[j.iq_all], data.cos_q[j.iq_all]);
+            rotate_about_axis(A, j.axis_index, j.axis_sign * data.sin_q[j.iq_all], data.cos_q[j.iq_all], L);
           } else {
             Eigen::Isometry3d M = Eigen::Isometry3d::Identity();
             M.linear() = Eigen::AngleAxisd(q, j.axis).toRotationMatrix();

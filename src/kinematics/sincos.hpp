@@ -15,10 +15,10 @@ inline void sincos_many(const double* x, double* s, double* c, int n) {
   constexpr double kTwoOverPi = 0.63661977236758134308;
   constexpr double P1 = 1.5707963267341256e+00, P2 = 6.077100506303966e-11, P3 = 2.0222662487959506e-21;
   constexpr double kRound = 6755399441055744.0;
-  bool large = false;
-  for (int i = 0; i < n; ++i) large |= !(std::abs(x[i]) < 1e5);
+  long long large = 0;  // a sum reduction inside the loop, which keeps it vectorizable
   for (int i = 0; i < n; ++i) {
     const double xi = x[i];
+    large += !(std::abs(xi) < 1e5);
     // k = round(x 2/pi); its low bits (the quadrant) sit in the mantissa of y.
     const double y = xi * kTwoOverPi + kRound;
     const double k = y - kRound;

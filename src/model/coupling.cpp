@@ -113,6 +113,10 @@ double evaluate_coupling(const Model& model, Data& data, int index) {
 }
 
 void expand_dependent(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q) {
+  if (model.couplings.empty()) {  // then every coordinate is independent, in the same order
+    data.q_all = q;
+    return;
+  }
   for (int j : model.independent) {
     const JointInfo& ji = model.joints[j];
     for (int k = 0; k < ji.nq; ++k) data.q_all[ji.iq_all + k] = q[ji.iq + k];
