@@ -3,8 +3,6 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
-# The shared robots (test data) beside the checkout, or KLIMT_SHARED_ROBOTS when set.
-robots=()
-[ -n "${KLIMT_SHARED_ROBOTS:-}" ] && robots=(-DKLIMT_SHARED_ROBOTS="$KLIMT_SHARED_ROBOTS")
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "${robots[@]}" "$@" >/dev/null
+. scripts/shared-robots.sh
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "${ROBOTS_ARG[@]}" "$@" >/dev/null
 ninja -C build -j"$(nproc)"

@@ -9,10 +9,9 @@ cd "$(dirname "$0")/.."
 
 echo "== sanitizer stage (address, undefined): unit tests =="
 export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
-robots=()
-[ -n "${KLIMT_SHARED_ROBOTS:-}" ] && robots=(-DKLIMT_SHARED_ROBOTS="$KLIMT_SHARED_ROBOTS")
+. scripts/shared-robots.sh
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DKLIMT_SANITIZE=ON -DKLIMT_BUILD_BENCH=OFF \
-  "${robots[@]}" >/dev/null
+  "${ROBOTS_ARG[@]}" >/dev/null
 ninja -C build-asan -j"$(nproc)" unit_tests klimt
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   build-asan/tests/unit_tests --gtest_brief=1
