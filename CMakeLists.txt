@@ -52,6 +52,7 @@ add_library(klimt_core
   src/io/urdf_read.cpp
   src/io/urdf_write.cpp
   src/io/load.cpp
+  src/dynamics/dynamics.cpp
   src/trajectory/profiles.cpp
   src/trajectory/plan.cpp
   src/trajectory/program.cpp

@@ -25,6 +25,7 @@ klimt_test(unit_tests
   unit/ik_test.cpp
   unit/profiles_test.cpp
   unit/trajectory_test.cpp
+  unit/dynamics_test.cpp
 )
 if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   klimt_test(conformance_tests conformance/robots_test.cpp)

@@ -5,6 +5,7 @@
 // point Q in A, R_AB a rotation; W is the world (the global frame of the bases).
 #pragma once
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <limits>
@@ -131,6 +132,13 @@ struct Data {
   Eigen::VectorXd sin_q, cos_q;
   /// Jacobian workspace with respect to all velocities (6 x nv_all).
   Eigen::Matrix<double, 6, Eigen::Dynamic> J_all;
+  // Dynamics workspace: per body, world-frame spatial joint axis, velocity, acceleration, force,
+  // inertia and composite inertia; all-coordinate vectors and matrices (see dynamics.hpp).
+  std::vector<Eigen::Matrix<double, 6, 1>> S, sv, sa, sf;
+  std::vector<Eigen::Matrix<double, 6, 6>> I_W, Ic;
+  Eigen::VectorXd v_all, a_all, tau_all, h, rhs;
+  Eigen::MatrixXd M_all, GtM, M;
+  Eigen::LLT<Eigen::MatrixXd> llt;
   /// Coupling derivatives d f / d input, one vector per coupling.
   std::vector<Eigen::VectorXd> coupling_gradient;
 

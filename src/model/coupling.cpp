@@ -87,7 +87,22 @@ Data::Data(const Model& model)
       sin_q(Eigen::VectorXd::Zero(model.nq_all)),
       cos_q(Eigen::VectorXd::Zero(model.nq_all)),
       J_all(Eigen::Matrix<double, 6, Eigen::Dynamic>::Zero(6, model.nv_all)),
+      S(model.bodies.size(), Eigen::Matrix<double, 6, 1>::Zero()),
+      sv(model.bodies.size(), Eigen::Matrix<double, 6, 1>::Zero()),
+      sa(model.bodies.size(), Eigen::Matrix<double, 6, 1>::Zero()),
+      sf(model.bodies.size(), Eigen::Matrix<double, 6, 1>::Zero()),
+      I_W(model.bodies.size(), Eigen::Matrix<double, 6, 6>::Zero()),
+      Ic(model.bodies.size(), Eigen::Matrix<double, 6, 6>::Zero()),
+      v_all(Eigen::VectorXd::Zero(model.nv_all)),
+      a_all(Eigen::VectorXd::Zero(model.nv_all)),
+      tau_all(Eigen::VectorXd::Zero(model.nv_all)),
+      h(Eigen::VectorXd::Zero(model.nv)),
+      rhs(Eigen::VectorXd::Zero(model.nv)),
+      M_all(Eigen::MatrixXd::Zero(model.nv_all, model.nv_all)),
+      GtM(Eigen::MatrixXd::Zero(model.nv, model.nv_all)),
+      M(Eigen::MatrixXd::Zero(model.nv, model.nv)),
       evaluators(new detail::CouplingEvaluators) {
+  llt.compute(Eigen::MatrixXd::Identity(model.nv, model.nv));  // sized once (no allocation later)
   for (const Coupling& c : model.couplings) {
     coupling_gradient.push_back(Eigen::VectorXd::Zero(static_cast<int>(c.inputs.size())));
     if (c.linear) {

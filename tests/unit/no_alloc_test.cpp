@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "klimt/dynamics.hpp"
 #include "klimt/ik.hpp"
 #include "klimt/io.hpp"
 #include "klimt/kinematics.hpp"
@@ -88,6 +89,27 @@ bases: [{name: a}]
   }
   EXPECT_EQ(allocations() - before, 0);
   set_warning_handler({});
+}
+
+TEST(NoAlloc, Dynamics) {
+  set_warning_handler([](const std::string&) {});
+  const Model m = compile(load_robot(
+      test::robot_path("franka_panda/example-robot-data/robots/panda_description/urdf/panda.urdf")));
+  set_warning_handler({});
+  Data d(m);
+  const Eigen::VectorXd q = m.q_initial, v = Eigen::VectorXd::Constant(m.nv, 0.3), a = Eigen::VectorXd::Constant(m.nv, -0.2);
+  Eigen::VectorXd tau(m.nv), h(m.nv), acc(m.nv);
+  Eigen::MatrixXd M(m.nv, m.nv);
+  rnea(m, d, q, v, a, tau);  // warm up
+  const long before = allocations();
+  for (int i = 0; i < 50; ++i) {
+    rnea(m, d, q, v, a, tau);
+    crba(m, d, q, M);
+    nonlinear_effects(m, d, q, v, h);
+    forward_dynamics(m, d, q, v, tau, acc);
+  }
+  EXPECT_EQ(allocations() - before, 0);
+  EXPECT_LT((acc - a).cwiseAbs().maxCoeff(), 1e-8);
 }
 
 TEST(NoAlloc, JacobianAndIkIterations) {

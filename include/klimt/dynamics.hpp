@@ -1,0 +1,42 @@
+// Rigid-body dynamics over Model/Data: inverse dynamics (RNEA), the joint-space mass matrix
+// (CRBA), nonlinear effects and forward dynamics, in independent coordinates.
+//
+// Spatial vectors are [angular; linear] in world axes at the world origin (Featherstone,
+// "Rigid Body Dynamics Algorithms", 2008, chapter 2), so every body's quantities can be added
+// without transforms once fk() has placed it. Dependent joints enter through q_all = f(q):
+// velocities v_all = G v with G = d q_all / d q, forces tau = G' tau_all (exact for linear
+// couplings; for expressions the curvature term dG/dt v is left out).
+// Floating joints are not supported here yet (klimt::Error).
+#pragma once
+
+#include <Eigen/Core>
+
+#include "klimt/model.hpp"
+
+namespace klimt {
+
+/// Standard gravity along -z.
+inline const Eigen::Vector3d kGravity(0, 0, -9.80665);
+
+/// Inverse dynamics: the independent joint forces tau (size nv) that give accelerations `a` at
+/// configuration `q` and velocities `v` under `gravity`. Runs fk. No allocation.
+void rnea(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
+          const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& a,
+          Eigen::Ref<Eigen::VectorXd> tau, const Eigen::Vector3d& gravity = kGravity);
+
+/// Joint-space mass matrix M(q) (nv x nv, symmetric positive definite for a chain whose moving
+/// bodies have mass). Runs fk. No allocation.
+void crba(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> M);
+
+/// h(q, v) = C(q, v) v + g(q): rnea with zero acceleration. No allocation.
+void nonlinear_effects(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
+                       const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> h,
+                       const Eigen::Vector3d& gravity = kGravity);
+
+/// Forward dynamics: accelerations from forces, a = M^-1 (tau - h), by a Cholesky solve of M.
+/// No allocation.
+void forward_dynamics(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
+                      const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& tau,
+                      Eigen::Ref<Eigen::VectorXd> a, const Eigen::Vector3d& gravity = kGravity);
+
+}  // namespace klimt

@@ -1,0 +1,172 @@
+// RNEA, CRBA and forward dynamics with world-frame spatial vectors (Featherstone 2008: RNEA
+// table 5.1, CRBA table 6.2, here in world coordinates so that no body-to-body transforms are
+// needed after fk).
+#include <cmath>
+
+#include "klimt/dynamics.hpp"
+#include "klimt/error.hpp"
+#include "klimt/kinematics.hpp"
+
+namespace klimt {
+namespace {
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d S;
+  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return S;
+}
+
+// Motion cross product m1 x m2 for [w; u] vectors.
+Vector6d cross_motion(const Vector6d& m1, const Vector6d& m2) {
+  Vector6d r;
+  r.head<3>() = m1.head<3>().cross(m2.head<3>());
+  r.tail<3>() = m1.head<3>().cross(m2.tail<3>()) + m1.tail<3>().cross(m2.head<3>());
+  return r;
+}
+
+// Force cross product m x* f for a motion [w; u] and a force [n; f].
+Vector6d cross_force(const Vector6d& m, const Vector6d& f) {
+  Vector6d r;
+  r.head<3>() = m.head<3>().cross(f.head<3>()) + m.tail<3>().cross(f.tail<3>());
+  r.tail<3>() = m.head<3>().cross(f.tail<3>());
+  return r;
+}
+
+void check_supported(const Model& model) {
+  for (const JointInfo& j : model.joints)
+    if (j.type == JointType::Floating)
+      throw Error(model.name + ": joint '" + j.name + "': floating joints are not supported by the dynamics yet");
+}
+
+// After fk: every body's world spatial inertia at the origin and every joint's world axis.
+void place_bodies(const Model& model, Data& d) {
+  for (size_t i = 0; i < model.bodies.size(); ++i) {
+    const Body& b = model.bodies[i];
+    const Eigen::Isometry3d& X = d.X_WB[i];
+    const Eigen::Vector3d c = X * b.com;
+    const Eigen::Matrix3d R = X.linear();
+    const Eigen::Matrix3d cx = skew(c);
+    Matrix6d& I = d.I_W[i];
+    I.topLeftCorner<3, 3>() = R * b.inertia * R.transpose() - b.mass * cx * cx;
+    I.topRightCorner<3, 3>() = b.mass * cx;
+    I.bottomLeftCorner<3, 3>() = -b.mass * cx;
+    I.bottomRightCorner<3, 3>() = b.mass * Eigen::Matrix3d::Identity();
+    Vector6d& S = d.S[i];
+    S.setZero();
+    if (b.joint < 0) continue;
+    const JointInfo& j = model.joints[b.joint];
+    const Eigen::Vector3d w = R * j.axis;
+    if (j.type == JointType::Prismatic) {
+      S.tail<3>() = w;
+    } else {  // revolute, continuous: the axis passes through the body origin
+      S.head<3>() = w;
+      S.tail<3>() = X.translation().cross(w);
+    }
+  }
+}
+
+// v_all = G v (G = d q_all / d q); G is the identity without couplings.
+void to_all(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd& out) {
+  if (model.couplings.empty()) {
+    out = x;
+  } else {
+    out.noalias() = d.dqall_dq * x;
+  }
+}
+
+}  // namespace
+
+void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
+          const Eigen::Ref<const Eigen::VectorXd>& a, Eigen::Ref<Eigen::VectorXd> tau, const Eigen::Vector3d& gravity) {
+  check_supported(model);
+  fk(model, d, q);
+  if (!model.couplings.empty()) coupling_jacobian(model, d);
+  place_bodies(model, d);
+  to_all(model, d, v, d.v_all);
+  to_all(model, d, a, d.a_all);
+  // Gravity as an acceleration of the base: a_0 = -g (Featherstone's trick).
+  Vector6d a0 = Vector6d::Zero();
+  a0.tail<3>() = -gravity;
+  const int n = static_cast<int>(model.bodies.size());
+  for (int i = 0; i < n; ++i) {
+    const Body& b = model.bodies[i];
+    const Vector6d vp = b.parent < 0 ? Vector6d::Zero() : d.sv[b.parent];
+    const Vector6d ap = b.parent < 0 ? a0 : d.sa[b.parent];
+    if (b.joint >= 0) {
+      const JointInfo& j = model.joints[b.joint];
+      const Vector6d vj = d.S[i] * d.v_all[j.iv_all];
+      d.sv[i] = vp + vj;
+      d.sa[i] = ap + d.S[i] * d.a_all[j.iv_all] + cross_motion(d.sv[i], vj);
+    } else {
+      d.sv[i] = vp;
+      d.sa[i] = ap;
+    }
+    d.sf[i] = d.I_W[i] * d.sa[i] + cross_force(d.sv[i], d.I_W[i] * d.sv[i]);
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    const Body& b = model.bodies[i];
+    if (b.joint >= 0) d.tau_all[model.joints[b.joint].iv_all] = d.S[i].dot(d.sf[i]);
+    if (b.parent >= 0) d.sf[b.parent] += d.sf[i];
+  }
+  if (model.couplings.empty()) tau = d.tau_all;
+  else tau.noalias() = d.dqall_dq.transpose() * d.tau_all;
+}
+
+void nonlinear_effects(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                       const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> h,
+                       const Eigen::Vector3d& gravity) {
+  d.rhs.setZero();
+  rnea(model, d, q, v, d.rhs, h, gravity);
+}
+
+void crba(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> M) {
+  check_supported(model);
+  fk(model, d, q);
+  if (!model.couplings.empty()) coupling_jacobian(model, d);
+  place_bodies(model, d);
+  const int n = static_cast<int>(model.bodies.size());
+  for (int i = 0; i < n; ++i) d.Ic[i] = d.I_W[i];
+  for (int i = n - 1; i >= 0; --i)
+    if (model.bodies[i].parent >= 0) d.Ic[model.bodies[i].parent] += d.Ic[i];
+  d.M_all.setZero();
+  for (int i = n - 1; i >= 0; --i) {
+    const Body& b = model.bodies[i];
+    if (b.joint < 0) continue;
+    const int ci = model.joints[b.joint].iv_all;
+    const Vector6d F = d.Ic[i] * d.S[i];
+    d.M_all(ci, ci) = d.S[i].dot(F);
+    // In world coordinates F is the same for every ancestor joint.
+    for (int k = b.parent; k >= 0; k = model.bodies[k].parent) {
+      const Body& bk = model.bodies[k];
+      if (bk.joint < 0) continue;
+      const int ck = model.joints[bk.joint].iv_all;
+      d.M_all(ck, ci) = d.M_all(ci, ck) = d.S[k].dot(F);
+    }
+  }
+  if (model.couplings.empty()) {
+    M = d.M_all;
+  } else {
+    d.GtM.noalias() = d.dqall_dq.transpose() * d.M_all;
+    M.noalias() = d.GtM * d.dqall_dq;
+  }
+}
+
+void forward_dynamics(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                      const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& tau,
+                      Eigen::Ref<Eigen::VectorXd> a, const Eigen::Vector3d& gravity) {
+  nonlinear_effects(model, d, q, v, d.h, gravity);
+  crba(model, d, q, d.M);
+  d.llt.compute(d.M);
+  if (d.llt.info() != Eigen::Success) {
+    // A moving body without mass: M is singular and the accelerations are undefined.
+    a.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
+  d.rhs = tau - d.h;
+  a = d.llt.solve(d.rhs);
+}
+
+}  // namespace klimt
