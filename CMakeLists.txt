@@ -87,6 +87,22 @@ target_compile_options(klimt PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(klimt PRIVATE klimt::core CLI11::CLI11 nlohmann_json::nlohmann_json)
 set_target_properties(klimt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
+# Orocos KDL, the peer of the benchmarks and of the dynamics cross-check (Debian:
+# liborocos-kdl-dev, libkdl-parser-dev).
+# kdl_parser is found by plain paths: its CMake config (find_package(kdl_parser CONFIG)) pulls in
+# urdf -> pluginlib -> ament_cmake, which stops the whole configure with a hard error when the
+# ament_package Python module is missing, and `pkg-config kdl_parser` fails for want of pluginlib.pc.
+# Linking needs only libkdl_parser and orocos-kdl (the shared library brings its own dependencies:
+# urdf, rosconsole, tinyxml, tinyxml2); its header includes <tinyxml.h>, <tinyxml2.h> and
+# <urdf_model/model.h>. The limits are read with urdfdom (already a dependency of klimt).
+pkg_check_modules(OROCOS_KDL IMPORTED_TARGET orocos-kdl)
+find_path(KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp)
+find_library(KDL_PARSER_LIBRARY kdl_parser)
+find_path(KLIMT_TINYXML2_INCLUDE_DIR tinyxml2.h)
+if(OROCOS_KDL_FOUND AND KDL_PARSER_INCLUDE_DIR AND KDL_PARSER_LIBRARY AND KLIMT_TINYXML2_INCLUDE_DIR)
+  set(KLIMT_HAVE_KDL ON)
+endif()
+
 # The real robots (test data, never copied into the project) live beside the checkout.
 get_filename_component(_klimt_robots_default ${CMAKE_SOURCE_DIR}/../shared/robots ABSOLUTE)
 set(KLIMT_SHARED_ROBOTS ${_klimt_robots_default} CACHE PATH "Folder of the shared real robots (../shared/robots)")

@@ -9,18 +9,8 @@ add_executable(bench_profiles bench_profiles.cpp)
 target_compile_options(bench_profiles PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(bench_profiles PRIVATE klimt::core benchmark::benchmark)
 
-# klimt-compare: klimt side by side with Orocos KDL (Debian: liborocos-kdl-dev, libkdl-parser-dev).
-# kdl_parser is found by plain paths: its CMake config (find_package(kdl_parser CONFIG)) pulls in
-# urdf -> pluginlib -> ament_cmake, which stops the whole configure with a hard error when the
-# ament_package Python module is missing, and `pkg-config kdl_parser` fails for want of pluginlib.pc.
-# Linking needs only libkdl_parser and orocos-kdl (the shared library brings its own dependencies:
-# urdf, rosconsole, tinyxml, tinyxml2); its header includes <tinyxml.h>, <tinyxml2.h> and
-# <urdf_model/model.h>. The limits are read with urdfdom (already a dependency of klimt).
-pkg_check_modules(OROCOS_KDL IMPORTED_TARGET orocos-kdl)
-find_path(KDL_PARSER_INCLUDE_DIR kdl_parser/kdl_parser.hpp)
-find_library(KDL_PARSER_LIBRARY kdl_parser)
-find_path(KLIMT_TINYXML2_INCLUDE_DIR tinyxml2.h)
-if(OROCOS_KDL_FOUND AND KDL_PARSER_INCLUDE_DIR AND KDL_PARSER_LIBRARY AND KLIMT_TINYXML2_INCLUDE_DIR)
+# klimt-compare: klimt side by side with Orocos KDL (found in the top-level CMakeLists.txt).
+if(KLIMT_HAVE_KDL)
   message(STATUS "klimt-compare: Orocos KDL ${OROCOS_KDL_VERSION}, kdl_parser ${KDL_PARSER_LIBRARY}")
   add_executable(klimt-compare compare.cpp)
   target_compile_options(klimt-compare PRIVATE ${KLIMT_WARNINGS})

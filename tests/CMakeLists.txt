@@ -29,6 +29,13 @@ klimt_test(unit_tests
 )
 if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   klimt_test(conformance_tests conformance/robots_test.cpp)
+  # The dynamics against an independent peer, Orocos KDL (installed by scripts/install-deps.sh).
+  if(NOT KLIMT_HAVE_KDL)
+    message(FATAL_ERROR "The tests need Orocos KDL and kdl_parser: apt-get install liborocos-kdl-dev libkdl-parser-dev")
+  endif()
+  klimt_test(kdl_tests conformance/kdl_dynamics_test.cpp)
+  target_include_directories(kdl_tests SYSTEM PRIVATE ${KDL_PARSER_INCLUDE_DIR} ${KLIMT_TINYXML2_INCLUDE_DIR})
+  target_link_libraries(kdl_tests PRIVATE PkgConfig::OROCOS_KDL ${KDL_PARSER_LIBRARY})
 else()
   # Not skipped: without the real robots the test run fails and says why.
   message(WARNING "No shared robots at ${KLIMT_SHARED_ROBOTS}: the conformance tests will fail "
