@@ -58,10 +58,11 @@ add_library(klimt_core
   src/trajectory/program.cpp
 )
 add_library(klimt::core ALIAS klimt_core)
-# The hot loops (fk, jacobian, ik, sincos) are written for the vectorizer, which GCC 12 runs
+# The hot loops (fk, jacobian, ik, sincos, dynamics) are written for the vectorizer, which GCC 12 runs
 # fully only at -O3 (project-wide -O3 trips GCC 12's false -Wrestrict warnings in std::string).
 if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
   set_source_files_properties(src/kinematics/fk.cpp src/kinematics/jacobian.cpp src/kinematics/ik.cpp
+                              src/dynamics/dynamics.cpp
                               PROPERTIES COMPILE_OPTIONS "-O3")
 endif()
 target_include_directories(klimt_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

@@ -22,6 +22,7 @@
 // alternates) so that machine noise hits both. Each IK solve is timed on its own, the order of
 // the three solvers rotating from sample to sample.
 #include <kdl/chain.hpp>
+#include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainiksolverpos_lma.hpp>
 #include <kdl/chainiksolverpos_nr_jl.hpp>
@@ -50,6 +51,7 @@
 
 #include "klimt/error.hpp"
 #include "klimt/ik.hpp"
+#include "klimt/dynamics.hpp"
 #include "klimt/io.hpp"
 #include "klimt/kinematics.hpp"
 #include "klimt/model.hpp"
@@ -666,6 +668,21 @@ int main(int argc, char** argv) {
       escape(Jk(0, 0));
     };
 
+    // Inverse dynamics at the same configurations, their neighbours' values as velocities and
+    // accelerations (the agreement to 1e-9 is a test: tests/conformance/kdl_dynamics_test.cpp).
+    KDL::ChainIdSolver_RNE kid(R.chain, KDL::Vector(klimt::kGravity.x(), klimt::kGravity.y(), klimt::kGravity.z()));
+    const KDL::Wrenches no_wrenches(R.chain.getNrOfSegments(), KDL::Wrench::Zero());
+    KDL::JntArray ktau(R.chain.getNrOfJoints());
+    Eigen::VectorXd tau(m.nv);
+    auto klimt_rnea = [&](long i) {
+      klimt::rnea(m, d, qs[i & (kConfigs - 1)], qs[(i + 1) & (kConfigs - 1)], qs[(i + 2) & (kConfigs - 1)], tau);
+      escape(tau[0]);
+    };
+    auto kdl_rnea = [&](long i) {
+      kid.CartToJnt(qks[i & (kConfigs - 1)], qks[(i + 1) & (kConfigs - 1)], qks[(i + 2) & (kConfigs - 1)], no_wrenches, ktau);
+      escape(ktau(0));
+    };
+
     const Pair fk = interleaved(klimt_fk, kdl_fk);
     const Pair fk_all = interleaved(klimt_fk, kdl_fk_all);
     const Pair jac = interleaved(klimt_jac, kdl_jac);
@@ -673,6 +690,8 @@ int main(int argc, char** argv) {
     rows.push_back({"fk_all_frames", spec.name, "KDL::ChainFkSolverPos_recursive (all segments)", fk_all.klimt_ns,
                     fk_all.peer_ns});
     rows.push_back({"jacobian", spec.name, "KDL::ChainJntToJacSolver", jac.klimt_ns, jac.peer_ns});
+    const Pair id = interleaved(klimt_rnea, kdl_rnea);
+    rows.push_back({"rnea", spec.name, "KDL::ChainIdSolver_RNE", id.klimt_ns, id.peer_ns});
 
     const std::vector<IkStats> ik = run_ik(R, samples, 42);
     for (int p = 1; p <= 2; ++p) {
