@@ -67,6 +67,9 @@ class IkSolver {
   /// own limits (for linear couplings; nonlinear ones are checked per step).
   const Eigen::VectorXd& lower() const { return lower_; }
   const Eigen::VectorXd& upper() const { return upper_; }
+  /// The middle of those limits (+-pi where a joint has none); other coordinates at their
+  /// initial values.
+  const Eigen::VectorXd& mid_range() const { return mid_; }
 
  private:
   double error(const std::vector<IkTarget>& targets, double& pos, double& rot);

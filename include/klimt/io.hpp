@@ -36,6 +36,10 @@ std::string write_urdf(const Chain& chain, const std::string& out_dir = "");
 /// so that a failure never leaves a half-written file.
 void save_robot(const Chain& chain, const std::string& path);
 
+/// Writes `text` to `path` through a temporary file and a rename, so that a failure never
+/// leaves a half-written file. Throws klimt::Error naming the path.
+void write_file_atomically(const std::string& path, const std::string& text);
+
 /// Resolves a mesh reference (package://, file://, relative or absolute) to an existing file.
 /// Throws klimt::Error naming `context`, the reference and every place searched.
 std::string resolve_resource(const std::string& uri, const std::string& source_file,

@@ -191,18 +191,12 @@ void add_ik(CLI::App& app, Globals& globals, Action& action) {
         opt.tolerance_position = 1e-5;
         opt.tolerance_orientation = 1e-5;
         opt.time_budget = 0.005;
-        Eigen::VectorXd mid = m.q_initial;
+        const Eigen::VectorXd& mid = solver.mid_range();
         std::mt19937_64 rng(*seed);
         auto range = [&](int iq, double& lo, double& hi) {
           lo = std::isfinite(solver.lower()[iq]) ? solver.lower()[iq] : -M_PI;
           hi = std::isfinite(solver.upper()[iq]) ? solver.upper()[iq] : M_PI;
         };
-        for (int ji : m.independent)
-          if (m.joints[ji].nq == 1) {
-            double lo, hi;
-            range(m.joints[ji].iq, lo, hi);
-            mid[m.joints[ji].iq] = 0.5 * (lo + hi);
-          }
         std::vector<double> times;
         int solved = 0;
         double worst_pos = 0;

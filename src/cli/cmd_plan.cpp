@@ -1,12 +1,12 @@
 // klimt plan MODEL PROGRAM.yaml [--frame F] [--rate HZ] [--profile P] [--json|--csv] [-o FILE]
 #include <cmath>
-#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 
 #include "cli/common.hpp"
 #include "klimt/error.hpp"
+#include "klimt/io.hpp"
 #include "klimt/trajectory.hpp"
 
 namespace klimt::cli {
@@ -98,14 +98,7 @@ void add_plan(CLI::App& app, Globals& globals, Action& action) {
       if (output->empty()) {
         std::cout << text;
       } else {
-        const std::string tmp = *output + ".tmp";
-        {
-          std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-          if (!f) throw Error(*output + ": cannot be written");
-          f << text;
-          if (!f) throw Error(*output + ": writing failed");
-        }
-        std::filesystem::rename(tmp, *output);
+        write_file_atomically(*output, text);
       }
       return 0;
     };

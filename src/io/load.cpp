@@ -46,7 +46,12 @@ void save_robot(const Chain& chain, const std::string& path) {
   if (is_urdf(ext)) text = write_urdf(chain, dir);
   else if (is_yaml(ext)) text = write_yaml_robot(chain, dir);
   else throw Error(path + ": unknown robot file type '" + ext + "' (expected .urdf or .yaml)");
+  write_file_atomically(path, text);
+}
+
+void write_file_atomically(const std::string& path, const std::string& text) {
   // Write next to the target, then rename: a failure never leaves a half-written file.
+  const fs::path out(path);
   const fs::path tmp = out.string() + ".tmp";
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);

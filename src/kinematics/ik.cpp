@@ -58,7 +58,7 @@ IkSolver::IkSolver(const Model& model) : model_(model), data_(model) {
     lower_[r.iq] = std::max(lower_[r.iq], lo);
     upper_[r.iq] = std::min(upper_[r.iq], hi);
   }
-  mid_ = Eigen::VectorXd::Zero(model.nq);
+  mid_ = model.q_initial;
   for (const auto& [iq, iv] : vars_) {
     (void)iv;
     const double lo = std::isfinite(lower_[iq]) ? lower_[iq] : -M_PI;
