@@ -41,8 +41,27 @@ void check_supported(const Model& model) {
       throw Error(model.name + ": joint '" + j.name + "': floating joints are not supported by the dynamics yet");
 }
 
-// After fk: every body's world spatial inertia at the origin and every joint's world axis.
-void place_bodies(const Model& model, Data& d) {
+// After fk: every joint's world spatial axis (revolute axes pass through the body origin).
+void place_axes(const Model& model, Data& d) {
+  for (size_t i = 0; i < model.bodies.size(); ++i) {
+    const Body& b = model.bodies[i];
+    Vector6d& S = d.S[i];
+    S.setZero();
+    if (b.joint < 0) continue;
+    const JointInfo& j = model.joints[b.joint];
+    const Eigen::Isometry3d& X = d.X_WB[i];
+    const Eigen::Vector3d w = X.linear() * j.axis;
+    if (j.type == JointType::Prismatic) {
+      S.tail<3>() = w;
+    } else {
+      S.head<3>() = w;
+      S.tail<3>() = X.translation().cross(w);
+    }
+  }
+}
+
+// After fk: every body's world spatial inertia at the origin (for CRBA's composite inertias).
+void place_inertias(const Model& model, Data& d) {
   for (size_t i = 0; i < model.bodies.size(); ++i) {
     const Body& b = model.bodies[i];
     const Eigen::Isometry3d& X = d.X_WB[i];
@@ -54,18 +73,20 @@ void place_bodies(const Model& model, Data& d) {
     I.topRightCorner<3, 3>() = b.mass * cx;
     I.bottomLeftCorner<3, 3>() = -b.mass * cx;
     I.bottomRightCorner<3, 3>() = b.mass * Eigen::Matrix3d::Identity();
-    Vector6d& S = d.S[i];
-    S.setZero();
-    if (b.joint < 0) continue;
-    const JointInfo& j = model.joints[b.joint];
-    const Eigen::Vector3d w = R * j.axis;
-    if (j.type == JointType::Prismatic) {
-      S.tail<3>() = w;
-    } else {  // revolute, continuous: the axis passes through the body origin
-      S.head<3>() = w;
-      S.tail<3>() = X.translation().cross(w);
-    }
   }
+}
+
+// The spatial inertia of body b (at pose X) times a motion m, without forming the 6x6 matrix:
+// with the velocity of the centre of mass m_c = u + w x c, it is [I_c w + c x (mass m_c); mass m_c].
+Vector6d inertia_times(const Body& b, const Eigen::Isometry3d& X, const Vector6d& m) {
+  const Eigen::Matrix3d& R = X.linear();
+  const Eigen::Vector3d c = X * b.com;
+  const Eigen::Vector3d w = m.head<3>();
+  const Eigen::Vector3d p = b.mass * (m.tail<3>() + w.cross(c));
+  Vector6d h;
+  h.head<3>() = R * (b.inertia * (R.transpose() * w)) + c.cross(p);
+  h.tail<3>() = p;
+  return h;
 }
 
 // v_all = G v (G = d q_all / d q); G is the identity without couplings.
@@ -84,7 +105,7 @@ void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
   check_supported(model);
   fk(model, d, q);
   if (!model.couplings.empty()) coupling_jacobian(model, d);
-  place_bodies(model, d);
+  place_axes(model, d);
   to_all(model, d, v, d.v_all);
   to_all(model, d, a, d.a_all);
   // Gravity as an acceleration of the base: a_0 = -g (Featherstone's trick).
@@ -104,7 +125,7 @@ void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
       d.sv[i] = vp;
       d.sa[i] = ap;
     }
-    d.sf[i] = d.I_W[i] * d.sa[i] + cross_force(d.sv[i], d.I_W[i] * d.sv[i]);
+    d.sf[i] = inertia_times(b, d.X_WB[i], d.sa[i]) + cross_force(d.sv[i], inertia_times(b, d.X_WB[i], d.sv[i]));
   }
   for (int i = n - 1; i >= 0; --i) {
     const Body& b = model.bodies[i];
@@ -126,7 +147,8 @@ void crba(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
   check_supported(model);
   fk(model, d, q);
   if (!model.couplings.empty()) coupling_jacobian(model, d);
-  place_bodies(model, d);
+  place_axes(model, d);
+  place_inertias(model, d);
   const int n = static_cast<int>(model.bodies.size());
   for (int i = 0; i < n; ++i) d.Ic[i] = d.I_W[i];
   for (int i = n - 1; i >= 0; --i)
