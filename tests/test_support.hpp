@@ -3,10 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
 #include <string>
 #include <vector>
 
 #include "klimt/error.hpp"
+#include "klimt/model.hpp"
 
 namespace klimt::test {
 
@@ -34,6 +37,19 @@ class Fixture : public ::testing::Test {
 
 inline std::string source_path(const std::string& rel) { return std::string(KLIMT_SOURCE_DIR) + "/" + rel; }
 inline std::string robot_path(const std::string& rel) { return std::string(KLIMT_SHARED_ROBOTS) + "/" + rel; }
+
+/// Independent coordinates drawn uniformly inside each scalar joint's limits (+-pi where it has
+/// none); floating joints keep their initial values.
+inline Eigen::VectorXd random_configuration(const Model& m, std::mt19937& rng) {
+  Eigen::VectorXd q = m.q_initial;
+  for (int ji : m.independent) {
+    const JointInfo& j = m.joints[ji];
+    if (j.nq != 1) continue;
+    std::uniform_real_distribution<double> u(std::max(j.lower, -M_PI), std::min(j.upper, M_PI));
+    q[j.iq] = u(rng);
+  }
+  return q;
+}
 
 /// Checks that `fn` throws klimt::Error whose message contains every one of `parts`.
 template <class F>

@@ -15,6 +15,7 @@
 #include "klimt/io.hpp"
 #include "klimt/kinematics.hpp"
 #include "klimt/model.hpp"
+#include "test_support.hpp"
 
 #ifndef KLIMT_SHARED_ROBOTS
 #error "KLIMT_SHARED_ROBOTS must name the shared robots folder (see tests/CMakeLists.txt)"
@@ -145,13 +146,7 @@ TEST_P(Robots, UrdfRoundTripKeepsChainAndFk) {
   klimt::Data da(a), db(b);
   std::mt19937 rng(11);
   for (int trial = 0; trial < 20; ++trial) {
-    Eigen::VectorXd q = a.q_initial;
-    for (int i : a.independent) {
-      const klimt::JointInfo& j = a.joints[i];
-      if (j.nq != 1) continue;
-      std::uniform_real_distribution<double> u(std::max(j.lower, -M_PI), std::min(j.upper, M_PI));
-      q[j.iq] = u(rng);
-    }
+    const Eigen::VectorXd q = klimt::test::random_configuration(a, rng);
     klimt::fk(a, da, q);
     klimt::fk(b, db, q);
     for (size_t k = 0; k < a.bodies.size(); ++k)
@@ -250,12 +245,7 @@ TEST_P(DhFacts, UrdfAndDhTableAgreeTo1e9) {
   klimt::Data du(urdf), dd(dh);
   std::mt19937 rng(42);
   for (int trial = 0; trial < 200; ++trial) {
-    Eigen::VectorXd qd(dh.nq);
-    for (int i = 0; i < dh.nq; ++i) {
-      const klimt::JointInfo& j = dh.joints[dh.independent[i]];
-      std::uniform_real_distribution<double> u(std::max(j.lower, -M_PI), std::min(j.upper, M_PI));
-      qd[i] = u(rng);
-    }
+    const Eigen::VectorXd qd = klimt::test::random_configuration(dh, rng);
     // The same arm joints, by position in the chain, in the URDF (fingers keep their values).
     Eigen::VectorXd qu = urdf.q_initial;
     for (int i = 0; i < dh.nq; ++i) qu[i] = qd[i];

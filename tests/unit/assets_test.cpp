@@ -36,12 +36,7 @@ TEST_F(AssetsTest, EveryAssetLoadsWithoutWarningsAndRoundTrips) {
     Data da(m), db(mb);
     std::mt19937 rng(5);
     for (int t = 0; t < 10; ++t) {
-      Eigen::VectorXd q = m.q_initial;
-      for (int i : m.independent) {
-        const JointInfo& j = m.joints[i];
-        std::uniform_real_distribution<double> u(std::max(j.lower, -M_PI), std::min(j.upper, M_PI));
-        q[j.iq] = u(rng);
-      }
+      const Eigen::VectorXd q = test::random_configuration(m, rng);
       fk(m, da, q);
       fk(mb, db, q);
       for (size_t k = 0; k < m.frames.size(); ++k)

@@ -25,17 +25,6 @@ std::vector<std::string> models() {
   return m;
 }
 
-Eigen::VectorXd random_q(const Model& m, std::mt19937& rng) {
-  Eigen::VectorXd q = m.q_initial;
-  for (int ji : m.independent) {
-    const JointInfo& j = m.joints[ji];
-    if (j.nq != 1) continue;
-    std::uniform_real_distribution<double> u(std::max(j.lower, -M_PI), std::min(j.upper, M_PI));
-    q[j.iq] = u(rng);
-  }
-  return q;
-}
-
 TEST(Jacobian, MatchesFiniteDifferencesOfFkOnEveryRobot) {
   set_warning_handler([](const std::string&) {});
   std::mt19937 rng(99);
@@ -48,7 +37,7 @@ TEST(Jacobian, MatchesFiniteDifferencesOfFkOnEveryRobot) {
     for (int b = 0; b < static_cast<int>(m.bodies.size()); ++b) frames.push_back({b, -1});
     for (int f = 0; f < static_cast<int>(m.frames.size()); ++f) frames.push_back({-1, f});
     for (int trial = 0; trial < 5; ++trial) {
-      const Eigen::VectorXd q = random_q(m, rng);
+      const Eigen::VectorXd q = test::random_configuration(m, rng);
       fk(m, d, q);
       for (const FrameId& f : frames) {
         jacobian(m, d, f, Expressed::World, J);

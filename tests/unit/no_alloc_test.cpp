@@ -40,6 +40,20 @@ namespace {
 
 long allocations() { return g_allocations.load(); }
 
+// Allocations during 100 calls of fk and coupling_jacobian, after one warm-up call.
+long allocations_of_fk(const Model& m) {
+  Data d(m);
+  Eigen::VectorXd q = m.q_initial;
+  fk(m, d, q);
+  const long before = allocations();
+  for (int i = 0; i < 100; ++i) {
+    q[0] += 1e-3;
+    fk(m, d, q);
+    coupling_jacobian(m, d);
+  }
+  return allocations() - before;
+}
+
 TEST(NoAlloc, CounterSeesAllocations) {
   const long before = allocations();
   // Through a volatile pointer, so that the compiler cannot elide the allocation.
@@ -58,17 +72,7 @@ TEST(NoAlloc, FkAndCouplingJacobian) {
         test::robot_path("robotiq_2f85/robotiq_2f_85_gripper_visualization/urdf/robotiq_arg2f_85_model.urdf"),
         test::robot_path("franka_panda/example-robot-data/robots/panda_description/urdf/panda.urdf")}) {
     SCOPED_TRACE(path);
-    const Model m = compile(load_robot(path));
-    Data d(m);
-    Eigen::VectorXd q = m.q_initial;
-    fk(m, d, q);  // warm up
-    const long before = allocations();
-    for (int i = 0; i < 100; ++i) {
-      q[0] += 1e-3;
-      fk(m, d, q);
-      coupling_jacobian(m, d);
-    }
-    EXPECT_EQ(allocations() - before, 0);
+    EXPECT_EQ(allocations_of_fk(compile(load_robot(path))), 0);
   }
   // An expression dependency (muparser) evaluates without allocating too.
   const Model m = compile(read_yaml_robot(R"(
@@ -78,16 +82,7 @@ links:
   - {name: b, joint: {type: revolute}, depends: {on: [a], fn: "sin(x)*0.5 + x^2"}}
 bases: [{name: a}]
 )", "expr.yaml"));
-  Data d(m);
-  Eigen::VectorXd q = m.q_initial;
-  fk(m, d, q);
-  const long before = allocations();
-  for (int i = 0; i < 100; ++i) {
-    q[0] += 1e-3;
-    fk(m, d, q);
-    coupling_jacobian(m, d);
-  }
-  EXPECT_EQ(allocations() - before, 0);
+  EXPECT_EQ(allocations_of_fk(m), 0);
   set_warning_handler({});
 }
 
