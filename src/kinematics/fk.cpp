@@ -53,15 +53,6 @@ KLIMT_INLINE void compose(const double* A, const double* B, double* C) {
   store(C + 12, a0 * B[12] + a1 * B[13] + a2 * B[14] + a3);
 }
 
-// C = A followed by a pure translation t.
-KLIMT_INLINE void translate(const double* A, const Eigen::Vector3d& t, double* C) {
-  const v4 a0 = load(A), a1 = load(A + 4), a2 = load(A + 8), a3 = load(A + 12);
-  store(C, a0);
-  store(C + 4, a1);
-  store(C + 8, a2);
-  store(C + 12, a0 * t[0] + a1 * t[1] + a2 * t[2] + a3);
-}
-
 // L = A * Rot(axis k, angle) for a coordinate axis: two columns change, the others are copied.
 KLIMT_INLINE void rotate_about_axis(const double* A, int k, double s, double c, double* L) {
   const v4 a0 = load(A), a1 = load(A + 4), a2 = load(A + 8);
