@@ -10,6 +10,7 @@
 #include <set>
 
 #include "io/mesh_paths.hpp"
+#include "io/yaml_util.hpp"
 #include "klimt/error.hpp"
 #include "klimt/io.hpp"
 
@@ -23,12 +24,7 @@ class Reader {
   Reader(std::string source, LoadOptions options) : source_(std::move(source)), options_(std::move(options)) {}
 
   Chain read(const std::string& text) {
-    YAML::Node root;
-    try {
-      root = YAML::Load(text);
-    } catch (const YAML::Exception& e) {
-      throw Error(source_ + ":" + std::to_string(e.mark.line + 1) + ": invalid YAML: " + e.msg);
-    }
+    const YAML::Node root = detail::load_yaml(text, source_);
     if (!root.IsMap()) fail(root, "expected a robot description (a map with name, links, bases, ...)");
     keys(root, "robot", {"name", "links", "bases", "end_effectors", "dh_table", "mounts"});
     Chain c;
@@ -55,22 +51,12 @@ class Reader {
   static int line(const YAML::Node& n) { return n.Mark().line >= 0 ? n.Mark().line + 1 : 0; }
 
   [[noreturn]] void fail(const YAML::Node& n, const std::string& what) const {
-    const int l = line(n);
-    throw Error(source_ + (l > 0 ? ":" + std::to_string(l) : "") + ": " + what);
+    throw Error(detail::yaml_where(source_, n) + ": " + what);
   }
 
   void keys(const YAML::Node& n, const std::string& ctx, std::initializer_list<const char*> allowed) const {
     if (!n.IsMap()) fail(n, ctx + ": expected a map");
-    for (const auto& kv : n) {
-      const std::string k = kv.first.as<std::string>();
-      bool ok = false;
-      std::string list;
-      for (const char* a : allowed) {
-        ok = ok || k == a;
-        list += (list.empty() ? "" : ", ") + std::string(a);
-      }
-      if (!ok) fail(kv.first, ctx + ": unknown key '" + k + "' (expected one of: " + list + ")");
-    }
+    if (const auto unknown = detail::unknown_key(n, allowed)) fail(unknown->first, ctx + ": " + unknown->second);
   }
 
   std::vector<YAML::Node> seq(const YAML::Node& n, const std::string& ctx, const std::string& key) const {
@@ -298,7 +284,7 @@ class Reader {
       for (const auto& kv : n["extras"]) {
         YAML::Emitter e;
         e << kv.second;
-        l.ext.extras[kv.first.as<std::string>()] = kv.second.IsScalar() ? kv.second.Scalar() : e.c_str();
+        l.ext.extras[str(kv.first, ctx, "extras key")] = kv.second.IsScalar() ? kv.second.Scalar() : e.c_str();
       }
     }
     for (const YAML::Node& s : seq(n["successors"], ctx, "successors")) {
@@ -355,7 +341,7 @@ class Reader {
     for (const YAML::Node& b : seq(n["guest_bases"], ctx, "guest_bases")) r.guest_bases.push_back(read_base(b));
     if (n["renamed"]) {
       if (!n["renamed"].IsMap()) fail(n["renamed"], ctx + ": 'renamed' must be a map new: old");
-      for (const auto& kv : n["renamed"]) r.renamed[kv.first.as<std::string>()] = kv.second.as<std::string>();
+      for (const auto& kv : n["renamed"]) r.renamed[str(kv.first, ctx, "renamed")] = str(kv.second, ctx, "renamed");
     }
     for (const YAML::Node& x : seq(n["links"], ctx, "links")) r.links.push_back(str(x, ctx, "links"));
     for (const YAML::Node& x : seq(n["end_effectors"], ctx, "end_effectors"))

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <initializer_list>
 
+#include "io/yaml_util.hpp"
 #include "klimt/error.hpp"
 #include "klimt/trajectory.hpp"
 
@@ -15,20 +16,15 @@ class ProgramReader {
   ProgramReader(const std::string& source, const Model& model) : source_(source), model_(model) {}
 
   std::vector<Motion> read(const std::string& text) {
-    YAML::Node root;
-    try {
-      root = YAML::Load(text);
-    } catch (const YAML::Exception& e) {
-      throw Error(source_ + ":" + std::to_string(e.mark.line + 1) + ": invalid YAML: " + e.msg);
-    }
+    const YAML::Node root = detail::load_yaml(text, source_);
     if (!root.IsSequence()) fail(root, "a program is a list of motions (ptp, lin, circ, grip, wait)");
     std::vector<Motion> motions;
     int index = 0;
     for (const YAML::Node& entry : root) {
       ++index;
-      if (!entry.IsMap() || entry.size() != 1)
+      if (!entry.IsMap() || entry.size() != 1 || !entry.begin()->first.IsScalar())
         fail(entry, "motion " + std::to_string(index) + ": expected one of ptp:, lin:, circ:, grip:, wait:");
-      const std::string kind = entry.begin()->first.as<std::string>();
+      const std::string kind = entry.begin()->first.Scalar();
       const YAML::Node body = entry.begin()->second;
       Motion m;
       m.label = where(entry) + ": motion " + std::to_string(index) + " (" + kind + ")";
@@ -46,23 +42,12 @@ class ProgramReader {
   const std::string& source_;
   const Model& model_;
 
-  std::string where(const YAML::Node& n) const {
-    return n.Mark().line >= 0 ? source_ + ":" + std::to_string(n.Mark().line + 1) : source_;
-  }
+  std::string where(const YAML::Node& n) const { return detail::yaml_where(source_, n); }
   [[noreturn]] void fail(const YAML::Node& n, const std::string& what) const { throw Error(where(n) + ": " + what); }
 
   void keys(const YAML::Node& n, const Motion& m, std::initializer_list<const char*> allowed) const {
     if (!n.IsMap()) throw Error(m.label + ": expected a map of settings");
-    for (const auto& kv : n) {
-      const std::string k = kv.first.Scalar();
-      bool ok = false;
-      std::string list;
-      for (const char* a : allowed) {
-        ok = ok || k == a;
-        list += (list.empty() ? "" : ", ") + std::string(a);
-      }
-      if (!ok) fail(kv.first, "unknown key '" + k + "' (expected one of: " + list + ")");
-    }
+    if (const auto unknown = detail::unknown_key(n, allowed)) fail(unknown->first, unknown->second);
   }
 
   double num(const YAML::Node& n, const std::string& what) const {

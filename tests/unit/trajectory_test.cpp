@@ -164,6 +164,7 @@ TEST(Trajectory, FailuresNameTheMotionTimeAndJoint) {
                      {"prog.yaml:2", "motion 2 (lin)", "at t = "});
   test::expect_error([&] { program(m, "- ptp: {to: [0, 0, 0, 0, 0, 0], sped: 1}\n"); }, {"prog.yaml:1", "unknown key 'sped'"});
   test::expect_error([&] { program(m, "- jump: {}\n"); }, {"unknown motion 'jump'"});
+  test::expect_error([&] { program(m, "- {[1]: 2}\n"); }, {"prog.yaml:1", "motion 1"});
   test::expect_error([&] { program(m, "- ptp: {to: [0, 0]}\n"); }, {"needs 6 values"});
   test::expect_error([&] { program(m, "- grip: {to: 1}\n"); }, {"grip needs 'joint'"});
 }

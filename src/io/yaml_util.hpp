@@ -1,0 +1,47 @@
+// What the strict YAML readers (robot files, programs) share: loading with a located error,
+// locations of nodes, and the check for unknown keys.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <initializer_list>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "klimt/error.hpp"
+
+namespace klimt::detail {
+
+/// "SOURCE:LINE" of a node, or SOURCE where yaml-cpp knows no line.
+inline std::string yaml_where(const std::string& source, const YAML::Node& n) {
+  return n.Mark().line >= 0 ? source + ":" + std::to_string(n.Mark().line + 1) : source;
+}
+
+/// Parses `text`; a syntax error becomes klimt::Error "SOURCE:LINE: invalid YAML: ...".
+inline YAML::Node load_yaml(const std::string& text, const std::string& source) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw Error(source + ":" + std::to_string(e.mark.line + 1) + ": invalid YAML: " + e.msg);
+  }
+}
+
+/// The first key of map `n` that is not in `allowed`, with the message "unknown key 'K'
+/// (expected one of: ...)"; nullopt when every key is known.
+inline std::optional<std::pair<YAML::Node, std::string>> unknown_key(const YAML::Node& n,
+                                                                     std::initializer_list<const char*> allowed) {
+  for (const auto& kv : n) {
+    const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "<not a text>";
+    bool ok = false;
+    std::string list;
+    for (const char* a : allowed) {
+      ok = ok || k == a;
+      list += (list.empty() ? "" : ", ") + std::string(a);
+    }
+    if (!ok) return std::make_pair(kv.first, "unknown key '" + k + "' (expected one of: " + list + ")");
+  }
+  return std::nullopt;
+}
+
+}  // namespace klimt::detail
