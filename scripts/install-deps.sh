@@ -15,6 +15,13 @@ PACKAGES=(
   libgtest-dev libgmock-dev  # tests
   libbenchmark-dev         # bench/
   liborocos-kdl-dev libkdl-parser-dev  # peer library for benchmarks and cross-checks
+  libbullet-dev libbullet-extras-dev   # physics: btMultiBody (the float64 set, bullet-float64.pc)
+  libosmesa6-dev                       # offscreen OpenGL (llvmpipe)
+  libassimp-dev                        # meshes: STL, OBJ, DAE, glTF, PLY, X3D
+  libpng-dev                           # PNG images
+  libavcodec-dev libavformat-dev libswscale-dev libavutil-dev  # MP4 (H.264) and GIF
+  libplplot-dev plplot-driver-cairo    # plots of scene runs (pngcairo)
+  libmujoco-dev libmujoco-samples libqhull-dev  # peer simulator for benchmarks
 )
 
 missing=()
