@@ -71,6 +71,22 @@ target_compile_options(klimt_core PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(klimt_core PUBLIC Eigen3::Eigen
   PRIVATE yaml-cpp urdfdom::urdfdom_model PkgConfig::MUPARSER PkgConfig::TINYXML)
 
+# klimt::sim — Bullet multibodies (double precision: bullet-float64.pc defines
+# BT_USE_DOUBLE_PRECISION; a plain find_package(Bullet) would silently pick the float build).
+pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
+find_package(assimp 5.2 REQUIRED CONFIG)
+add_library(klimt_sim
+  src/sim/shapes.cpp
+  src/sim/constraints.cpp
+  src/sim/world.cpp
+  src/sim/controller.cpp
+  src/sim/simulation.cpp
+)
+add_library(klimt::sim ALIAS klimt_sim)
+target_include_directories(klimt_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(klimt_sim PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(klimt_sim PUBLIC klimt::core PRIVATE PkgConfig::BULLET assimp::assimp)
+
 # The command-line tool: build/klimt
 add_executable(klimt
   src/cli/main.cpp
@@ -82,10 +98,11 @@ add_executable(klimt
   src/cli/cmd_mount.cpp
   src/cli/cmd_ik.cpp
   src/cli/cmd_plan.cpp
+  src/cli/cmd_simulate.cpp
 )
 target_include_directories(klimt PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt PRIVATE ${KLIMT_WARNINGS})
-target_link_libraries(klimt PRIVATE klimt::core CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(klimt PRIVATE klimt::core klimt::sim CLI11::CLI11 nlohmann_json::nlohmann_json)
 set_target_properties(klimt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 
 # Orocos KDL, the peer of the benchmarks and of the dynamics cross-check (Debian:

@@ -27,6 +27,9 @@ klimt_test(unit_tests
   unit/trajectory_test.cpp
   unit/dynamics_test.cpp
 )
+# The Bullet simulation against closed-form answers (physical validation).
+klimt_test(sim_tests unit/sim_test.cpp)
+target_link_libraries(sim_tests PRIVATE klimt::sim)
 if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   klimt_test(conformance_tests conformance/robots_test.cpp)
   # The dynamics against an independent peer, Orocos KDL (installed by scripts/install-deps.sh).

@@ -41,5 +41,6 @@ void add_convert(CLI::App& app, Globals& globals, Action& action);
 void add_mount(CLI::App& app, Globals& globals, Action& action);
 void add_ik(CLI::App& app, Globals& globals, Action& action);
 void add_plan(CLI::App& app, Globals& globals, Action& action);
+void add_simulate(CLI::App& app, Globals& globals, Action& action);
 
 }  // namespace klimt::cli

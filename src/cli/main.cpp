@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   klimt::cli::add_mount(app, globals, action);
   klimt::cli::add_ik(app, globals, action);
   klimt::cli::add_plan(app, globals, action);
+  klimt::cli::add_simulate(app, globals, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -219,6 +219,43 @@ TEST(Cli, PlanWritesAJointTrajectory) {
   fs::remove(bad);
 }
 
+TEST(Cli, SimulateFollowsAProgramAndWritesTheRecording) {
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  const fs::path csv = fs::temp_directory_path() / "klimt_simulate.csv";
+  const CliRun r = klimt_cli("simulate " + ur5 + " --program " + src("scenes/programs/ur5_demo.yaml") +
+                             " --frame tool0 --q0 0,-1.5708,0,-1.5708,0,0 --json --rate 50 --csv " + csv.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_GT(j["duration"].get<double>(), 1.0);
+  EXPECT_EQ(j["steps"].get<long>(), std::lround(j["duration"].get<double>() / 0.001));
+  ASSERT_EQ(j["joints"].size(), 6u);
+  for (const auto& [name, joint] : j["joints"].items()) {
+    EXPECT_LT(joint["max_tracking_error"].get<double>(), 1e-3) << name;
+    EXPECT_LE(joint["max_torque"].get<double>(), joint["effort_limit"].get<double>()) << name;
+  }
+  EXPECT_EQ(j["multibody"]["colliders"].get<int>(), j["multibody"]["links"].get<int>());
+  std::ifstream in(csv);
+  std::string header;
+  std::getline(in, header);
+  EXPECT_EQ(header.rfind("t,q.shoulder_pan_joint,", 0), 0u) << header;
+  EXPECT_NE(header.find(",tau.wrist_3_joint,"), std::string::npos);
+  EXPECT_NE(header.find(",qref.shoulder_pan_joint,"), std::string::npos);
+  EXPECT_EQ(header.substr(header.size() - 7), ",energy");
+  fs::remove(csv);
+}
+
+TEST(Cli, SimulateRejectsBadInputWithOneMessage) {
+  const CliRun dt = klimt_cli("simulate " + src("assets/robots/industrial6.yaml") + " --dt -1");
+  EXPECT_EQ(dt.code, 1);
+  EXPECT_NE(dt.err.find("--dt"), std::string::npos) << dt.err;
+  const fs::path bad = fs::temp_directory_path() / "klimt_bad_torque.csv";
+  std::ofstream(bad) << "t,a1\n0,1\n0.5,abc\n";
+  const CliRun input = klimt_cli("simulate " + src("assets/robots/industrial6.yaml") + " --torque-input " + bad.string());
+  EXPECT_EQ(input.code, 1);
+  EXPECT_NE(input.err.find("klimt_bad_torque.csv:3: column 2: 'abc'"), std::string::npos) << input.err;
+  fs::remove(bad);
+}
+
 TEST(Cli, IkBenchReportsTheProtocolFigures) {
   const CliRun r = klimt_cli("ik-bench " + src("assets/robots/puma560.yaml") + " --frame tool0 --samples 200 --json");
   ASSERT_EQ(r.code, 0) << r.err;

@@ -1,0 +1,295 @@
+// Physical simulation: a Model compiled into one Bullet btMultiBody (double precision), objects
+// and a ground plane beside it, controllers that follow a planned trajectory, and a recording
+// of every run.
+//
+// Bullet stays behind this header (no Bullet type appears here). The compiled multibody has one
+// Bullet link per body of the Model, in the same order; every link carries a collider, because
+// Bullet silently ignores constraints on links without one. Dependent joints (the paper's set D)
+// stay separate Bullet joints held by constraints: a linear dependency by a gear constraint, an
+// expression by a coupling constraint of klimt's own, re-linearised every step. A link attached
+// twice (a closed chain) becomes a point-to-point or fixed loop-closure constraint.
+//
+// Commands live in independent coordinates (size model.nv): a torque on an independent joint is
+// applied to its Bullet joint, and the constraints carry it to the joints that depend on it,
+// which is exactly the projection tau = G' tau_all of dynamics.hpp.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "klimt/chain.hpp"
+#include "klimt/dynamics.hpp"
+#include "klimt/error.hpp"
+#include "klimt/kinematics.hpp"
+#include "klimt/model.hpp"
+#include "klimt/trajectory.hpp"
+
+namespace klimt::sim {
+
+/// How Bullet integrates the multibody's smooth dynamics.
+enum class Integrator {
+  /// Bullet's semi-implicit Euler: constraints and contacts act on the positions of the same
+  /// step. Not energy-conserving: a passive double pendulum at 1 kHz gains 3.6% in 10 s.
+  Euler,
+  /// Bullet's fourth-order Runge-Kutta (btMultiBody::useRK4Integration): 4 dynamics evaluations
+  /// a step, energy kept to 1e-9 over the same 10 s; constraint impulses reach the positions one
+  /// step late, so couplings and contacts are softer. For passive, free-swinging runs.
+  Rk4,
+};
+/// "euler", "rk4"; parse_integrator throws klimt::Error for anything else.
+const char* to_string(Integrator integrator);
+Integrator parse_integrator(const std::string& text);
+
+/// Settings of a world. Bullet's own defaults (damping 0.04, joint speeds clamped at 100) are not
+/// physical; every value that matters is set here explicitly.
+struct WorldOptions {
+  double dt = 1e-3;                          ///< s, fixed step
+  Integrator integrator = Integrator::Euler;
+  Eigen::Vector3d gravity = kGravity;
+  bool ground = true;                        ///< a static plane z = ground_height
+  double ground_height = 0;
+  double ground_friction = 0.8;
+  bool self_collision = false;               ///< between links that are not adjacent
+  double joint_damping = 0;                  ///< N m s/rad (N s/m) on every joint
+  double link_friction = 1.0;                ///< friction of the robot's colliders
+  double max_joint_velocity = 1e3;           ///< Bullet's clamp, rad/s (far above any real joint)
+  double constraint_erp = 0.2;               ///< position correction of couplings and closures
+  int solver_iterations = 100;
+  /// A joint (rad/s, m/s) or object (m/s) faster than this, or any NaN, ends the run as diverged.
+  double divergence_speed = 500;
+  /// Mass (kg) and inertia (kg m^2) given to bodies that have none (frames merged into nothing,
+  /// links without <inertial>), so that Bullet's articulated inertias stay invertible.
+  double min_mass = 1e-3, min_inertia = 1e-7;
+};
+
+/// A free object in the world: a box, cylinder, sphere or convex mesh.
+struct ObjectSpec {
+  std::string name;
+  Geometry geometry;                         ///< its origin is ignored; `pose` places it
+  double mass = 0.1;                         ///< kg; 0 makes a static object (a table)
+  double friction = 0.8;
+  double restitution = 0;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  ///< initial pose in the world
+};
+
+/// One contact point between two bodies ("link NAME", "object NAME" or "ground").
+struct Contact {
+  std::string body_a, body_b;
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();   ///< on body B, world
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  ///< from B towards A, world
+  double normal_force = 0;                           ///< N
+};
+
+/// A run that went numerically wrong: NaN, or a body far beyond any physical speed.
+class DivergenceError : public Error {
+ public:
+  DivergenceError(const std::string& message, long step, double time, std::string body)
+      : Error(message), step(step), time(time), body(std::move(body)) {}
+  long step;
+  double time;
+  std::string body;
+};
+
+/// A Bullet world holding one robot (a Model: a robot with its mounted grippers is one
+/// multibody), a ground plane and objects.
+class World {
+ public:
+  /// Builds the multibody. Throws klimt::Error for what cannot be simulated (a floating joint
+  /// that is not the single root, a moving body of zero mass without a default).
+  explicit World(const Model& model, const WorldOptions& options = {});
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  const Model& model() const;
+  const WorldOptions& options() const;
+
+  /// Adds an object; returns its index. Throws klimt::Error for a bad shape, mass or name.
+  int add_object(const ObjectSpec& object);
+  int object_count() const;
+  const ObjectSpec& object(int index) const;
+  int object_index(const std::string& name) const;  ///< -1 when there is none
+  Eigen::Isometry3d object_pose(int index) const;
+  Eigen::Vector3d object_velocity(int index) const;  ///< linear, m/s
+
+  /// Holds `object` rigidly at its present pose relative to `frame` (a suction tool) until
+  /// detach(). Throws klimt::Error when the frame is invalid.
+  void attach(int object, FrameId frame);
+  void detach(int object);
+  bool attached(int object) const;
+
+  /// Sets positions and velocities in independent coordinates; dependent joints are set from
+  /// their couplings, so that every constraint starts satisfied.
+  void set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v);
+  /// Independent joint forces (size model.nv) for the following steps.
+  void set_torque(const Eigen::Ref<const Eigen::VectorXd>& tau);
+
+  /// Advances one step of options().dt. Throws DivergenceError naming the step, time and body.
+  void step();
+  double time() const;
+  long steps() const;
+
+  /// The state after the last step: every coordinate (model.nq_all, dependent ones as Bullet
+  /// moved them), and the independent coordinates picked out of them.
+  const Eigen::VectorXd& q_all() const;
+  const Eigen::VectorXd& v_all() const;
+  Eigen::VectorXd q() const;
+  Eigen::VectorXd v() const;
+  /// World pose of a body as Bullet has it (its Model body frame, not Bullet's inertia frame).
+  Eigen::Isometry3d body_pose(int body) const;
+
+  /// Largest |q_dependent - f(inputs)| over the couplings (rad or m) at the present state.
+  double coupling_residual() const;
+  /// Largest loop-closure error (m, plus rad for fixed closures) at the present state.
+  double closure_residual() const;
+  /// Kinetic plus potential energy of the robot and the objects (J), potential from z = 0.
+  double energy() const;
+  /// Contacts of the last step with a normal force above zero (built when asked for).
+  const std::vector<Contact>& contacts() const;
+
+  /// What the multibody was built from (for tests and `klimt simulate --json`).
+  struct Stats {
+    int links = 0, colliders = 0, gear_constraints = 0, coupling_constraints = 0,
+        closure_constraints = 0, limit_constraints = 0;
+  };
+  Stats stats() const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// How torques are computed from the reference and the measured state.
+enum class ControllerKind {
+  ComputedTorque,  ///< tau = M(q) (a_ref + Kp e + Kd e') + h(q, v), klimt's own dynamics
+  Pd,              ///< tau = Kp e + Kd e' (no model)
+  Passive,         ///< tau = 0
+};
+
+/// "computed-torque", "pd", "passive"; parse_controller throws klimt::Error for anything else.
+const char* to_string(ControllerKind kind);
+ControllerKind parse_controller(const std::string& text);
+
+struct ControllerOptions {
+  ControllerKind kind = ControllerKind::ComputedTorque;
+  /// Computed torque: natural frequency (rad/s) and damping ratio of the error dynamics,
+  /// Kp = omega^2, Kd = 2 zeta omega, for every joint unless `kp`/`kd` are given.
+  double omega = 60, zeta = 1.0;
+  /// Per-joint gains (size model.nv) that replace the defaults. For PD their unit is N m/rad
+  /// and N m s/rad; the default PD gains are diag(M(q0)) * omega^2 and diag(M(q0)) * 2 zeta omega.
+  Eigen::VectorXd kp, kd;
+  /// The dynamics the controller believes in (default: the simulated model itself). A payload
+  /// or a model error makes the two differ.
+  const Model* model = nullptr;
+  /// The gravity of the feed-forward (Simulation sets the world's).
+  Eigen::Vector3d gravity = kGravity;
+};
+
+/// A feedback controller in independent coordinates. Saturates at each joint's effort limit.
+class Controller {
+ public:
+  Controller(const Model& model, const ControllerOptions& options);
+  ~Controller();
+  Controller(Controller&&) noexcept;
+  /// Writes tau (size nv) for reference (q_ref, v_ref, a_ref) at state (q, v); marks in
+  /// `saturated` (size nv, 0 or 1) the joints whose torque was cut at the effort limit.
+  /// No allocation.
+  void compute(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
+               const Eigen::Ref<const Eigen::VectorXd>& q_ref, const Eigen::Ref<const Eigen::VectorXd>& v_ref,
+               const Eigen::Ref<const Eigen::VectorXd>& a_ref, Eigen::Ref<Eigen::VectorXd> tau,
+               Eigen::Ref<Eigen::VectorXi> saturated);
+  const ControllerOptions& options() const;
+  const Eigen::VectorXd& kp() const;
+  const Eigen::VectorXd& kd() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Everything a run records, at a chosen rate. Joint columns cover every movable joint of the
+/// model (dependent ones included), in model.joints order; the reference of a dependent joint
+/// is its coupling applied to the reference of its inputs.
+struct Recording {
+  std::vector<std::string> joints;    ///< names
+  std::vector<double> t;              ///< s
+  std::vector<Eigen::VectorXd> q, qd, tau, qref;  ///< one vector (size joints) per sample
+  std::vector<double> energy;         ///< J
+  std::vector<double> coupling_residual, closure_residual;
+  /// Contacts at each sample (the full list only at recorded samples).
+  std::vector<std::vector<Contact>> contacts;
+  struct Saturation {
+    double t = 0;
+    std::string joint;
+    double tau_wanted = 0, limit = 0;
+  };
+  /// Every step where a joint's torque was cut (not only recorded samples), merged into one
+  /// event per joint while it stays saturated.
+  std::vector<Saturation> saturations;
+
+  /// CSV: t, q.NAME..., qd.NAME..., tau.NAME..., qref.NAME..., energy.
+  std::string csv() const;
+};
+
+/// Figures of a run.
+struct Summary {
+  double duration = 0;   ///< simulated s
+  long steps = 0;
+  double wall_time = 0;  ///< s
+  std::vector<std::string> joints;
+  std::vector<double> max_tracking_error, max_torque, rms_torque, effort_limit;  ///< per joint
+  int saturations = 0;
+  double max_coupling_residual = 0, max_closure_residual = 0;
+  long contact_samples = 0;  ///< recorded samples with at least one contact
+  double energy_start = 0, energy_end = 0, max_energy_drift = 0;  ///< J; drift relative
+};
+
+struct SimulationOptions {
+  double record_rate = 100;   ///< Hz; 0 records every step
+  ControllerOptions controller;
+  bool record_contacts = true;
+};
+
+/// Time-stamped joint input: torques (applied as they are) or positions (followed by the
+/// controller, velocities and accelerations by differences), linearly interpolated.
+struct JointInput {
+  enum class Kind { Torque, Position };
+  Kind kind = Kind::Position;
+  std::vector<double> t;
+  std::vector<Eigen::VectorXd> values;  ///< size model.nv each
+};
+/// Reads a CSV with a header `t,NAME,...` (independent joints by name; those not given hold
+/// their initial value or get no torque). Throws klimt::Error naming the file, line and column.
+JointInput read_joint_input(const std::string& text, const std::string& source, const Model& model,
+                            JointInput::Kind kind);
+
+/// Steps a world along a reference with a controller, and records.
+class Simulation {
+ public:
+  Simulation(World& world, const SimulationOptions& options);
+  ~Simulation();
+  /// The reference: a planned trajectory (held at its end once it is over), a joint input, or
+  /// none (hold the present pose; with ControllerKind::Passive nothing is applied).
+  void follow(const Trajectory* trajectory);
+  void follow(const JointInput* input);
+  /// One control step and one world step. Throws DivergenceError.
+  void step();
+  /// Steps until `duration` seconds of simulated time have passed since construction.
+  void run_until(double time);
+  World& world();
+  const Recording& recording() const;
+  Summary summary() const;
+  /// The reference of the last step, independent coordinates.
+  const Eigen::VectorXd& q_ref() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace klimt::sim

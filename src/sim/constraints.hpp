@@ -1,0 +1,54 @@
+// klimt's own constraint rows for Bullet multibodies, where Bullet's do not do the job:
+// couplings given as expressions, and joint limits that stop a joint at the limit instead of
+// after it. Internal to klimt::sim.
+#pragma once
+
+#include <BulletDynamics/Featherstone/btMultiBodyConstraint.h>
+
+#include "klimt/model.hpp"
+
+namespace klimt::sim {
+
+/// A dependent joint whose coupling is an expression (or has several inputs), held as one
+/// bilateral row: q_dep' - sum_k (df/dx_k) x_k' = 0, with the position error q_dep - f(x)
+/// corrected at the given erp. The partial derivatives are taken again every step (central
+/// differences of the expression), so the row follows the curve.
+class CouplingConstraint : public btMultiBodyConstraint {
+ public:
+  /// `data` is a workspace of `model` that the constraint may overwrite while it builds its row.
+  CouplingConstraint(btMultiBody* body, const Model& model, Data& data, int coupling, double erp);
+
+  void finalizeMultiDof() override;
+  int getIslandIdA() const override;
+  int getIslandIdB() const override;
+  void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
+                            const btContactSolverInfo& info) override;
+  void debugDraw(btIDebugDraw*) override {}
+
+ private:
+  const Model& model_;
+  Data& data_;
+  int coupling_;
+  double erp_;
+};
+
+/// Position limits of a one-degree-of-freedom joint, speculative: a row becomes active as soon
+/// as the next step would cross the limit, and lets the joint arrive exactly at it. Bullet's
+/// btMultiBodyJointLimitConstraint acts only once the limit is passed, so a joint driven at full
+/// effort overshoots by its speed times dt and more.
+class JointLimitConstraint : public btMultiBodyConstraint {
+ public:
+  JointLimitConstraint(btMultiBody* body, int link, double lower, double upper);
+
+  void finalizeMultiDof() override;
+  int getIslandIdA() const override;
+  int getIslandIdB() const override;
+  void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
+                            const btContactSolverInfo& info) override;
+  void debugDraw(btIDebugDraw*) override {}
+
+ private:
+  double lower_, upper_;
+};
+
+}  // namespace klimt::sim

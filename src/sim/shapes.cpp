@@ -1,0 +1,90 @@
+#include "sim/shapes.hpp"
+
+#include <BulletCollision/CollisionShapes/btShapeHull.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <assimp/Importer.hpp>
+
+#include "klimt/error.hpp"
+
+namespace klimt::sim {
+namespace {
+
+void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, const Eigen::Vector3d& scale,
+             std::vector<btVector3>& out) {
+  const aiMatrix4x4 X = parent * node->mTransformation;
+  for (unsigned m = 0; m < node->mNumMeshes; ++m) {
+    const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
+    for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
+      const aiVector3D p = X * mesh->mVertices[v];
+      out.emplace_back(p.x * scale.x(), p.y * scale.y(), p.z * scale.z());
+    }
+  }
+  for (unsigned c = 0; c < node->mNumChildren; ++c) collect(scene, node->mChildren[c], X, scale, out);
+}
+
+}  // namespace
+
+std::vector<btVector3> read_mesh_vertices(const std::string& path, const Eigen::Vector3d& scale,
+                                          const std::string& context) {
+  Assimp::Importer importer;
+  // URDF meshes are authored for tools that take a Collada file's vertices as they are.
+  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
+  const aiScene* scene = importer.ReadFile(path, aiProcess_JoinIdenticalVertices | aiProcess_Triangulate);
+  if (!scene || !scene->mRootNode)
+    throw Error(context + ": cannot read mesh '" + path + "': " + importer.GetErrorString());
+  std::vector<btVector3> vertices;
+  collect(scene, scene->mRootNode, aiMatrix4x4(), scale, vertices);
+  if (vertices.size() < 4) throw Error(context + ": mesh '" + path + "' has fewer than 4 vertices");
+  return vertices;
+}
+
+btCollisionShape* ShapeStore::keep(btCollisionShape* shape) {
+  shapes_.emplace_back(shape);
+  return shape;
+}
+
+btCompoundShape* ShapeStore::compound() {
+  auto* shape = new btCompoundShape(/*enableDynamicAabbTree=*/false);
+  keep(shape);
+  return shape;
+}
+
+btCollisionShape* ShapeStore::placeholder() { return keep(new btSphereShape(1e-3)); }
+
+btCollisionShape* ShapeStore::make(const Geometry& g, const std::string& context) {
+  auto positive = [&](double value, const char* what) {
+    if (!(value > 0) || !std::isfinite(value))
+      throw Error(context + ": " + what + " must be positive, got " + format_number(value));
+  };
+  switch (g.kind) {
+    case Geometry::Kind::Box:
+      for (int i = 0; i < 3; ++i) positive(g.size[i], "box size");
+      return keep(new btBoxShape(btVector3(g.size.x() / 2, g.size.y() / 2, g.size.z() / 2)));
+    case Geometry::Kind::Sphere:
+      positive(g.radius, "sphere radius");
+      return keep(new btSphereShape(g.radius));
+    case Geometry::Kind::Cylinder:
+      positive(g.radius, "cylinder radius");
+      positive(g.length, "cylinder length");
+      return keep(new btCylinderShapeZ(btVector3(g.radius, g.radius, g.length / 2)));
+    case Geometry::Kind::Capsule:
+      positive(g.radius, "capsule radius");
+      if (!(g.length >= 0)) throw Error(context + ": capsule length must not be negative");
+      return keep(new btCapsuleShapeZ(g.radius, g.length));
+    case Geometry::Kind::Mesh: {
+      const std::vector<btVector3> vertices = read_mesh_vertices(g.mesh_path, g.scale, context);
+      // The hull of every vertex, reduced to its extreme points: contact queries stay cheap.
+      btConvexHullShape full(&vertices[0].x(), static_cast<int>(vertices.size()), sizeof(btVector3));
+      btShapeHull hull(&full);
+      hull.buildHull(full.getMargin());
+      auto* shape = new btConvexHullShape(&hull.getVertexPointer()->x(), hull.numVertices(), sizeof(btVector3));
+      shape->setMargin(0.001);
+      return keep(shape);
+    }
+  }
+  throw Error(context + ": unknown geometry kind");
+}
+
+}  // namespace klimt::sim

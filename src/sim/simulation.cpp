@@ -1,0 +1,310 @@
+// sim::Simulation: steps a World along a reference with a controller and records the run;
+// joint input files; the CSV of a recording.
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "klimt/sim.hpp"
+
+namespace klimt::sim {
+
+struct Simulation::Impl {
+  Impl(World& w, const SimulationOptions& o)
+      : world(w), options(o), model(w.model()), controller(w.model(), with_gravity(o.controller, w)),
+        ref_data(w.model()) {}
+
+  static ControllerOptions with_gravity(ControllerOptions c, const World& w) {
+    c.gravity = w.options().gravity;
+    return c;
+  }
+
+  World& world;
+  SimulationOptions options;
+  const Model& model;
+  Controller controller;
+  Data ref_data;  // the reference expanded to every joint
+  const Trajectory* trajectory = nullptr;
+  const JointInput* input = nullptr;
+  Eigen::VectorXd q, v, q_hold, q_ref, v_ref, a_ref, tau, tau_all;
+  Eigen::VectorXi saturated, was_saturated;
+  Recording recording;
+  // Per joint (all movable joints, model.joints order), over every step.
+  std::vector<double> max_error, max_tau, sum_tau2;
+  long steps = 0;
+  double next_record = 0;
+  double max_coupling = 0, max_closure = 0, energy_start = 0, max_drift = 0;
+  long contact_samples = 0;
+  double wall = 0;
+
+  void reference(double t);
+  void record();
+};
+
+Simulation::Simulation(World& world, const SimulationOptions& options)
+    : impl_(std::make_unique<Impl>(world, options)) {
+  Impl& s = *impl_;
+  const Model& m = s.model;
+  if (!(options.record_rate >= 0) || !std::isfinite(options.record_rate))
+    throw Error("simulation: record rate must not be negative, got " + format_number(options.record_rate));
+  s.q = world.q();
+  s.v = world.v();
+  s.q_hold = s.q;
+  s.q_ref = s.q_hold;
+  s.v_ref = Eigen::VectorXd::Zero(m.nv);
+  s.a_ref = Eigen::VectorXd::Zero(m.nv);
+  s.tau = Eigen::VectorXd::Zero(m.nv);
+  s.tau_all = Eigen::VectorXd::Zero(m.nv_all);
+  s.saturated = Eigen::VectorXi::Zero(m.nv);
+  s.was_saturated = Eigen::VectorXi::Zero(m.nv);
+  for (const JointInfo& j : m.joints) s.recording.joints.push_back(j.name);
+  const size_t n = m.joints.size();
+  s.max_error.assign(n, 0);
+  s.max_tau.assign(n, 0);
+  s.sum_tau2.assign(n, 0);
+  s.energy_start = world.energy();
+  s.record();
+}
+
+Simulation::~Simulation() = default;
+
+void Simulation::follow(const Trajectory* trajectory) {
+  impl_->trajectory = trajectory;
+  impl_->input = nullptr;
+  impl_->reference(impl_->world.time());
+}
+void Simulation::follow(const JointInput* input) {
+  impl_->input = input;
+  impl_->trajectory = nullptr;
+  impl_->reference(impl_->world.time());
+}
+
+void Simulation::Impl::reference(double t) {
+  v_ref.setZero();
+  a_ref.setZero();
+  if (trajectory) {
+    if (t < trajectory->duration()) {
+      trajectory->sample(t, q_ref, v_ref, a_ref);
+    } else {
+      trajectory->sample(trajectory->duration(), q_ref, v_ref, a_ref);
+      v_ref.setZero();
+      a_ref.setZero();
+    }
+  } else if (input && input->kind == JointInput::Kind::Position && !input->t.empty()) {
+    const std::vector<double>& ts = input->t;
+    if (t <= ts.front()) {
+      q_ref = input->values.front();
+    } else if (t >= ts.back()) {
+      q_ref = input->values.back();
+    } else {
+      const size_t k = std::upper_bound(ts.begin(), ts.end(), t) - ts.begin();
+      const double u = (t - ts[k - 1]) / (ts[k] - ts[k - 1]);
+      q_ref = (1 - u) * input->values[k - 1] + u * input->values[k];
+      v_ref = (input->values[k] - input->values[k - 1]) / (ts[k] - ts[k - 1]);
+    }
+  } else {
+    q_ref = q_hold;
+  }
+}
+
+void Simulation::step() {
+  Impl& s = *impl_;
+  const auto start = std::chrono::steady_clock::now();
+  const Model& m = s.model;
+  // The reference at the present time was taken at the end of the last step (or by follow()).
+  const double t = s.world.time();
+  const Eigen::VectorXd& q_all = s.world.q_all();
+  const Eigen::VectorXd& v_all = s.world.v_all();
+  // The independent state, read out of every coordinate.
+  for (int k = 0; k < m.nv; ++k) {
+    const JointInfo& j = m.joints[m.independent[k]];
+    s.q[k] = q_all[j.iq_all];
+    s.v[k] = v_all[j.iv_all];
+  }
+  if (s.input && s.input->kind == JointInput::Kind::Torque) {
+    const std::vector<double>& ts = s.input->t;
+    size_t k = std::upper_bound(ts.begin(), ts.end(), t) - ts.begin();
+    if (k == 0) s.tau = s.input->values.front();
+    else if (k >= ts.size()) s.tau = s.input->values.back();
+    else {
+      const double u = (t - ts[k - 1]) / (ts[k] - ts[k - 1]);
+      s.tau = (1 - u) * s.input->values[k - 1] + u * s.input->values[k];
+    }
+    s.saturated.setZero();
+  } else {
+    s.controller.compute(s.q, s.v, s.q_ref, s.v_ref, s.a_ref, s.tau, s.saturated);
+  }
+  // Saturation events: one per joint while it stays saturated.
+  for (int k = 0; k < m.nv; ++k) {
+    if (s.saturated[k] && !s.was_saturated[k]) {
+      const JointInfo& j = m.joints[m.independent[k]];
+      s.recording.saturations.push_back({t, j.name, s.tau[k], j.effort});
+    }
+    s.was_saturated[k] = s.saturated[k];
+  }
+  s.world.set_torque(s.tau);
+  s.world.step();
+  ++s.steps;
+  // The reference at the new time: what the state just reached is compared with.
+  s.reference(s.world.time());
+
+  // Tracking error against the reference of this step, every joint.
+  expand_dependent(m, s.ref_data, s.q_ref);
+  s.tau_all.setZero();
+  for (int k = 0; k < m.nv; ++k) s.tau_all[m.joints[m.independent[k]].iv_all] = s.tau[k];
+  for (size_t i = 0; i < m.joints.size(); ++i) {
+    const JointInfo& j = m.joints[i];
+    s.max_error[i] = std::max(s.max_error[i], std::abs(s.world.q_all()[j.iq_all] - s.ref_data.q_all[j.iq_all]));
+    const double tj = s.tau_all[j.iv_all];
+    s.max_tau[i] = std::max(s.max_tau[i], std::abs(tj));
+    s.sum_tau2[i] += tj * tj;
+  }
+  if (s.options.record_rate == 0 || s.world.time() + 1e-12 >= s.next_record) s.record();
+  s.wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+void Simulation::Impl::record() {
+  const Model& m = model;
+  const double t = world.time();
+  Recording& r = recording;
+  const size_t n = m.joints.size();
+  Eigen::VectorXd q(n), qd(n), tq(n), qr(n);
+  expand_dependent(m, ref_data, q_ref);
+  for (size_t i = 0; i < n; ++i) {
+    const JointInfo& j = m.joints[i];
+    q[i] = world.q_all()[j.iq_all];
+    qd[i] = world.v_all()[j.iv_all];
+    tq[i] = tau_all[j.iv_all];
+    qr[i] = ref_data.q_all[j.iq_all];
+  }
+  r.t.push_back(t);
+  r.q.push_back(q);
+  r.qd.push_back(qd);
+  r.tau.push_back(tq);
+  r.qref.push_back(qr);
+  const double e = world.energy();
+  r.energy.push_back(e);
+  if (std::abs(energy_start) > 0) max_drift = std::max(max_drift, std::abs(e - energy_start) / std::abs(energy_start));
+  const double cr = world.coupling_residual(), lr = world.closure_residual();
+  r.coupling_residual.push_back(cr);
+  r.closure_residual.push_back(lr);
+  max_coupling = std::max(max_coupling, cr);
+  max_closure = std::max(max_closure, lr);
+  if (options.record_contacts) {
+    r.contacts.push_back(world.contacts());
+    if (!world.contacts().empty()) ++contact_samples;
+  }
+  next_record = options.record_rate > 0 ? t + 1.0 / options.record_rate : t;
+}
+
+void Simulation::run_until(double time) {
+  const double dt = impl_->world.options().dt;
+  while (impl_->world.time() + 0.5 * dt < time) step();
+}
+
+World& Simulation::world() { return impl_->world; }
+const Recording& Simulation::recording() const { return impl_->recording; }
+const Eigen::VectorXd& Simulation::q_ref() const { return impl_->q_ref; }
+
+Summary Simulation::summary() const {
+  const Impl& s = *impl_;
+  const Model& m = s.model;
+  Summary out;
+  out.duration = s.world.time();
+  out.steps = s.steps;
+  out.wall_time = s.wall;
+  out.joints = s.recording.joints;
+  out.max_tracking_error = s.max_error;
+  out.max_torque = s.max_tau;
+  for (size_t i = 0; i < m.joints.size(); ++i) {
+    out.rms_torque.push_back(s.steps > 0 ? std::sqrt(s.sum_tau2[i] / s.steps) : 0.0);
+    out.effort_limit.push_back(m.joints[i].effort);
+  }
+  out.saturations = static_cast<int>(s.recording.saturations.size());
+  out.max_coupling_residual = s.max_coupling;
+  out.max_closure_residual = s.max_closure;
+  out.contact_samples = s.contact_samples;
+  out.energy_start = s.energy_start;
+  out.energy_end = s.recording.energy.empty() ? s.energy_start : s.recording.energy.back();
+  out.max_energy_drift = s.max_drift;
+  return out;
+}
+
+std::string Recording::csv() const {
+  std::ostringstream out;
+  out.precision(10);
+  out << "t";
+  for (const char* prefix : {"q.", "qd.", "tau.", "qref."})
+    for (const std::string& name : joints) out << ',' << prefix << name;
+  out << ",energy\n";
+  for (size_t k = 0; k < t.size(); ++k) {
+    out << t[k];
+    for (const std::vector<Eigen::VectorXd>* column : {&q, &qd, &tau, &qref})
+      for (Eigen::Index i = 0; i < (*column)[k].size(); ++i) out << ',' << (*column)[k][i];
+    out << ',' << energy[k] << '\n';
+  }
+  return out.str();
+}
+
+JointInput read_joint_input(const std::string& text, const std::string& source, const Model& model,
+                            JointInput::Kind kind) {
+  JointInput input;
+  input.kind = kind;
+  std::istringstream lines(text);
+  std::string line;
+  int line_no = 0;
+  std::vector<int> columns;  // independent index per column after t
+  auto split = [](const std::string& l) {
+    std::vector<std::string> cells;
+    std::string cell;
+    std::istringstream in(l);
+    while (std::getline(in, cell, ',')) {
+      const size_t a = cell.find_first_not_of(" \t\r"), b = cell.find_last_not_of(" \t\r");
+      cells.push_back(a == std::string::npos ? "" : cell.substr(a, b - a + 1));
+    }
+    return cells;
+  };
+  while (std::getline(lines, line)) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos || line[0] == '#') continue;
+    const std::vector<std::string> cells = split(line);
+    const std::string where = source + ":" + std::to_string(line_no);
+    if (columns.empty() && input.t.empty()) {
+      if (cells.empty() || cells[0] != "t") throw Error(where + ": the header must start with 't'");
+      for (size_t c = 1; c < cells.size(); ++c) {
+        const int j = model.joint_index(cells[c]);
+        if (j < 0 || model.joints[j].iv < 0)
+          throw Error(where + ": column " + std::to_string(c + 1) + ": '" + cells[c] +
+                      "' is not an independent joint of the model");
+        columns.push_back(model.joints[j].iv);
+      }
+      if (columns.empty()) throw Error(where + ": the header names no joint");
+      continue;
+    }
+    if (cells.size() != columns.size() + 1)
+      throw Error(where + ": expected " + std::to_string(columns.size() + 1) + " values, got " +
+                  std::to_string(cells.size()));
+    Eigen::VectorXd values = kind == JointInput::Kind::Position ? model.q_initial : Eigen::VectorXd::Zero(model.nv);
+    double t = 0;
+    for (size_t c = 0; c < cells.size(); ++c) {
+      size_t used = 0;
+      double value = 0;
+      try {
+        value = std::stod(cells[c], &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != cells[c].size() || !std::isfinite(value))
+        throw Error(where + ": column " + std::to_string(c + 1) + ": '" + cells[c] + "' is not a finite number");
+      if (c == 0) t = value;
+      else values[columns[c - 1]] = value;
+    }
+    if (!input.t.empty() && !(t > input.t.back()))
+      throw Error(where + ": times must increase, got " + format_number(t) + " after " + format_number(input.t.back()));
+    input.t.push_back(t);
+    input.values.push_back(values);
+  }
+  if (input.t.empty()) throw Error(source + ": no rows of input");
+  return input;
+}
+
+}  // namespace klimt::sim

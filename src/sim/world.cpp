@@ -1,0 +1,601 @@
+// sim::World: a Model compiled into one btMultiBody, with its colliders, coupling, loop-closure
+// and limit constraints, the ground and free objects.
+//
+// Bullet places each link at its centre of mass with principal axes (frame C); klimt's body
+// frame B sits on the joint axis. X_BC (per body) converts between them.
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyFixedConstraint.h>
+#include <BulletDynamics/Featherstone/btMultiBodyGearConstraint.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <BulletDynamics/Featherstone/btMultiBodyPoint2Point.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+
+#include "klimt/sim.hpp"
+#include "sim/constraints.hpp"
+#include "sim/shapes.hpp"
+
+namespace klimt::sim {
+namespace {
+
+// Collision groups: the robot's links, free objects, the ground.
+constexpr int kRobotGroup = 1 << 6, kObjectGroup = 1 << 7, kGroundGroup = 1 << 8;
+// User index 2 of a collision object tells what it is; user index 1 which one.
+constexpr int kKindLink = 1, kKindObject = 2, kKindGround = 3;
+// A constraint's impulse cap: effectively unbounded, the constraints are meant to hold.
+constexpr double kMaxImpulse = 1e6;
+
+btVector3 to_bt(const Eigen::Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
+Eigen::Vector3d to_eigen(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+btQuaternion to_bt_quat(const Eigen::Matrix3d& R) {
+  const Eigen::Quaterniond q(R);
+  return btQuaternion(q.x(), q.y(), q.z(), q.w());
+}
+btMatrix3x3 to_bt(const Eigen::Matrix3d& R) {
+  return btMatrix3x3(R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2));
+}
+btTransform to_bt(const Eigen::Isometry3d& X) {
+  return btTransform(to_bt_quat(X.linear()), to_bt(Eigen::Vector3d(X.translation())));
+}
+Eigen::Isometry3d to_eigen(const btTransform& X) {
+  const btQuaternion q = X.getRotation();
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized().toRotationMatrix();
+  out.translation() = to_eigen(X.getOrigin());
+  return out;
+}
+
+}  // namespace
+
+const char* to_string(Integrator integrator) { return integrator == Integrator::Rk4 ? "rk4" : "euler"; }
+
+Integrator parse_integrator(const std::string& text) {
+  if (text == "euler") return Integrator::Euler;
+  if (text == "rk4") return Integrator::Rk4;
+  throw Error("simulation: unknown integrator '" + text + "' (expected euler or rk4)");
+}
+
+struct World::Impl {
+  Impl(const Model& m, const WorldOptions& o) : model(m), options(o), data(m) {}
+
+  const Model& model;
+  WorldOptions options;
+  Data data;  // kinematics at Bullet's state: residuals
+
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btMultiBodyConstraintSolver solver;
+  std::unique_ptr<btMultiBodyDynamicsWorld> world;
+  ShapeStore shapes;
+
+  std::unique_ptr<btMultiBody> mb;
+  std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
+  std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
+  std::vector<Eigen::Isometry3d> X_BC;  // inertia frame in the body frame
+  std::vector<double> mass;             // as simulated
+  std::vector<Eigen::Vector3d> inertia;  // principal moments, as simulated
+
+  struct Object {
+    ObjectSpec spec;
+    std::unique_ptr<btDefaultMotionState> motion;
+    std::unique_ptr<btRigidBody> body;
+    std::unique_ptr<btMultiBodyFixedConstraint> attachment;
+    Eigen::Vector3d inertia = Eigen::Vector3d::Zero();
+  };
+  std::vector<std::unique_ptr<Object>> objects;
+  std::unique_ptr<btStaticPlaneShape> ground_shape;
+  std::unique_ptr<btRigidBody> ground;
+
+  Eigen::VectorXd q_all, v_all, tau;  // tau: independent
+  double time = 0;
+  long steps = 0;
+  std::vector<Contact> contacts;
+  Stats stats;
+  btAlignedObjectArray<btQuaternion> scratch_q;
+  btAlignedObjectArray<btVector3> scratch_m;
+  std::vector<btVector3> scratch_omega, scratch_vel;
+
+  void build_multibody();
+  void add_colliders();
+  void add_constraints();
+  void add_ground();
+  void read_state();
+  void check_divergence();
+  void collect_contacts();
+  std::string collider_name(const btCollisionObject* object) const;
+};
+
+void World::Impl::build_multibody() {
+  const int n = static_cast<int>(model.bodies.size());
+  for (const JointInfo& j : model.joints)
+    if (j.type == JointType::Floating)
+      throw Error(model.source + ": joint '" + j.name +
+                  "': floating joints cannot be simulated yet (mount the robot on a fixed base, or "
+                  "give the base prismatic and revolute joints)");
+  // A fixed, massless base at the world origin: every root body hangs from it by its b_att.
+  mb = std::make_unique<btMultiBody>(n, 0.0, btVector3(0, 0, 0), /*fixedBase=*/true, /*canSleep=*/false);
+  mb->setBaseWorldTransform(btTransform::getIdentity());
+  X_BC.assign(n, Eigen::Isometry3d::Identity());
+  mass.assign(n, 0);
+  inertia.assign(n, Eigen::Vector3d::Zero());
+
+  // A moving body that carries no mass at all, itself or beyond it, would make Bullet's
+  // articulated inertia singular: it gets options.min_mass. Others keep their mass exactly
+  // (massless frames on fixed joints merge into their parent), so that klimt's dynamics and
+  // Bullet's agree.
+  std::vector<double> subtree(n, 0);
+  for (int i = n - 1; i >= 0; --i) {
+    subtree[i] += model.bodies[i].mass;
+    if (model.bodies[i].parent >= 0) subtree[model.bodies[i].parent] += subtree[i];
+  }
+  for (int i = 0; i < n; ++i) {
+    const Body& b = model.bodies[i];
+    // Principal axes of the inertia, right-handed.
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(b.inertia);
+    Eigen::Matrix3d R_BC = eig.eigenvectors();
+    if (R_BC.determinant() < 0) R_BC.col(2) = -R_BC.col(2);
+    Eigen::Vector3d moments = eig.eigenvalues();
+    if (b.inertia.isZero(0)) R_BC.setIdentity();
+    X_BC[i].linear() = R_BC;
+    X_BC[i].translation() = b.com;
+    const bool needs_mass = b.joint >= 0 && subtree[i] <= 0;
+    mass[i] = needs_mass ? options.min_mass : b.mass;
+    if (mass[i] > 0)
+      for (int k = 0; k < 3; ++k) moments[k] = std::max(moments[k], options.min_inertia);
+    else
+      moments.setZero();
+    inertia[i] = moments;
+
+    const Eigen::Isometry3d X_PCp = b.parent < 0 ? Eigen::Isometry3d::Identity() : X_BC[b.parent];
+    // At q = 0 the body frame is the joint frame: X_CpC = X_PCp^-1 X_PJ X_BC.
+    const Eigen::Isometry3d X_CpC = X_PCp.inverse() * b.X_PJ * X_BC[i];
+    const btQuaternion rot_parent_to_this = to_bt_quat(X_CpC.linear().transpose());
+    const Eigen::Vector3d p_CpPivot = X_PCp.inverse() * Eigen::Vector3d(b.X_PJ.translation());
+    const btVector3 parent_com_to_pivot = to_bt(p_CpPivot);
+    const btVector3 pivot_to_com = to_bt(Eigen::Vector3d(R_BC.transpose() * b.com));
+    const int parent = b.parent;  // Bullet link index = body index; -1 = the base
+    if (b.joint < 0) {
+      mb->setupFixed(i, mass[i], to_bt(moments), parent, rot_parent_to_this, parent_com_to_pivot, pivot_to_com, true);
+    } else {
+      const JointInfo& j = model.joints[b.joint];
+      const btVector3 axis = to_bt(Eigen::Vector3d(R_BC.transpose() * j.axis));
+      if (j.type == JointType::Prismatic)
+        mb->setupPrismatic(i, mass[i], to_bt(moments), parent, rot_parent_to_this, axis, parent_com_to_pivot,
+                           pivot_to_com, true);
+      else
+        mb->setupRevolute(i, mass[i], to_bt(moments), parent, rot_parent_to_this, axis, parent_com_to_pivot,
+                          pivot_to_com, true);
+    }
+  }
+  // Bullet's defaults are not physical: no damping, no speed clamp below the divergence check.
+  mb->setLinearDamping(0);
+  mb->setAngularDamping(0);
+  mb->setMaxCoordinateVelocity(options.max_joint_velocity);
+  mb->setMaxAppliedImpulse(kMaxImpulse);
+  mb->setUseGyroTerm(true);
+  mb->useRK4Integration(options.integrator == Integrator::Rk4);
+  mb->setHasSelfCollision(options.self_collision);
+  mb->finalizeMultiDof();
+  world->addMultiBody(mb.get());
+  stats.links = n;
+}
+
+void World::Impl::add_colliders() {
+  const int n = static_cast<int>(model.bodies.size());
+  const int mask = kObjectGroup | (options.self_collision ? kRobotGroup : 0);
+  colliders.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const Body& b = model.bodies[i];
+    // Collision geometry, or the visual geometry where a link gives none.
+    const std::vector<Geometry>& geometry = !model.collision[i].empty() ? model.collision[i] : model.visual[i];
+    btCompoundShape* compound = shapes.compound();
+    for (const Geometry& g : geometry) {
+      const std::string context = model.source + ": link '" + b.name + "'";
+      btCollisionShape* shape = shapes.make(g, context);
+      compound->addChildShape(to_bt(X_BC[i].inverse() * g.origin.transform()), shape);
+    }
+    const bool has_shape = compound->getNumChildShapes() > 0;
+    if (!has_shape) compound->addChildShape(btTransform::getIdentity(), shapes.placeholder());
+    auto collider = std::make_unique<btMultiBodyLinkCollider>(mb.get(), i);
+    collider->setCollisionShape(compound);
+    collider->setFriction(options.link_friction);
+    collider->setUserIndex(i);
+    collider->setUserIndex2(kKindLink);
+    // A link without geometry still needs a collider (constraints on it act only then), but one
+    // that touches nothing.
+    world->addCollisionObject(collider.get(), kRobotGroup, has_shape ? mask : 0);
+    mb->getLink(i).m_collider = collider.get();
+    colliders[i] = std::move(collider);
+  }
+  stats.colliders = n;
+}
+
+void World::Impl::add_constraints() {
+  // Dependent joints: a gear for q = m x + offset, klimt's coupling row for expressions.
+  for (int c = 0; c < static_cast<int>(model.couplings.size()); ++c) {
+    const Coupling& cp = model.couplings[c];
+    const int follower = model.joints[cp.joint].body;
+    if (cp.linear) {
+      const int leader = model.joints[cp.inputs[0]].body;
+      auto gear = std::make_unique<btMultiBodyGearConstraint>(mb.get(), follower, mb.get(), leader, btVector3(0, 0, 0),
+                                                              btVector3(0, 0, 0), btMatrix3x3::getIdentity(),
+                                                              btMatrix3x3::getIdentity());
+      // Bullet holds qA' + ratio qB' = 0 and qA + ratio qB = target.
+      gear->setGearRatio(-cp.multiplier);
+      gear->setRelativePositionTarget(cp.offset);
+      gear->setErp(options.constraint_erp);
+      gear->setMaxAppliedImpulse(kMaxImpulse);
+      gear->finalizeMultiDof();
+      world->addMultiBodyConstraint(gear.get());
+      constraints.push_back(std::move(gear));
+      ++stats.gear_constraints;
+    } else {
+      auto row = std::make_unique<CouplingConstraint>(mb.get(), model, data, c, options.constraint_erp);
+      row->setMaxAppliedImpulse(kMaxImpulse);
+      row->finalizeMultiDof();
+      world->addMultiBodyConstraint(row.get());
+      constraints.push_back(std::move(row));
+      ++stats.coupling_constraints;
+    }
+  }
+  // Loop closures: the second attachment's point (and frame) on body a meets body b's joint.
+  for (const LoopClosure& lc : model.closures) {
+    const Body& b = model.bodies[lc.body_b];
+    const Eigen::Isometry3d X_CbJ = X_BC[lc.body_b].inverse() * (b.joint < 0 ? Eigen::Isometry3d::Identity()
+                                                                                 : Eigen::Isometry3d::Identity());
+    if (lc.body_a < 0) {
+      // Against the world: the closure frame is a world pose.
+      std::unique_ptr<btMultiBodyConstraint> con;
+      if (lc.fixed)
+        con = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), lc.body_b, nullptr, to_bt(Eigen::Vector3d(X_CbJ.translation())),
+                                                           to_bt(Eigen::Vector3d(lc.X_AF.translation())),
+                                                           to_bt(Eigen::Matrix3d(X_CbJ.linear())),
+                                                           to_bt(Eigen::Matrix3d(lc.X_AF.linear())));
+      else
+        con = std::make_unique<btMultiBodyPoint2Point>(mb.get(), lc.body_b, nullptr,
+                                                       to_bt(Eigen::Vector3d(X_CbJ.translation())),
+                                                       to_bt(Eigen::Vector3d(lc.X_AF.translation())));
+      con->setMaxAppliedImpulse(kMaxImpulse);
+      con->finalizeMultiDof();
+      world->addMultiBodyConstraint(con.get());
+      constraints.push_back(std::move(con));
+    } else {
+      const Eigen::Isometry3d X_CaF = X_BC[lc.body_a].inverse() * lc.X_AF;
+      std::unique_ptr<btMultiBodyConstraint> con;
+      if (lc.fixed)
+        con = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), lc.body_a, mb.get(), lc.body_b,
+                                                           to_bt(Eigen::Vector3d(X_CaF.translation())),
+                                                           to_bt(Eigen::Vector3d(X_CbJ.translation())),
+                                                           to_bt(Eigen::Matrix3d(X_CaF.linear())),
+                                                           to_bt(Eigen::Matrix3d(X_CbJ.linear())));
+      else
+        con = std::make_unique<btMultiBodyPoint2Point>(mb.get(), lc.body_a, mb.get(), lc.body_b,
+                                                       to_bt(Eigen::Vector3d(X_CaF.translation())),
+                                                       to_bt(Eigen::Vector3d(X_CbJ.translation())));
+      con->setMaxAppliedImpulse(kMaxImpulse);
+      con->finalizeMultiDof();
+      world->addMultiBodyConstraint(con.get());
+      constraints.push_back(std::move(con));
+    }
+    ++stats.closure_constraints;
+  }
+  // Position limits of the independent joints (dependent ones follow their couplings).
+  for (const JointInfo& j : model.joints) {
+    if (j.iv < 0 || !(std::isfinite(j.lower) || std::isfinite(j.upper))) continue;
+    const double lower = std::isfinite(j.lower) ? j.lower : -1e9, upper = std::isfinite(j.upper) ? j.upper : 1e9;
+    auto limit = std::make_unique<JointLimitConstraint>(mb.get(), j.body, lower, upper);
+    limit->setMaxAppliedImpulse(kMaxImpulse);
+    limit->finalizeMultiDof();
+    world->addMultiBodyConstraint(limit.get());
+    constraints.push_back(std::move(limit));
+    ++stats.limit_constraints;
+  }
+}
+
+void World::Impl::add_ground() {
+  if (!options.ground) return;
+  ground_shape = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), options.ground_height);
+  btRigidBody::btRigidBodyConstructionInfo info(0, nullptr, ground_shape.get());
+  ground = std::make_unique<btRigidBody>(info);
+  ground->setFriction(options.ground_friction);
+  ground->setUserIndex(0);
+  ground->setUserIndex2(kKindGround);
+  // The robot stands on the ground: its links do not collide with it.
+  world->addRigidBody(ground.get(), kGroundGroup, kObjectGroup);
+}
+
+World::World(const Model& model, const WorldOptions& options) : impl_(std::make_unique<Impl>(model, options)) {
+  Impl& s = *impl_;
+  if (!(options.dt > 0) || !std::isfinite(options.dt))
+    throw Error("simulation: dt must be positive, got " + format_number(options.dt));
+  if (!options.gravity.allFinite()) throw Error("simulation: gravity must be finite");
+  s.world = std::make_unique<btMultiBodyDynamicsWorld>(&s.dispatcher, &s.broadphase, &s.solver, &s.config);
+  s.world->setGravity(to_bt(options.gravity));
+  btContactSolverInfo& info = s.world->getSolverInfo();
+  info.m_numIterations = options.solver_iterations;
+  info.m_erp = options.constraint_erp;
+  info.m_erp2 = options.constraint_erp;
+  info.m_timeStep = options.dt;
+  s.build_multibody();
+  s.add_colliders();
+  s.add_constraints();
+  s.add_ground();
+  s.q_all = Eigen::VectorXd::Zero(model.nq_all);
+  s.v_all = Eigen::VectorXd::Zero(model.nv_all);
+  s.tau = Eigen::VectorXd::Zero(model.nv);
+  s.scratch_omega.resize(model.bodies.size() + 1);
+  s.scratch_vel.resize(model.bodies.size() + 1);
+  set_state(model.q_initial, Eigen::VectorXd::Zero(model.nv));
+}
+
+World::~World() {
+  Impl& s = *impl_;
+  for (auto& o : s.objects)
+    if (o->attachment) s.world->removeMultiBodyConstraint(o->attachment.get());
+  for (auto& c : s.constraints) s.world->removeMultiBodyConstraint(c.get());
+  for (auto& o : s.objects) s.world->removeRigidBody(o->body.get());
+  if (s.ground) s.world->removeRigidBody(s.ground.get());
+  for (auto& c : s.colliders) s.world->removeCollisionObject(c.get());
+  s.world->removeMultiBody(s.mb.get());
+}
+
+const Model& World::model() const { return impl_->model; }
+const WorldOptions& World::options() const { return impl_->options; }
+
+int World::add_object(const ObjectSpec& spec) {
+  Impl& s = *impl_;
+  const std::string context = "object '" + spec.name + "'";
+  if (spec.name.empty()) throw Error("object: a name is required");
+  if (object_index(spec.name) >= 0) throw Error(context + ": the name is taken");
+  if (!(spec.mass >= 0) || !std::isfinite(spec.mass))
+    throw Error(context + ": mass must be zero (static) or positive, got " + format_number(spec.mass));
+  if (!(spec.friction >= 0) || !std::isfinite(spec.friction))
+    throw Error(context + ": friction must not be negative, got " + format_number(spec.friction));
+  if (!spec.pose.matrix().allFinite()) throw Error(context + ": the pose is not finite");
+  auto o = std::make_unique<Impl::Object>();
+  o->spec = spec;
+  btCollisionShape* shape = s.shapes.make(spec.geometry, context);
+  btVector3 inertia(0, 0, 0);
+  if (spec.mass > 0) shape->calculateLocalInertia(spec.mass, inertia);
+  o->inertia = to_eigen(inertia);
+  o->motion = std::make_unique<btDefaultMotionState>(to_bt(spec.pose));
+  btRigidBody::btRigidBodyConstructionInfo info(spec.mass, o->motion.get(), shape, inertia);
+  info.m_friction = spec.friction;
+  info.m_restitution = spec.restitution;
+  info.m_rollingFriction = 0;
+  info.m_linearDamping = 0;
+  info.m_angularDamping = 0;
+  o->body = std::make_unique<btRigidBody>(info);
+  o->body->setActivationState(DISABLE_DEACTIVATION);
+  o->body->setUserIndex(static_cast<int>(s.objects.size()));
+  o->body->setUserIndex2(kKindObject);
+  s.world->addRigidBody(o->body.get(), kObjectGroup, kRobotGroup | kObjectGroup | kGroundGroup);
+  s.objects.push_back(std::move(o));
+  return static_cast<int>(s.objects.size()) - 1;
+}
+
+int World::object_count() const { return static_cast<int>(impl_->objects.size()); }
+const ObjectSpec& World::object(int index) const { return impl_->objects.at(index)->spec; }
+int World::object_index(const std::string& name) const {
+  for (size_t i = 0; i < impl_->objects.size(); ++i)
+    if (impl_->objects[i]->spec.name == name) return static_cast<int>(i);
+  return -1;
+}
+Eigen::Isometry3d World::object_pose(int index) const {
+  return to_eigen(impl_->objects.at(index)->body->getWorldTransform());
+}
+Eigen::Vector3d World::object_velocity(int index) const {
+  return to_eigen(impl_->objects.at(index)->body->getLinearVelocity());
+}
+
+void World::attach(int index, FrameId frame) {
+  Impl& s = *impl_;
+  Impl::Object& o = *s.objects.at(index);
+  if (!frame.valid()) throw Error("attach: object '" + o.spec.name + "': no such frame");
+  if (o.attachment) return;
+  const int body = frame.body >= 0 ? frame.body : s.model.frames[frame.frame].body;
+  if (body < 0) throw Error("attach: object '" + o.spec.name + "': the frame is fixed in the world");
+  // Hold the object where it is now, relative to the body's inertia frame.
+  const Eigen::Isometry3d X_WC = body_pose(body) * s.X_BC[body];
+  const Eigen::Isometry3d X_WO = object_pose(index);
+  const Eigen::Isometry3d X_CO = X_WC.inverse() * X_WO;
+  o.attachment = std::make_unique<btMultiBodyFixedConstraint>(
+      s.mb.get(), body, o.body.get(), to_bt(Eigen::Vector3d(X_CO.translation())), btVector3(0, 0, 0),
+      to_bt(Eigen::Matrix3d(X_CO.linear())), btMatrix3x3::getIdentity());
+  o.attachment->setMaxAppliedImpulse(kMaxImpulse);
+  o.attachment->finalizeMultiDof();
+  s.world->addMultiBodyConstraint(o.attachment.get());
+}
+
+void World::detach(int index) {
+  Impl& s = *impl_;
+  Impl::Object& o = *s.objects.at(index);
+  if (!o.attachment) return;
+  s.world->removeMultiBodyConstraint(o.attachment.get());
+  o.attachment.reset();
+}
+
+bool World::attached(int index) const { return impl_->objects.at(index)->attachment != nullptr; }
+
+void World::set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v) {
+  Impl& s = *impl_;
+  const Model& m = s.model;
+  if (q.size() != m.nq || v.size() != m.nv)
+    throw Error("simulation: the state needs " + std::to_string(m.nq) + " positions and " + std::to_string(m.nv) +
+                " velocities, got " + std::to_string(q.size()) + " and " + std::to_string(v.size()));
+  if (!q.allFinite() || !v.allFinite()) throw Error("simulation: the state is not finite");
+  expand_dependent(m, s.data, q);
+  coupling_jacobian(m, s.data);
+  const Eigen::VectorXd v_all = s.data.dqall_dq * v;
+  for (const JointInfo& j : m.joints) {
+    s.mb->setJointPos(j.body, s.data.q_all[j.iq_all]);
+    s.mb->setJointVel(j.body, v_all[j.iv_all]);
+  }
+  s.mb->forwardKinematics(s.scratch_q, s.scratch_m);
+  s.mb->updateCollisionObjectWorldTransforms(s.scratch_q, s.scratch_m);
+  s.read_state();
+}
+
+void World::set_torque(const Eigen::Ref<const Eigen::VectorXd>& tau) {
+  Impl& s = *impl_;
+  if (tau.size() != s.model.nv)
+    throw Error("simulation: torques need " + std::to_string(s.model.nv) + " values, got " + std::to_string(tau.size()));
+  s.tau = tau;
+}
+
+void World::Impl::read_state() {
+  for (const JointInfo& j : model.joints) {
+    q_all[j.iq_all] = mb->getJointPos(j.body);
+    v_all[j.iv_all] = mb->getJointVel(j.body);
+  }
+}
+
+std::string World::Impl::collider_name(const btCollisionObject* object) const {
+  switch (object->getUserIndex2()) {
+    case kKindLink: return "link '" + model.bodies[object->getUserIndex()].name + "'";
+    case kKindObject: return "object '" + objects[object->getUserIndex()]->spec.name + "'";
+    default: return "ground";
+  }
+}
+
+void World::Impl::check_divergence() {
+  auto fail = [&](const std::string& body, const std::string& what) {
+    throw DivergenceError("simulation diverged at step " + std::to_string(steps) + " (t = " + format_number(time) +
+                              " s): " + body + " " + what,
+                          steps, time, body);
+  };
+  for (const JointInfo& j : model.joints) {
+    const double q = q_all[j.iq_all], v = v_all[j.iv_all];
+    if (!std::isfinite(q) || !std::isfinite(v)) fail("link '" + model.bodies[j.body].name + "'", "has no finite state");
+    if (std::abs(v) > options.divergence_speed)
+      fail("link '" + model.bodies[j.body].name + "'", "moves at " + format_number(v) + " (joint '" + j.name + "')");
+  }
+  for (const auto& o : objects) {
+    const btVector3 v = o->body->getLinearVelocity();
+    const btVector3 p = o->body->getWorldTransform().getOrigin();
+    if (!std::isfinite(v.length()) || !std::isfinite(p.length()))
+      fail("object '" + o->spec.name + "'", "has no finite state");
+    if (v.length() > options.divergence_speed)
+      fail("object '" + o->spec.name + "'", "moves at " + format_number(v.length()) + " m/s");
+  }
+}
+
+void World::Impl::collect_contacts() {
+  contacts.clear();
+  const int manifolds = dispatcher.getNumManifolds();
+  for (int k = 0; k < manifolds; ++k) {
+    const btPersistentManifold* manifold = dispatcher.getManifoldByIndexInternal(k);
+    for (int p = 0; p < manifold->getNumContacts(); ++p) {
+      const btManifoldPoint& point = manifold->getContactPoint(p);
+      if (point.getAppliedImpulse() <= 0) continue;
+      Contact c;
+      c.body_a = collider_name(manifold->getBody0());
+      c.body_b = collider_name(manifold->getBody1());
+      c.point = to_eigen(point.getPositionWorldOnB());
+      c.normal = to_eigen(point.m_normalWorldOnB);
+      c.normal_force = point.getAppliedImpulse() / options.dt;
+      contacts.push_back(std::move(c));
+    }
+  }
+}
+
+void World::step() {
+  Impl& s = *impl_;
+  const Model& m = s.model;
+  s.mb->clearForcesAndTorques();
+  for (int k = 0; k < m.nv; ++k) {
+    const JointInfo& j = m.joints[m.independent[k]];
+    s.mb->addJointTorque(j.body, s.tau[k]);
+  }
+  if (s.options.joint_damping > 0)
+    for (const JointInfo& j : m.joints) s.mb->addJointTorque(j.body, -s.options.joint_damping * s.v_all[j.iv_all]);
+  s.world->stepSimulation(s.options.dt, 0, s.options.dt);
+  ++s.steps;
+  s.time = s.steps * s.options.dt;
+  s.read_state();
+  s.check_divergence();
+}
+
+double World::time() const { return impl_->time; }
+long World::steps() const { return impl_->steps; }
+const Eigen::VectorXd& World::q_all() const { return impl_->q_all; }
+const Eigen::VectorXd& World::v_all() const { return impl_->v_all; }
+
+Eigen::VectorXd World::q() const {
+  const Model& m = impl_->model;
+  Eigen::VectorXd q(m.nq);
+  for (int k = 0; k < m.nq; ++k) q[k] = impl_->q_all[m.joints[m.independent[k]].iq_all];
+  return q;
+}
+
+Eigen::VectorXd World::v() const {
+  const Model& m = impl_->model;
+  Eigen::VectorXd v(m.nv);
+  for (int k = 0; k < m.nv; ++k) v[k] = impl_->v_all[m.joints[m.independent[k]].iv_all];
+  return v;
+}
+
+Eigen::Isometry3d World::body_pose(int body) const {
+  const Impl& s = *impl_;
+  return to_eigen(s.mb->getLink(body).m_cachedWorldTransform) * s.X_BC[body].inverse();
+}
+
+double World::coupling_residual() const {
+  Impl& s = *impl_;
+  double worst = 0;
+  s.data.q_all = s.q_all;
+  for (int c = 0; c < static_cast<int>(s.model.couplings.size()); ++c) {
+    const double f = evaluate_coupling(s.model, s.data, c);
+    worst = std::max(worst, std::abs(s.q_all[s.model.joints[s.model.couplings[c].joint].iq_all] - f));
+  }
+  return worst;
+}
+
+double World::closure_residual() const {
+  Impl& s = *impl_;
+  if (s.model.closures.empty()) return 0;
+  s.data.q_all = s.q_all;
+  fk_from_all(s.model, s.data);
+  double worst = 0;
+  for (int c = 0; c < static_cast<int>(s.model.closures.size()); ++c)
+    worst = std::max(worst, loop_closure_residual(s.model, s.data, c));
+  return worst;
+}
+
+double World::energy() const {
+  Impl& s = *impl_;
+  // Bullet's own link velocities (index 0 the base, then the links), in each link's frame, from
+  // link caches brought up to the present joint positions first.
+  s.mb->forwardKinematics(s.scratch_q, s.scratch_m);
+  s.mb->compTreeLinkVelocities(s.scratch_omega.data(), s.scratch_vel.data());
+  const Eigen::Vector3d g = s.options.gravity;
+  double e = 0;
+  for (int i = 0; i < static_cast<int>(s.model.bodies.size()); ++i) {
+    const Eigen::Vector3d w = to_eigen(s.scratch_omega[i + 1]), v = to_eigen(s.scratch_vel[i + 1]);
+    const Eigen::Vector3d p = to_eigen(s.mb->getLink(i).m_cachedWorldTransform.getOrigin());
+    e += 0.5 * s.mass[i] * v.squaredNorm() + 0.5 * w.dot(s.inertia[i].cwiseProduct(w)) - s.mass[i] * g.dot(p);
+  }
+  for (const auto& o : s.objects) {
+    if (o->spec.mass <= 0) continue;
+    const btRigidBody& b = *o->body;
+    const Eigen::Vector3d v = to_eigen(b.getLinearVelocity());
+    const Eigen::Vector3d w = to_eigen(b.getWorldTransform().getBasis().transpose() * b.getAngularVelocity());
+    e += 0.5 * o->spec.mass * v.squaredNorm() + 0.5 * w.dot(o->inertia.cwiseProduct(w)) -
+         o->spec.mass * g.dot(to_eigen(b.getWorldTransform().getOrigin()));
+  }
+  return e;
+}
+
+const std::vector<Contact>& World::contacts() const {
+  // Built on demand from the manifolds of the last step: stepping itself stays allocation-free.
+  impl_->collect_contacts();
+  return impl_->contacts;
+}
+World::Stats World::stats() const { return impl_->stats; }
+
+}  // namespace klimt::sim
