@@ -122,6 +122,11 @@ class World {
   void detach(int object);
   bool attached(int object) const;
 
+  /// Closes a loop the robot file cannot express (URDF has no closed chains): point p_A of body
+  /// a (in its body frame) is held on point p_B of body b. Returns its index among the closures.
+  /// Throws klimt::Error for an unknown body.
+  int add_point_closure(int body_a, const Eigen::Vector3d& p_A, int body_b, const Eigen::Vector3d& p_B);
+
   /// Sets positions and velocities in independent coordinates; dependent joints are set from
   /// their couplings, so that every constraint starts satisfied.
   void set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v);

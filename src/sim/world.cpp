@@ -91,6 +91,12 @@ struct World::Impl {
   std::unique_ptr<btStaticPlaneShape> ground_shape;
   std::unique_ptr<btRigidBody> ground;
 
+  struct PointClosure {
+    int body_a, body_b;
+    Eigen::Vector3d p_A, p_B;
+  };
+  std::vector<PointClosure> point_closures;  // added after compile (add_point_closure)
+
   Eigen::VectorXd q_all, v_all, tau;  // tau: independent
   double time = 0;
   long steps = 0;
@@ -422,6 +428,25 @@ void World::detach(int index) {
 
 bool World::attached(int index) const { return impl_->objects.at(index)->attachment != nullptr; }
 
+int World::add_point_closure(int body_a, const Eigen::Vector3d& p_A, int body_b, const Eigen::Vector3d& p_B) {
+  Impl& s = *impl_;
+  const int n = static_cast<int>(s.model.bodies.size());
+  if (body_a < 0 || body_a >= n || body_b < 0 || body_b >= n || body_a == body_b)
+    throw Error("loop closure: needs two different bodies of the model, got " + std::to_string(body_a) + " and " +
+                std::to_string(body_b));
+  if (!p_A.allFinite() || !p_B.allFinite()) throw Error("loop closure: the pivots must be finite");
+  auto con = std::make_unique<btMultiBodyPoint2Point>(s.mb.get(), body_a, s.mb.get(), body_b,
+                                                      to_bt(Eigen::Vector3d(s.X_BC[body_a].inverse() * p_A)),
+                                                      to_bt(Eigen::Vector3d(s.X_BC[body_b].inverse() * p_B)));
+  con->setMaxAppliedImpulse(kMaxImpulse);
+  con->finalizeMultiDof();
+  s.world->addMultiBodyConstraint(con.get());
+  s.constraints.push_back(std::move(con));
+  s.point_closures.push_back({body_a, body_b, p_A, p_B});
+  ++s.stats.closure_constraints;
+  return static_cast<int>(s.model.closures.size() + s.point_closures.size()) - 1;
+}
+
 void World::set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v) {
   Impl& s = *impl_;
   const Model& m = s.model;
@@ -558,10 +583,12 @@ double World::coupling_residual() const {
 
 double World::closure_residual() const {
   Impl& s = *impl_;
-  if (s.model.closures.empty()) return 0;
+  double worst = 0;
+  for (const Impl::PointClosure& c : s.point_closures)
+    worst = std::max(worst, (body_pose(c.body_a) * c.p_A - body_pose(c.body_b) * c.p_B).norm());
+  if (s.model.closures.empty()) return worst;
   s.data.q_all = s.q_all;
   fk_from_all(s.model, s.data);
-  double worst = 0;
   for (int c = 0; c < static_cast<int>(s.model.closures.size()); ++c)
     worst = std::max(worst, loop_closure_residual(s.model, s.data, c));
   return worst;

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "klimt/io.hpp"
@@ -245,6 +247,180 @@ TEST_F(Sim, JointLimitStopsAJointDrivenAtFullEffort) {
   }
   EXPECT_GT(highest, 1.49);
   EXPECT_LT(highest - 1.5, 0.01);
+}
+
+// A lift (prismatic z) carrying two fingers that close along y (left = -right, as the paper's
+// M1): a gripper that can pick a cube off the ground.
+constexpr const char* kLiftGripper = R"(
+name: lift_gripper
+links:
+  - {name: lift, joint: {type: prismatic, axis: [0, 0, 1]}, limits: {lower: 0, upper: 0.3, effort: 200},
+     inertial: {mass: 1, com: [0, 0, 0.1], inertia: [0.01, 0.01, 0.01, 0, 0, 0]},
+     successors: [{name: right}, {name: left}]}
+  - {name: right, joint: {type: prismatic, axis: [0, 1, 0]}, value: 0.04, limits: {lower: 0, upper: 0.05, effort: 20},
+     inertial: {mass: 0.05, com: [0, 0, 0.025], inertia: [1e-5, 1e-5, 1e-5, 0, 0, 0]},
+     collision: [{box: [0.03, 0.01, 0.05], origin: {xyz: [0, 0, 0.025]}}]}
+  - {name: left, joint: {type: prismatic, axis: [0, 1, 0]}, value: -0.04, depends: {on: [right], multiplier: -1},
+     limits: {lower: -0.05, upper: 0, effort: 20},
+     inertial: {mass: 0.05, com: [0, 0, 0.025], inertia: [1e-5, 1e-5, 1e-5, 0, 0, 0]},
+     collision: [{box: [0.03, 0.01, 0.05], origin: {xyz: [0, 0, 0.025]}}]}
+bases: [{name: lift, origin: {xyz: [0, 0, 0.001]}}]
+)";
+
+sim::ObjectSpec cube(double z) {
+  sim::ObjectSpec o;
+  o.name = "cube";
+  o.geometry.kind = Geometry::Kind::Box;
+  o.geometry.size = Eigen::Vector3d::Constant(0.04);
+  o.mass = 0.1;
+  o.friction = 1.0;
+  o.pose.translation() = Eigen::Vector3d(0, 0, z);
+  return o;
+}
+
+Motion move(std::vector<std::pair<int, double>> joints) {
+  Motion m;
+  m.kind = Motion::Kind::Ptp;
+  m.joints = std::move(joints);
+  m.speed = 0.5;
+  m.accel = 0.5;
+  return m;
+}
+
+TEST_F(Sim, FingersGraspLiftAndReleaseACubeThroughContactAndFriction) {
+  const Model m = compile(read_yaml_robot(kLiftGripper, "lift_gripper.yaml"));
+  World w(m);
+  const int box = w.add_object(cube(0.02));
+  // Settle, close on the cube (the target lies inside it: the fingers squeeze at their effort
+  // limit), lift by 0.1 m, open.
+  const Trajectory t = plan(m, {move({{1, 0.04}}), move({{1, 0.012}}), move({{0, 0.1}}), move({{1, 0.04}})}, m.q_initial);
+  const std::vector<Trajectory::Span>& spans = t.spans();
+  sim::SimulationOptions options;
+  sim::Simulation s(w, options);
+  s.follow(&t);
+  s.run_until(spans[2].start + spans[2].duration);  // lifted, not yet opening
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02 + 0.1, 0.01) << "the cube was not carried";
+  EXPECT_NEAR(w.object_pose(box).translation().y(), 0.0, 0.005);
+  // Held by the squeeze: the finger stands at the cube's face (0.02 + half its 0.01 width), short
+  // of its target, pressing with the force that carries the cube by friction.
+  EXPECT_NEAR(w.q()[1], 0.025, 1e-3);
+  double squeeze = 0;
+  for (const sim::Contact& c : w.contacts())
+    if (c.body_a == "link 'right'" || c.body_b == "link 'right'") squeeze += c.normal_force;
+  EXPECT_GT(squeeze, 0.1 * 9.80665 / 2);
+  s.run_until(t.duration() + 1.0);
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02, 0.002) << "the cube was not released";
+}
+
+TEST_F(Sim, SuctionAttachCarriesAnObjectAndDetachDropsIt) {
+  const Model m = compile(read_yaml_robot(kLiftGripper, "lift_gripper.yaml"));
+  World w(m);
+  const int box = w.add_object(cube(0.02));
+  sim::SimulationOptions options;
+  sim::Simulation s(w, options);
+  const Trajectory t = plan(m, {move({{0, 0.15}})}, m.q_initial);
+  s.run_until(0.2);
+  w.attach(box, find_frame(m, "lift"));
+  EXPECT_TRUE(w.attached(box));
+  s.follow(&t);
+  s.run_until(t.duration() + 0.2);
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02 + 0.15, 1e-3);
+  w.detach(box);
+  s.run_until(w.time() + 1.0);
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02, 0.002);
+}
+
+TEST_F(Sim, ADivergingRunStopsNamingTheStepAndBody) {
+  const Model m = compile(read_yaml_robot(kPendulum, "pendulum.yaml"));
+  World w(m, no_ground());
+  w.set_torque(Eigen::VectorXd::Constant(1, 1e9));
+  try {
+    for (int k = 0; k < 1000; ++k) w.step();
+    FAIL() << "no divergence detected";
+  } catch (const sim::DivergenceError& e) {
+    EXPECT_EQ(e.body, "link 'arm'");
+    EXPECT_GT(e.step, 0);
+    EXPECT_NE(std::string(e.what()).find("diverged at step"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(Sim, MinitaurFiveBarLegsStayClosedWhileTheMotorsMove) {
+  const std::string dir = test::robot_path("minitaur/");
+  set_warning_handler([](const std::string&) {});
+  const Chain chain = load_robot(dir + "quadruped/minitaur.urdf");
+  const Model m = compile(chain);
+  set_warning_handler({});
+  nlohmann::json loops;
+  std::ifstream(dir + "loops.json") >> loops;
+  // The child link of a joint, and a pivot given in its inertial frame (pybullet's convention)
+  // in its body frame; minitaur's inertial frames are not rotated.
+  auto body_of_joint = [&](const std::string& joint) {
+    const int j = m.joint_index(joint);
+    EXPECT_GE(j, 0) << joint;
+    return m.joints[j].body;
+  };
+  auto in_body = [&](int body, const nlohmann::json& p) {
+    for (const Link& link : chain.links) {
+      if (link.name == m.bodies[body].name && link.ext.inertial) {
+        EXPECT_TRUE(link.ext.inertial->origin.rpy.isZero()) << link.name;
+      }
+    }
+    return Eigen::Vector3d(m.bodies[body].com + Eigen::Vector3d(p[0].get<double>(), p[1].get<double>(), p[2].get<double>()));
+  };
+  // The pose at which the loops hold (loops.json's initial_pose).
+  Eigen::VectorXd q0 = m.q_initial;
+  const auto& pose = loops["initial_pose"];
+  for (size_t i = 0; i < pose["motor_order"].size(); ++i) {
+    const std::string motor = pose["motor_order"][i];
+    const double dir_i = pose["motorDir"][i].get<double>();
+    q0[m.joints[m.joint_index(motor)].iq] = dir_i * 1.57079632679;
+    std::string knee = motor;
+    knee.replace(knee.find("motor"), 5, "knee");
+    knee.replace(knee.find("_joint"), 6, "_link");
+    q0[m.joints[m.joint_index(knee)].iq] = dir_i * -2.1834;
+  }
+  sim::WorldOptions options = no_ground();
+  World w(m, options);
+  w.set_state(q0, Eigen::VectorXd::Zero(m.nv));
+  for (const auto& c : loops["constraints"]) {
+    const int a = body_of_joint(c["parent_joint"]), b = body_of_joint(c["child_joint"]);
+    w.add_point_closure(a, in_body(a, c["parent_pivot"]), b, in_body(b, c["child_pivot"]));
+  }
+  EXPECT_EQ(w.stats().closure_constraints, 4);
+  EXPECT_LT(w.closure_residual(), 2e-3);  // the pose is given to 4 digits
+  // Let the closures settle the passive knees, then move every motor by +-0.3 rad; the knees
+  // have no gains, they follow the linkage.
+  Eigen::VectorXd kp = Eigen::VectorXd::Zero(m.nv), kd = Eigen::VectorXd::Zero(m.nv);
+  sim::JointInput input;
+  input.kind = sim::JointInput::Kind::Position;
+  for (int k = 0; k <= 40; ++k) {
+    input.t.push_back(0.05 * k);
+    Eigen::VectorXd q = q0;
+    for (const JointInfo& j : m.joints)
+      if (j.name.rfind("motor_", 0) == 0) {
+        q[j.iq] += k < 10 ? 0.0 : 0.3 * std::sin(2 * M_PI * 0.05 * (k - 10) / 1.5);
+        kp[j.iq] = 50;
+        kd[j.iq] = 5;
+      }
+    input.values.push_back(q);
+  }
+  sim::SimulationOptions so;
+  so.controller.kind = sim::ControllerKind::Pd;
+  so.controller.kp = kp;
+  so.controller.kd = kd;
+  so.record_rate = 0;
+  sim::Simulation s(w, so);
+  s.follow(&input);
+  s.run_until(0.5);
+  double worst = 0, moved = 0;
+  const int motor = m.joint_index("motor_front_leftL_joint");
+  while (w.time() < 2.0) {
+    s.step();
+    worst = std::max(worst, w.closure_residual());
+    moved = std::max(moved, std::abs(w.q_all()[m.joints[motor].iq_all] - q0[m.joints[motor].iq]));
+  }
+  EXPECT_GT(moved, 0.2);
+  EXPECT_LT(worst, 1e-4);
 }
 
 }  // namespace
