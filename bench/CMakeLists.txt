@@ -12,11 +12,19 @@ target_link_libraries(bench_profiles PRIVATE klimt::core benchmark::benchmark)
 # klimt-compare: klimt side by side with Orocos KDL (found in the top-level CMakeLists.txt).
 if(KLIMT_HAVE_KDL)
   message(STATUS "klimt-compare: Orocos KDL ${OROCOS_KDL_VERSION}, kdl_parser ${KDL_PARSER_LIBRARY}")
-  add_executable(klimt-compare compare.cpp)
+  add_executable(klimt-compare compare.cpp compare_sim.cpp)
   target_compile_options(klimt-compare PRIVATE ${KLIMT_WARNINGS})
   target_include_directories(klimt-compare SYSTEM PRIVATE ${KDL_PARSER_INCLUDE_DIR} ${KLIMT_TINYXML2_INCLUDE_DIR})
-  target_link_libraries(klimt-compare PRIVATE klimt::core PkgConfig::OROCOS_KDL ${KDL_PARSER_LIBRARY}
-    urdfdom::urdfdom_model)
+  target_include_directories(klimt-compare PRIVATE ${CMAKE_SOURCE_DIR}/src)
+  target_link_libraries(klimt-compare PRIVATE klimt::core klimt::sim PkgConfig::BULLET PkgConfig::OROCOS_KDL
+    ${KDL_PARSER_LIBRARY} urdfdom::urdfdom_model)
+  # MuJoCo (Debian's libmujoco-dev), the peer of the simulation step; -lmujoco is all it needs.
+  find_library(KLIMT_MUJOCO_LIBRARY mujoco)
+  find_path(KLIMT_MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+  if(KLIMT_MUJOCO_LIBRARY AND KLIMT_MUJOCO_INCLUDE_DIR)
+    target_compile_definitions(klimt-compare PRIVATE KLIMT_HAVE_MUJOCO)
+    target_link_libraries(klimt-compare PRIVATE ${KLIMT_MUJOCO_LIBRARY})
+  endif()
   target_compile_definitions(klimt-compare PRIVATE KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
 else()

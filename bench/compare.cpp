@@ -22,6 +22,7 @@
 // alternates) so that machine noise hits both. Each IK solve is timed on its own, the order of
 // the three solvers rotating from sample to sample.
 #include <kdl/chain.hpp>
+#include <kdl/chaindynparam.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainiksolverpos_lma.hpp>
@@ -49,6 +50,7 @@
 #include <string>
 #include <vector>
 
+#include "compare_sim.hpp"
 #include "klimt/error.hpp"
 #include "klimt/ik.hpp"
 #include "klimt/dynamics.hpp"
@@ -693,6 +695,21 @@ int main(int argc, char** argv) {
     const Pair id = interleaved(klimt_rnea, kdl_rnea);
     rows.push_back({"rnea", spec.name, "KDL::ChainIdSolver_RNE", id.klimt_ns, id.peer_ns});
 
+    // The joint-space mass matrix at the same configurations.
+    KDL::ChainDynParam kdyn(R.chain, KDL::Vector(klimt::kGravity.x(), klimt::kGravity.y(), klimt::kGravity.z()));
+    KDL::JntSpaceInertiaMatrix kM(R.chain.getNrOfJoints());
+    Eigen::MatrixXd M(m.nv, m.nv);
+    auto klimt_crba = [&](long i) {
+      klimt::crba(m, d, qs[i & (kConfigs - 1)], M);
+      escape(M(0, 0));
+    };
+    auto kdl_mass = [&](long i) {
+      kdyn.JntToMass(qks[i & (kConfigs - 1)], kM);
+      escape(kM(0, 0));
+    };
+    const Pair mm = interleaved(klimt_crba, kdl_mass);
+    rows.push_back({"mass_matrix", spec.name, "KDL::ChainDynParam::JntToMass", mm.klimt_ns, mm.peer_ns});
+
     const std::vector<IkStats> ik = run_ik(R, samples, 42);
     for (int p = 1; p <= 2; ++p) {
       Row r;
@@ -721,6 +738,16 @@ int main(int argc, char** argv) {
       notes.push_back(buf);
     }
     if (!json) std::fprintf(stderr, "klimt-compare: %s done\n", spec.name.c_str());
+  }
+  // The simulation: the Panda with its hand (9 joints, the second finger a mimic held by a gear).
+  if (only.empty() || only == "panda") {
+    for (const klimt::bench::SimRow& r : klimt::bench::compare_simulation("panda", specs[1].path)) {
+      rows.push_back({r.metric, r.robot, r.peer, r.klimt_ns, r.peer_ns});
+      char buf[300];
+      std::snprintf(buf, sizeof buf, "%s %s: %s; %.0f steps/s", r.metric.c_str(), r.robot.c_str(), r.note.c_str(),
+                    1e9 / r.klimt_ns);
+      notes.push_back(buf);
+    }
   }
 
   if (json) {

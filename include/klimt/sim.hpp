@@ -166,6 +166,7 @@ class World {
   struct Impl;
 
  private:
+  friend struct WorldAccess;  // src/sim/world_access.hpp: the Bullet objects, for benchmarks
   std::unique_ptr<Impl> impl_;
 };
 

@@ -626,3 +626,12 @@ const std::vector<Contact>& World::contacts() const {
 World::Stats World::stats() const { return impl_->stats; }
 
 }  // namespace klimt::sim
+
+#include "sim/world_access.hpp"
+
+namespace klimt::sim {
+
+btMultiBodyDynamicsWorld* WorldAccess::bullet_world(World& world) { return world.impl_->world.get(); }
+btMultiBody* WorldAccess::multibody(World& world) { return world.impl_->mb.get(); }
+
+}  // namespace klimt::sim
