@@ -27,37 +27,32 @@ Vector6d cross_motion(const Vector6d& m1, const Vector6d& m2) {
   return r;
 }
 
-// Force cross product m x* f for a motion [w; u] and a force [n; f].
-Vector6d cross_force(const Vector6d& m, const Vector6d& f) {
-  Vector6d r;
-  r.head<3>() = m.head<3>().cross(f.head<3>()) + m.tail<3>().cross(f.tail<3>());
-  r.tail<3>() = m.head<3>().cross(f.tail<3>());
-  return r;
-}
-
 void check_supported(const Model& model) {
   for (const JointInfo& j : model.joints)
     if (j.type == JointType::Floating)
       throw Error(model.name + ": joint '" + j.name + "': floating joints are not supported by the dynamics yet");
 }
 
-// After fk: every joint's world spatial axis (revolute axes pass through the body origin).
-void place_axes(const Model& model, Data& d) {
-  for (size_t i = 0; i < model.bodies.size(); ++i) {
-    const Body& b = model.bodies[i];
-    Vector6d& S = d.S[i];
-    S.setZero();
-    if (b.joint < 0) continue;
-    const JointInfo& j = model.joints[b.joint];
-    const Eigen::Isometry3d& X = d.X_WB[i];
-    const Eigen::Vector3d w = X.linear() * j.axis;
-    if (j.type == JointType::Prismatic) {
-      S.tail<3>() = w;
-    } else {
-      S.head<3>() = w;
-      S.tail<3>() = X.translation().cross(w);
-    }
+// After fk: the world spatial axis of body i's joint (revolute axes pass through the body
+// origin); zero for a fixed joint.
+void place_axis(const Model& model, Data& d, size_t i) {
+  const Body& b = model.bodies[i];
+  Vector6d& S = d.S[i];
+  S.setZero();
+  if (b.joint < 0) return;
+  const JointInfo& j = model.joints[b.joint];
+  const Eigen::Isometry3d& X = d.X_WB[i];
+  const Eigen::Vector3d w = X.linear() * j.axis;
+  if (j.type == JointType::Prismatic) {
+    S.tail<3>() = w;
+  } else {
+    S.head<3>() = w;
+    S.tail<3>() = X.translation().cross(w);
   }
+}
+
+void place_axes(const Model& model, Data& d) {
+  for (size_t i = 0; i < model.bodies.size(); ++i) place_axis(model, d, i);
 }
 
 // After fk: every body's world spatial inertia at the origin (for CRBA's composite inertias).
@@ -76,17 +71,24 @@ void place_inertias(const Model& model, Data& d) {
   }
 }
 
-// The spatial inertia of body b (at pose X) times a motion m, without forming the 6x6 matrix:
-// with the velocity of the centre of mass m_c = u + w x c, it is [I_c w + c x (mass m_c); mass m_c].
-Vector6d inertia_times(const Body& b, const Eigen::Isometry3d& X, const Vector6d& m) {
+// The net force on body b for its acceleration a and velocity v: I a + v x* (I v), with the
+// inertia's world placement (centre of mass, rotation) computed once for both products.
+Vector6d body_force(const Body& b, const Eigen::Isometry3d& X, const Vector6d& a, const Vector6d& v) {
   const Eigen::Matrix3d& R = X.linear();
   const Eigen::Vector3d c = X * b.com;
-  const Eigen::Vector3d w = m.head<3>();
-  const Eigen::Vector3d p = b.mass * (m.tail<3>() + w.cross(c));
-  Vector6d h;
-  h.head<3>() = R * (b.inertia * (R.transpose() * w)) + c.cross(p);
-  h.tail<3>() = p;
-  return h;
+  const Eigen::Vector3d wa = a.head<3>(), wv = v.head<3>();
+  const Eigen::Vector3d pa = b.mass * (a.tail<3>() + wa.cross(c));
+  const Eigen::Vector3d pv = b.mass * (v.tail<3>() + wv.cross(c));
+  // Rotational inertia about the com, in world axes, applied to both angular parts at once.
+  Eigen::Matrix<double, 3, 2> w;
+  w.col(0) = wa;
+  w.col(1) = wv;
+  const Eigen::Matrix<double, 3, 2> Iw = R * (b.inertia * (R.transpose() * w));
+  const Eigen::Vector3d hv = Iw.col(1) + c.cross(pv);  // angular part of I v
+  Vector6d f;
+  f.head<3>() = Iw.col(0) + c.cross(pa) + wv.cross(hv) + v.tail<3>().cross(pv);
+  f.tail<3>() = pa + wv.cross(pv);
+  return f;
 }
 
 // v_all = G v (G = d q_all / d q); G is the identity without couplings.
@@ -105,7 +107,6 @@ void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
   check_supported(model);
   fk(model, d, q);
   if (!model.couplings.empty()) coupling_jacobian(model, d);
-  place_axes(model, d);
   to_all(model, d, v, d.v_all);
   to_all(model, d, a, d.a_all);
   // Gravity as an acceleration of the base: a_0 = -g (Featherstone's trick).
@@ -118,6 +119,7 @@ void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
     const Vector6d ap = b.parent < 0 ? a0 : d.sa[b.parent];
     if (b.joint >= 0) {
       const JointInfo& j = model.joints[b.joint];
+      place_axis(model, d, i);  // here rather than in a pass of its own: the body is in cache
       const Vector6d vj = d.S[i] * d.v_all[j.iv_all];
       d.sv[i] = vp + vj;
       d.sa[i] = ap + d.S[i] * d.a_all[j.iv_all] + cross_motion(d.sv[i], vj);
@@ -125,7 +127,7 @@ void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
       d.sv[i] = vp;
       d.sa[i] = ap;
     }
-    d.sf[i] = inertia_times(b, d.X_WB[i], d.sa[i]) + cross_force(d.sv[i], inertia_times(b, d.X_WB[i], d.sv[i]));
+    d.sf[i] = body_force(b, d.X_WB[i], d.sa[i], d.sv[i]);
   }
   for (int i = n - 1; i >= 0; --i) {
     const Body& b = model.bodies[i];
