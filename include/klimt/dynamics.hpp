@@ -15,6 +15,21 @@
 
 namespace klimt {
 
+/// A load carried at an end effector (or any frame of a body): mass, centre of mass and
+/// rotational inertia about that centre, both in the frame's axes.
+struct Payload {
+  double mass = 0;
+  Eigen::Vector3d com = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
+};
+
+/// Adds `payload` to the body that carries `frame` (a link or an end-effector name): its mass,
+/// centre of mass and inertia are combined with the body's (parallel-axis theorem), so that
+/// every algorithm sees the loaded robot. A negative mass removes a payload added before.
+/// Throws klimt::Error for an unknown frame, a frame fixed in the world, or a body whose mass
+/// would become negative.
+void add_payload(Model& model, const std::string& frame, const Payload& payload);
+
 /// Standard gravity along -z.
 inline const Eigen::Vector3d kGravity(0, 0, -9.80665);
 

@@ -138,6 +138,39 @@ void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
   else tau.noalias() = d.dqall_dq.transpose() * d.tau_all;
 }
 
+void add_payload(Model& model, const std::string& frame, const Payload& p) {
+  int body = model.body_index(frame);
+  Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
+  if (body < 0) {
+    const int f = model.frame_index(frame);
+    if (f < 0) throw Error(model.name + ": payload: no link or end effector '" + frame + "'");
+    body = model.frames[f].body;
+    X_BF = model.frames[f].X_BF;
+    if (body < 0) throw Error(model.name + ": payload: frame '" + frame + "' is fixed in the world");
+  }
+  if (!std::isfinite(p.mass) || !p.com.allFinite() || !p.inertia.allFinite())
+    throw Error(model.name + ": payload at '" + frame + "': values must be finite");
+  Body& b = model.bodies[body];
+  const double mass = b.mass + p.mass;
+  if (mass < -1e-12) throw Error(model.name + ": payload at '" + frame + "': the body's mass would become negative");
+  if (mass <= 1e-12) {
+    b.mass = 0;
+    b.com.setZero();
+    b.inertia.setZero();
+    return;
+  }
+  // Both inertias about the combined centre of mass, in body axes (parallel-axis theorem).
+  const Eigen::Vector3d c_p = X_BF * p.com;
+  const Eigen::Matrix3d I_p = X_BF.linear() * p.inertia * X_BF.linear().transpose();
+  const Eigen::Vector3d c = (b.mass * b.com + p.mass * c_p) / mass;
+  auto shift = [](double m, const Eigen::Vector3d& r) {
+    return Eigen::Matrix3d(m * (r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose()));
+  };
+  b.inertia = b.inertia + shift(b.mass, b.com - c) + I_p + shift(p.mass, c_p - c);
+  b.com = c;
+  b.mass = mass;
+}
+
 void nonlinear_effects(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
                        const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> h,
                        const Eigen::Vector3d& gravity) {

@@ -41,6 +41,40 @@ bases: [{name: arm, origin: {xyz: [0, 0, 1]}}]
   EXPECT_NEAR(Mm(0, 0), mass * l * l + Iyy, 1e-14);
 }
 
+TEST(Dynamics, APayloadAtTheTipAddsItsStaticTorque) {
+  // The pendulum of PendulumMatchesClosedForm with 1.5 kg at 1.0 m along x (an end effector),
+  // held horizontally: tau = -(2 * 0.5 + 1.5 * 1.0) g; picking it up and putting it down again
+  // leaves the model as it was.
+  Model m = compile(read_yaml_robot(R"(
+name: pendulum
+links:
+  - {name: arm, joint: {type: revolute, axis: [0, 1, 0]}, inertial: {mass: 2, com: [0.5, 0, 0], inertia: [0.02, 0.01, 0.02, 0, 0, 0]},
+     successors: [{name: tool, origin: {xyz: [1, 0, 0]}}]}
+end_effectors: [{name: tool, kind: RTCP}]
+bases: [{name: arm, origin: {xyz: [0, 0, 1]}}]
+)", "pendulum.yaml"));
+  const Model unloaded = m;
+  Payload p;
+  p.mass = 1.5;
+  p.inertia = Eigen::Vector3d(0.001, 0.002, 0.003).asDiagonal();
+  add_payload(m, "tool", p);
+  Data d(m);
+  Eigen::VectorXd tau(1);
+  rnea(m, d, Eigen::VectorXd::Zero(1), Eigen::VectorXd::Zero(1), Eigen::VectorXd::Zero(1), tau);
+  EXPECT_NEAR(tau[0], -(2 * 0.5 + 1.5 * 1.0) * 9.80665, 1e-9);
+  // The inertia about the axis: 0.01 + 2 * 0.25 (arm) + 0.002 + 1.5 * 1 (payload).
+  Eigen::MatrixXd M(1, 1);
+  crba(m, d, Eigen::VectorXd::Zero(1), M);
+  EXPECT_NEAR(M(0, 0), 0.01 + 0.5 + 0.002 + 1.5, 1e-12);
+  p.mass = -1.5;
+  p.inertia = -p.inertia;
+  add_payload(m, "tool", p);
+  EXPECT_NEAR(m.bodies[0].mass, unloaded.bodies[0].mass, 1e-12);
+  EXPECT_LT((m.bodies[0].com - unloaded.bodies[0].com).norm(), 1e-12);
+  EXPECT_LT((m.bodies[0].inertia - unloaded.bodies[0].inertia).norm(), 1e-12);
+  test::expect_error([&] { add_payload(m, "nowhere", p); }, {"payload", "nowhere"});
+}
+
 TEST(Dynamics, CoupledFingersAddTheirMasses) {
   // M1 on M2: left = -right, both fingers slide along y (0.05 kg each): moving the independent
   // finger moves both, so its effective mass is 0.1 kg.
