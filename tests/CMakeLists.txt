@@ -51,4 +51,5 @@ klimt_test(integration_tests integration/cli_test.cpp)
 # Counts malloc calls; the sanitizers replace malloc themselves, so not in that build.
 if(NOT KLIMT_SANITIZE)
   klimt_test(alloc_tests unit/no_alloc_test.cpp)
+  target_link_libraries(alloc_tests PRIVATE klimt::sim)
 endif()

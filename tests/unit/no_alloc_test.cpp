@@ -11,6 +11,8 @@
 #include "klimt/io.hpp"
 #include "klimt/kinematics.hpp"
 #include "klimt/profiles.hpp"
+#include "klimt/sim.hpp"
+#include "klimt/trajectory.hpp"
 #include "test_support.hpp"
 
 extern "C" void* __libc_malloc(size_t size);
@@ -161,6 +163,39 @@ TEST(NoAlloc, ProfileSampleAndStretch) {
     EXPECT_EQ(allocations() - before, 0);
     EXPECT_TRUE(std::isfinite(sum));
   }
+}
+
+}  // namespace
+}  // namespace klimt
+
+namespace klimt {
+namespace {
+
+// A simulation step of the Panda with its hand (gear-coupled fingers, limit rows) under computed
+// torque along a PTP: the controller, Bullet's step and the state read-back, after warm-up.
+TEST(NoAlloc, SimulationStepOfThePanda) {
+  set_warning_handler([](const std::string&) {});
+  const Model m =
+      compile(load_robot(test::robot_path("franka_panda/example-robot-data/robots/panda_description/urdf/panda.urdf")));
+  set_warning_handler({});
+  sim::WorldOptions wo;
+  wo.ground = false;
+  sim::World w(m, wo);
+  Eigen::VectorXd q0 = m.q_initial, q1 = m.q_initial;
+  q0.head(7) << 0, -0.3, 0, -2.0, 0, 1.6, 0.8;
+  q1.head(7) << 0.8, 0.2, -0.4, -1.2, 0.5, 2.2, -0.3;
+  w.set_state(q0, Eigen::VectorXd::Zero(m.nv));
+  Motion motion;
+  for (int k = 0; k < m.nq; ++k) motion.joints.emplace_back(k, q1[k]);
+  const Trajectory t = plan(m, {motion}, q0);
+  sim::SimulationOptions so;
+  so.record_rate = 0.5;  // the recording appends vectors: keep samples out of the window
+  sim::Simulation s(w, so);
+  s.follow(&t);
+  for (int i = 0; i < 50; ++i) s.step();
+  const long before = allocations();
+  for (int i = 0; i < 500; ++i) s.step();
+  EXPECT_EQ(allocations() - before, 0);
 }
 
 }  // namespace
