@@ -77,8 +77,11 @@ btCollisionShape* ShapeStore::make(const Geometry& g, const std::string& context
       const std::vector<btVector3> vertices = read_mesh_vertices(g.mesh_path, g.scale, context);
       // The hull of every vertex, reduced to its extreme points: contact queries stay cheap.
       btConvexHullShape full(&vertices[0].x(), static_cast<int>(vertices.size()), sizeof(btVector3));
+      // Bullet's default margin (0.04 m) would be baked into the reduced hull's points: a 0.1 m
+      // cube came out 0.176 m wide.
+      full.setMargin(0);
       btShapeHull hull(&full);
-      hull.buildHull(full.getMargin());
+      hull.buildHull(0);
       auto* shape = new btConvexHullShape(&hull.getVertexPointer()->x(), hull.numVertices(), sizeof(btVector3));
       shape->setMargin(0.001);
       return keep(shape);
