@@ -87,6 +87,9 @@ target_include_directories(klimt_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt_sim PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(klimt_sim PUBLIC klimt::core PRIVATE PkgConfig::BULLET assimp::assimp)
 
+# klimt::render — offscreen rendering (OSMesa, assimp, libpng, libav*), see render/CMakeLists.txt
+add_subdirectory(render)
+
 # The command-line tool: build/klimt
 add_executable(klimt
   src/cli/main.cpp
@@ -98,12 +101,37 @@ add_executable(klimt
   src/cli/cmd_mount.cpp
   src/cli/cmd_ik.cpp
   src/cli/cmd_plan.cpp
+  src/cli/cmd_render.cpp
   src/cli/cmd_simulate.cpp
 )
 target_include_directories(klimt PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt PRIVATE ${KLIMT_WARNINGS})
-target_link_libraries(klimt PRIVATE klimt::core klimt::sim CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(klimt PRIVATE klimt::core klimt::sim klimt::render CLI11::CLI11 nlohmann_json::nlohmann_json)
 set_target_properties(klimt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+
+# ---- klimt::run — scene runs (issue 7): scene files, assembly, planning, the simulated and
+# rendered run, report.json, trajectory.csv and plots (PLplot's pngcairo device). `klimt run`.
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+find_package(Threads REQUIRED)
+add_library(klimt_run
+  src/io/scene_yaml.cpp
+  src/run/assemble.cpp
+  src/run/plan_scene.cpp
+  src/run/plan_check.cpp
+  src/run/run.cpp
+  src/run/metrics.cpp
+  src/run/report.cpp
+  src/run/plots.cpp
+)
+add_library(klimt::run ALIAS klimt_run)
+target_include_directories(klimt_run PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(klimt_run PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(klimt_run PUBLIC klimt::core klimt::sim
+  PRIVATE klimt::render yaml-cpp nlohmann_json::nlohmann_json PkgConfig::PLPLOT Threads::Threads)
+target_sources(klimt PRIVATE src/cli/cmd_run.cpp)
+target_link_libraries(klimt PRIVATE klimt::run)
+target_compile_definitions(klimt PRIVATE KLIMT_DEFAULT_SCENE="${CMAKE_SOURCE_DIR}/scenes/demo.yaml")
+# ---- end of klimt::run
 
 # Orocos KDL, the peer of the benchmarks and of the dynamics cross-check (Debian:
 # liborocos-kdl-dev, libkdl-parser-dev).

@@ -37,3 +37,9 @@ add_executable(bench_trajectory bench_trajectory.cpp)
 target_compile_options(bench_trajectory PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(bench_trajectory PRIVATE klimt::core benchmark::benchmark)
 target_compile_definitions(bench_trajectory PRIVATE KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
+
+# Offscreen rendering (OSMesa/llvmpipe) and video encoding.
+add_executable(bench_render bench_render.cpp)
+target_compile_options(bench_render PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(bench_render PRIVATE klimt::render benchmark::benchmark)
+target_compile_definitions(bench_render PRIVATE KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")

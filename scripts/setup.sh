@@ -1,11 +1,9 @@
 #!/usr/bin/env bash
-# The main job for a new user: install dependencies, build, and run the default job.
-# Until scene runs exist, the default job mounts the paper's gripper M1 on M2 (section 3.3 of
-# "A General Approach for Modeling Robots") and prints `klimt info` of the assembly.
+# The main job for a new user: install dependencies, build, and run the default job: the demo
+# scene (scenes/demo.yaml: an industrial arm with the four-finger gripper picks and places a
+# box), which writes out/demo/video.mp4, plots, trajectory.csv and report.json.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
 ./scripts/build.sh
-mkdir -p out
-build/klimt mount assets/paper/m2.yaml RTCP assets/paper/m1.yaml -o out/m1_on_m2.yaml
-build/klimt info out/m1_on_m2.yaml
+build/klimt run

@@ -53,3 +53,23 @@ if(NOT KLIMT_SANITIZE)
   klimt_test(alloc_tests unit/no_alloc_test.cpp)
   target_link_libraries(alloc_tests PRIVATE klimt::sim)
 endif()
+
+# Offscreen rendering: the frame description (no GL), and pictures and videos (OSMesa; the videos
+# are read back with libavformat). Reference images: tests/data/render, see render_image_test.cpp.
+# Like klimt_test, with the test names prefixed by "render." (ctest -R render).
+add_executable(render_tests unit/render_frame_test.cpp unit/render_image_test.cpp)
+target_compile_options(render_tests PRIVATE ${KLIMT_WARNINGS})
+target_include_directories(render_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(render_tests PRIVATE klimt::render PkgConfig::LIBAV GTest::gtest GTest::gtest_main)
+target_compile_definitions(render_tests PRIVATE
+  KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
+gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "render.")
+
+# Scene runs (issue 7): the scene reader, assembly and planning, and `klimt run` end to end on
+# every shipped scene at low resolution; the MP4 is read back with libavformat.
+pkg_check_modules(KLIMT_TEST_LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil)
+klimt_test(run_tests unit/scene_test.cpp integration/run_test.cpp)
+target_link_libraries(run_tests PRIVATE klimt::run PkgConfig::KLIMT_TEST_LIBAV)
+# The CLI test of `klimt render` reads the pictures back.
+target_link_libraries(integration_tests PRIVATE klimt::render)

@@ -106,6 +106,41 @@ Trajectory plan(const Model& model, const std::vector<Motion>& motions, const Ei
 /// line and entry.
 std::vector<Motion> read_program(const std::string& text, const std::string& source, const Model& model);
 
+/// A motion as a file writes it, before its joint names are resolved against a model:
+/// read_program resolves them against the whole model, a scene (scene.hpp) against one robot
+/// of its assembly.
+struct MotionSpec {
+  Motion motion;  ///< everything but `joints`
+  struct JointValue {
+    std::string name;  ///< empty: the k-th joint in order
+    double value = 0;
+    std::string where;  ///< "FILE:LINE" for messages
+  };
+  /// PTP to joint values: by name, or all independent joints in order (`in_order`).
+  std::vector<JointValue> joints;
+  bool in_order = false;
+  std::string joints_where;  ///< where the joint target stands
+  /// GRIP: the joint (empty: the only independent joint there is) and its value.
+  enum class Grip { To, Close, Open };
+  Grip grip = Grip::To;
+  std::string grip_joint, grip_joint_where;
+  double grip_value = 0;
+};
+
+/// The independent scalar joints a MotionSpec may name: `joints` (model joint indices) in the
+/// order a list of values addresses them, and their names as the file writes them (`names`,
+/// parallel; empty: the model's names). `owner` prefixes messages ("robot 'hand'").
+struct JointScope {
+  std::vector<int> joints;
+  std::vector<std::string> names;
+  std::string owner;
+};
+/// All independent scalar joints of `model`, by their own names.
+JointScope whole_model_scope(const Model& model);
+/// Turns a MotionSpec into a Motion for `model` within `scope`. Throws klimt::Error naming the
+/// location and the joint (unknown, dependent, wrong count).
+Motion resolve_motion(const MotionSpec& spec, const Model& model, const JointScope& scope);
+
 /// A trajectory sampled at `rate` Hz into the shape of ROS's trajectory_msgs/JointTrajectory:
 /// every joint (dependent ones included) by name, positions, velocities, accelerations and
 /// time_from_start.

@@ -42,5 +42,7 @@ void add_mount(CLI::App& app, Globals& globals, Action& action);
 void add_ik(CLI::App& app, Globals& globals, Action& action);
 void add_plan(CLI::App& app, Globals& globals, Action& action);
 void add_simulate(CLI::App& app, Globals& globals, Action& action);
+void add_run(CLI::App& app, Globals& globals, Action& action);
+void add_render(CLI::App& app, Globals& globals, Action& action);
 
 }  // namespace klimt::cli

@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   klimt::cli::add_ik(app, globals, action);
   klimt::cli::add_plan(app, globals, action);
   klimt::cli::add_simulate(app, globals, action);
+  klimt::cli::add_run(app, globals, action);
+  klimt::cli::add_render(app, globals, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -1,111 +1,119 @@
 // Programs: a YAML list of motions, read strictly (unknown keys are errors with their line).
+// Reading is in two steps: each entry into a MotionSpec (names as written), then the names
+// resolved against a model (read_program: the whole model; scenes: one robot of an assembly).
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
-#include <initializer_list>
 
 #include "io/yaml_util.hpp"
 #include "klimt/error.hpp"
 #include "klimt/trajectory.hpp"
+#include "trajectory/motion_yaml.hpp"
 
 namespace klimt {
+namespace detail {
+
+double yaml_number(const YAML::Node& n, const std::string& source, const std::string& what) {
+  if (!n.IsScalar()) throw Error(yaml_where(source, n) + ": " + what + " must be a number");
+  char* end = nullptr;
+  const double v = std::strtod(n.Scalar().c_str(), &end);
+  if (n.Scalar().empty() || *end != '\0' || !std::isfinite(v))
+    throw Error(yaml_where(source, n) + ": " + what + " is '" + n.Scalar() + "' (expected a finite number)");
+  return v;
+}
+
+Eigen::Vector3d yaml_vec3(const YAML::Node& n, const std::string& source, const std::string& what) {
+  if (!n.IsSequence() || n.size() != 3) throw Error(yaml_where(source, n) + ": " + what + " must be a list of 3 numbers");
+  return {yaml_number(n[0], source, what), yaml_number(n[1], source, what), yaml_number(n[2], source, what)};
+}
+
+CartesianGoal yaml_pose(const YAML::Node& n, const std::string& source, const std::string& what, bool need_xyz) {
+  if (!n.IsMap()) throw Error(yaml_where(source, n) + ": " + what + " must be a map {xyz, rpy} or {xyz, quat_wxyz}");
+  if (const auto unknown = unknown_key(n, {"xyz", "rpy", "quat_wxyz"}))
+    throw Error(yaml_where(source, unknown->first) + ": " + unknown->second);
+  if (need_xyz && !n["xyz"]) throw Error(yaml_where(source, n) + ": " + what + " needs 'xyz'");
+  CartesianGoal g;
+  if (n["xyz"]) g.xyz = yaml_vec3(n["xyz"], source, what + " xyz");
+  if (n["rpy"] && n["quat_wxyz"]) throw Error(yaml_where(source, n) + ": " + what + ": give rpy or quat_wxyz, not both");
+  if (n["rpy"]) {
+    const Eigen::Vector3d rpy = yaml_vec3(n["rpy"], source, what + " rpy");
+    g.rotation = Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+                 Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX());
+    g.has_orientation = true;
+  }
+  if (n["quat_wxyz"]) {
+    const YAML::Node& q = n["quat_wxyz"];
+    if (!q.IsSequence() || q.size() != 4) throw Error(yaml_where(source, q) + ": " + what + " quat_wxyz must be 4 numbers");
+    g.rotation = Eigen::Quaterniond(yaml_number(q[0], source, "qw"), yaml_number(q[1], source, "qx"),
+                                    yaml_number(q[2], source, "qy"), yaml_number(q[3], source, "qz"));
+    if (std::abs(g.rotation.norm() - 1) > 1e-6) throw Error(yaml_where(source, q) + ": " + what + ": quat_wxyz is not a unit quaternion");
+    g.rotation.normalize();
+    g.has_orientation = true;
+  }
+  return g;
+}
+
 namespace {
 
-class ProgramReader {
+class MotionReader {
  public:
-  ProgramReader(const std::string& source, const Model& model) : source_(source), model_(model) {}
+  MotionReader(const std::string& source, const std::vector<std::string>& extra) : source_(source), extra_(extra) {}
 
-  std::vector<Motion> read(const std::string& text) {
-    const YAML::Node root = detail::load_yaml(text, source_);
-    if (!root.IsSequence()) fail(root, "a program is a list of motions (ptp, lin, circ, grip, wait)");
-    std::vector<Motion> motions;
-    int index = 0;
-    for (const YAML::Node& entry : root) {
-      ++index;
-      if (!entry.IsMap() || entry.size() != 1 || !entry.begin()->first.IsScalar())
-        fail(entry, "motion " + std::to_string(index) + ": expected one of ptp:, lin:, circ:, grip:, wait:");
-      const std::string kind = entry.begin()->first.Scalar();
-      const YAML::Node body = entry.begin()->second;
-      Motion m;
-      m.label = where(entry) + ": motion " + std::to_string(index) + " (" + kind + ")";
-      if (kind == "ptp") read_ptp(body, m);
-      else if (kind == "lin" || kind == "circ") read_cartesian(body, m, kind == "circ");
-      else if (kind == "grip") read_grip(body, m);
-      else if (kind == "wait") read_wait(body, m);
-      else fail(entry, "motion " + std::to_string(index) + ": unknown motion '" + kind + "' (expected ptp, lin, circ, grip or wait)");
-      motions.push_back(std::move(m));
-    }
-    return motions;
+  MotionSpec read(const YAML::Node& entry, int index, const std::string& noun) const {
+    const std::string what = noun + " " + std::to_string(index);
+    if (!entry.IsMap() || entry.size() != 1 || !entry.begin()->first.IsScalar())
+      fail(entry, what + ": expected one of ptp:, lin:, circ:, grip:, wait:");
+    const std::string kind = entry.begin()->first.Scalar();
+    const YAML::Node body = entry.begin()->second;
+    MotionSpec s;
+    s.motion.label = where(entry) + ": " + what + " (" + kind + ")";
+    if (kind == "ptp") read_ptp(body, s);
+    else if (kind == "lin" || kind == "circ") read_cartesian(body, s, kind == "circ");
+    else if (kind == "grip") read_grip(body, s);
+    else if (kind == "wait") read_wait(body, s);
+    else fail(entry, what + ": unknown motion '" + kind + "' (expected ptp, lin, circ, grip or wait)");
+    return s;
   }
 
  private:
   const std::string& source_;
-  const Model& model_;
+  const std::vector<std::string>& extra_;
 
-  std::string where(const YAML::Node& n) const { return detail::yaml_where(source_, n); }
+  std::string where(const YAML::Node& n) const { return yaml_where(source_, n); }
   [[noreturn]] void fail(const YAML::Node& n, const std::string& what) const { throw Error(where(n) + ": " + what); }
 
   void keys(const YAML::Node& n, const Motion& m, std::initializer_list<const char*> allowed) const {
     if (!n.IsMap()) throw Error(m.label + ": expected a map of settings");
-    if (const auto unknown = detail::unknown_key(n, allowed)) fail(unknown->first, unknown->second);
-  }
-
-  double num(const YAML::Node& n, const std::string& what) const {
-    if (!n.IsScalar()) fail(n, what + " must be a number");
-    char* end = nullptr;
-    const double v = std::strtod(n.Scalar().c_str(), &end);
-    if (n.Scalar().empty() || *end != '\0' || !std::isfinite(v)) fail(n, what + " is '" + n.Scalar() + "' (expected a finite number)");
-    return v;
-  }
-
-  Eigen::Vector3d vec3(const YAML::Node& n, const std::string& what) const {
-    if (!n.IsSequence() || n.size() != 3) fail(n, what + " must be a list of 3 numbers");
-    return {num(n[0], what), num(n[1], what), num(n[2], what)};
-  }
-
-  CartesianGoal pose(const YAML::Node& n, const Motion& m, const std::string& what) const {
-    keys(n, m, {"xyz", "rpy", "quat_wxyz"});
-    if (!n["xyz"]) fail(n, what + " needs 'xyz'");
-    CartesianGoal g;
-    g.xyz = vec3(n["xyz"], what + " xyz");
-    if (n["rpy"] && n["quat_wxyz"]) fail(n, what + ": give rpy or quat_wxyz, not both");
-    if (n["rpy"]) {
-      const Eigen::Vector3d rpy = vec3(n["rpy"], what + " rpy");
-      g.rotation = Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-                   Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX());
-      g.has_orientation = true;
+    for (const auto& kv : n) {
+      const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "";
+      if (std::find(extra_.begin(), extra_.end(), k) != extra_.end()) continue;
+      bool ok = false;
+      std::string list;
+      for (const char* a : allowed) {
+        ok = ok || k == a;
+        list += (list.empty() ? "" : ", ") + std::string(a);
+      }
+      for (const std::string& a : extra_) list += ", " + a;
+      if (!ok) fail(kv.first, "unknown key '" + (kv.first.IsScalar() ? k : "<not a text>") + "' (expected one of: " + list + ")");
     }
-    if (n["quat_wxyz"]) {
-      const YAML::Node& q = n["quat_wxyz"];
-      if (!q.IsSequence() || q.size() != 4) fail(q, what + " quat_wxyz must be 4 numbers");
-      g.rotation = Eigen::Quaterniond(num(q[0], "qw"), num(q[1], "qx"), num(q[2], "qy"), num(q[3], "qz"));
-      if (std::abs(g.rotation.norm() - 1) > 1e-6) fail(q, what + ": quat_wxyz is not a unit quaternion");
-      g.rotation.normalize();
-      g.has_orientation = true;
-    }
-    return g;
   }
 
-  int joint(const YAML::Node& n, const std::string& name) const {
-    const int j = model_.joint_index(name);
-    if (j < 0) fail(n, "no joint named '" + name + "'");
-    if (model_.joints[j].iq < 0) fail(n, "joint '" + name + "' depends on others; command the joints it follows");
-    if (model_.joints[j].nq != 1) fail(n, "joint '" + name + "' is floating; it cannot be commanded here");
-    return model_.joints[j].iq;
-  }
+  double num(const YAML::Node& n, const std::string& what) const { return yaml_number(n, source_, what); }
 
-  // Joint values: a list in `info` order (all independent scalar joints) or a map by name.
-  void joint_values(const YAML::Node& n, Motion& m) const {
+  // Joint values: a list (all independent scalar joints in order) or a map by name.
+  void joint_values(const YAML::Node& n, MotionSpec& s) const {
+    s.joints_where = where(n);
     if (n.IsMap()) {
-      for (const auto& kv : n) m.joints.emplace_back(joint(kv.first, kv.first.Scalar()), num(kv.second, "value of '" + kv.first.Scalar() + "'"));
+      for (const auto& kv : n) {
+        if (!kv.first.IsScalar()) fail(kv.first, "a joint name must be a text");
+        s.joints.push_back({kv.first.Scalar(), num(kv.second, "value of '" + kv.first.Scalar() + "'"), where(kv.first)});
+      }
       return;
     }
-    std::vector<int> iq;
-    for (int ji : model_.independent)
-      if (model_.joints[ji].nq == 1) iq.push_back(model_.joints[ji].iq);
-    if (!n.IsSequence() || n.size() != iq.size())
-      fail(n, "a joint target needs " + std::to_string(iq.size()) + " values (the independent joints in order) or a map by name");
-    for (size_t k = 0; k < iq.size(); ++k) m.joints.emplace_back(iq[k], num(n[k], "joint value"));
+    if (!n.IsSequence()) fail(n, "a joint target is a list of values (the independent joints in order) or a map by name");
+    s.in_order = true;
+    for (const YAML::Node& v : n) s.joints.push_back({"", num(v, "joint value"), where(v)});
   }
 
   void common(const YAML::Node& n, Motion& m) const {
@@ -115,62 +123,60 @@ class ProgramReader {
     if (m.speed <= 0 || m.accel <= 0 || m.blend < 0) fail(n, "speed and accel must be positive and blend not negative");
   }
 
-  void read_ptp(const YAML::Node& n, Motion& m) const {
+  void read_ptp(const YAML::Node& n, MotionSpec& s) const {
+    Motion& m = s.motion;
     m.kind = Motion::Kind::Ptp;
     keys(n, m, {"to", "speed", "accel", "blend"});
     if (!n["to"]) fail(n, "ptp needs 'to' (joint values, or {xyz, rpy})");
     const YAML::Node& to = n["to"];
-    if (to.IsMap() && to["xyz"]) m.goal = pose(to, m, "ptp 'to'");
-    else joint_values(to, m);
+    if (to.IsMap() && to["xyz"]) m.goal = yaml_pose(to, source_, "ptp 'to'");
+    else joint_values(to, s);
     common(n, m);
     if (m.speed > 1 || m.accel > 1) fail(n, "ptp speed and accel are fractions of the joint limits, in (0, 1]");
   }
 
-  void read_cartesian(const YAML::Node& n, Motion& m, bool circ) const {
+  void read_cartesian(const YAML::Node& n, MotionSpec& s, bool circ) const {
+    Motion& m = s.motion;
     m.kind = circ ? Motion::Kind::Circ : Motion::Kind::Lin;
     if (circ) keys(n, m, {"via", "to", "speed", "accel", "blend"});
     else keys(n, m, {"to", "speed", "accel", "blend"});
     if (!n["to"]) fail(n, std::string(circ ? "circ" : "lin") + " needs 'to' ({xyz, rpy})");
-    m.goal = pose(n["to"], m, "'to'");
+    m.goal = yaml_pose(n["to"], source_, "'to'");
     if (circ) {
       if (!n["via"]) fail(n, "circ needs 'via' ({xyz})");
-      m.via = pose(n["via"], m, "'via'").xyz;
+      m.via = yaml_pose(n["via"], source_, "'via'").xyz;
     }
     m.speed = 0.25;  // m/s
     m.accel = 1.0;   // m/s^2
     common(n, m);
   }
 
-  void read_grip(const YAML::Node& n, Motion& m) const {
+  void read_grip(const YAML::Node& n, MotionSpec& s) const {
+    Motion& m = s.motion;
     m.kind = Motion::Kind::Grip;
     keys(n, m, {"joint", "to", "close", "open", "speed", "accel"});
-    int iq = -1;
+    s.grip_joint_where = where(n);
     if (n["joint"]) {
-      iq = joint(n["joint"], n["joint"].Scalar());
-    } else {
-      int count = 0;
-      for (int ji : model_.independent)
-        if (model_.joints[ji].nq == 1) {
-          iq = model_.joints[ji].iq;
-          ++count;
-        }
-      if (count != 1) fail(n, "grip needs 'joint' (the model has " + std::to_string(count) + " independent joints)");
+      if (!n["joint"].IsScalar()) fail(n["joint"], "grip 'joint' must be a joint name");
+      s.grip_joint = n["joint"].Scalar();
+      s.grip_joint_where = where(n["joint"]);
     }
     const int given = (n["to"] ? 1 : 0) + (n["close"] ? 1 : 0) + (n["open"] ? 1 : 0);
     if (given != 1) fail(n, "grip needs one of 'to: VALUE', 'close: VALUE' or 'open: true'");
-    double value = 0;
-    if (n["to"]) value = num(n["to"], "grip 'to'");
-    if (n["close"]) value = num(n["close"], "grip 'close'");
-    if (n["open"]) {
-      // Open is the joint's initial value in the robot file (j_value).
-      for (int ji : model_.independent)
-        if (model_.joints[ji].iq == iq) value = model_.joints[ji].initial;
+    if (n["to"]) s.grip_value = num(n["to"], "grip 'to'");
+    if (n["close"]) {
+      s.grip = MotionSpec::Grip::Close;
+      s.grip_value = num(n["close"], "grip 'close'");
     }
-    m.joints.emplace_back(iq, value);
+    if (n["open"]) {
+      if (!n["open"].IsScalar() || n["open"].Scalar() != "true") fail(n["open"], "grip 'open' must be 'true'");
+      s.grip = MotionSpec::Grip::Open;
+    }
     common(n, m);
   }
 
-  void read_wait(const YAML::Node& n, Motion& m) const {
+  void read_wait(const YAML::Node& n, MotionSpec& s) const {
+    Motion& m = s.motion;
     m.kind = Motion::Kind::Wait;
     if (n.IsMap()) {
       keys(n, m, {"time"});
@@ -185,8 +191,92 @@ class ProgramReader {
 
 }  // namespace
 
+MotionSpec read_motion_spec(const YAML::Node& entry, int index, const std::string& source,
+                            const std::vector<std::string>& extra, const std::string& noun) {
+  return MotionReader(source, extra).read(entry, index, noun);
+}
+
+}  // namespace detail
+
+JointScope whole_model_scope(const Model& model) {
+  JointScope scope;
+  for (int ji : model.independent)
+    if (model.joints[ji].nq == 1) scope.joints.push_back(ji);
+  return scope;
+}
+
+namespace {
+
+std::string scope_name(const Model& model, const JointScope& scope, size_t k) {
+  return scope.names.empty() ? model.joints[scope.joints[k]].name : scope.names[k];
+}
+
+// The independent coordinate a name addresses within the scope.
+int resolve_joint(const Model& model, const JointScope& scope, const std::string& name, const std::string& where) {
+  const std::string owner = scope.owner.empty() ? "" : scope.owner + ": ";
+  for (size_t k = 0; k < scope.joints.size(); ++k)
+    if (scope_name(model, scope, k) == name) return model.joints[scope.joints[k]].iq;
+  if (scope.names.empty()) {
+    // The whole model: joints also by the name of their link, and a precise reason otherwise.
+    const int j = model.joint_index(name);
+    if (j < 0) throw Error(where + ": " + owner + "no joint named '" + name + "'");
+    if (model.joints[j].iq < 0) throw Error(where + ": " + owner + "joint '" + name + "' depends on others; command the joints it follows");
+    if (model.joints[j].nq != 1) throw Error(where + ": " + owner + "joint '" + name + "' is floating; it cannot be commanded here");
+    return model.joints[j].iq;
+  }
+  std::string known;
+  for (size_t k = 0; k < scope.joints.size(); ++k) known += (known.empty() ? "" : ", ") + scope_name(model, scope, k);
+  throw Error(where + ": " + owner + "no independent joint named '" + name + "' (independent joints: " +
+              (known.empty() ? "none" : known) + ")");
+}
+
+}  // namespace
+
+Motion resolve_motion(const MotionSpec& spec, const Model& model, const JointScope& scope) {
+  Motion m = spec.motion;
+  m.joints.clear();
+  const std::string owner = scope.owner.empty() ? "" : scope.owner + ": ";
+  if (m.kind == Motion::Kind::Ptp && !m.goal) {
+    if (spec.in_order) {
+      if (spec.joints.size() != scope.joints.size())
+        throw Error(spec.joints_where + ": " + owner + "a joint target needs " + std::to_string(scope.joints.size()) +
+                    " values (the independent joints in order) or a map by name");
+      for (size_t k = 0; k < spec.joints.size(); ++k) m.joints.emplace_back(model.joints[scope.joints[k]].iq, spec.joints[k].value);
+    } else {
+      for (const auto& jv : spec.joints) m.joints.emplace_back(resolve_joint(model, scope, jv.name, jv.where), jv.value);
+    }
+  }
+  if (m.kind == Motion::Kind::Grip) {
+    int iq = -1;
+    if (!spec.grip_joint.empty()) {
+      iq = resolve_joint(model, scope, spec.grip_joint, spec.grip_joint_where);
+    } else {
+      if (scope.joints.size() != 1)
+        throw Error(spec.grip_joint_where + ": " + owner + "grip needs 'joint' (" +
+                    (scope.owner.empty() ? std::string("the model") : scope.owner) + " has " +
+                    std::to_string(scope.joints.size()) + " independent joints)");
+      iq = model.joints[scope.joints[0]].iq;
+    }
+    double value = spec.grip_value;
+    if (spec.grip == MotionSpec::Grip::Open) {
+      // Open is the joint's initial value in the robot file (j_value).
+      for (int ji : model.independent)
+        if (model.joints[ji].iq == iq) value = model.joints[ji].initial;
+    }
+    m.joints.emplace_back(iq, value);
+  }
+  return m;
+}
+
 std::vector<Motion> read_program(const std::string& text, const std::string& source, const Model& model) {
-  return ProgramReader(source, model).read(text);
+  const YAML::Node root = detail::load_yaml(text, source);
+  if (!root.IsSequence())
+    throw Error(detail::yaml_where(source, root) + ": a program is a list of motions (ptp, lin, circ, grip, wait)");
+  const JointScope scope = whole_model_scope(model);
+  std::vector<Motion> motions;
+  int index = 0;
+  for (const YAML::Node& entry : root) motions.push_back(resolve_motion(detail::read_motion_spec(entry, ++index, source), model, scope));
+  return motions;
 }
 
 }  // namespace klimt

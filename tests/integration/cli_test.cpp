@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "klimt/render.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -264,6 +265,68 @@ TEST(Cli, IkBenchReportsTheProtocolFigures) {
   EXPECT_GE(j["solve_rate"].get<double>(), 0.98);
   EXPECT_LE(j["median_us"].get<double>(), j["p99_us"].get<double>());
   EXPECT_GT(j["mean_us"].get<double>(), 0);
+}
+
+TEST(Cli, RenderWritesAPictureAndAnOrbitVideo) {
+  const fs::path dir = fs::temp_directory_path() / ("klimt_cli_render_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  const std::string png = (dir / "ur5.png").string();
+  CliRun r = klimt_cli("render " + ur5 +
+                       " --q shoulder_lift_joint=-1.2,elbow_joint=1.3 --size 320x240 --overlay frames,trail,labels"
+                       " --camera 'azimuth=60;elevation=25' -o " + png);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("ur5.png"), std::string::npos) << r.out;
+  const klimt::render::Image image = klimt::render::read_png(png);
+  EXPECT_EQ(image.width, 320);
+  EXPECT_EQ(image.height, 240);
+  // The UR5's dark joints against the light ground and sky.
+  int dark = 0;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) dark += image.at(x, y)[0] < 60 && image.at(x, y)[2] < 60;
+  EXPECT_GT(dark, 500);
+  // The same with a look-at camera, and an orbit GIF of a robot without visuals.
+  r = klimt_cli("render " + ur5 + " --size 200x150 --camera 'position=1.5,-1.5,1;target=0,0,0.4' --fov 50 -o " +
+                (dir / "look.png").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string gif = (dir / "orbit.gif").string();
+  r = klimt_cli("render " + src("assets/robots/puma560.yaml") + " --size 120x90 --orbit 1 --fps 10 -o " + gif);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("10 frames"), std::string::npos) << r.out;
+  std::ifstream f(gif, std::ios::binary);
+  std::string head(6, '\0');
+  f.read(head.data(), 6);
+  EXPECT_EQ(head, "GIF89a");
+  fs::remove_all(dir);
+}
+
+TEST(Cli, RenderRejectsBadInputWithOneMessage) {
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  const fs::path out = fs::temp_directory_path() / "klimt_cli_render_bad.png";
+  struct Case {
+    std::string args, expect;
+  };
+  const std::vector<Case> cases = {
+      {"render " + ur5 + " --size 12x -o " + out.string(), "'12x'"},
+      {"render " + ur5 + " --q 1,2 -o " + out.string(), "--q"},
+      {"render " + ur5 + " --q elbow_joint=abc -o " + out.string(), "'abc'"},
+      {"render " + ur5 + " --overlay frames,sparkles -o " + out.string(), "'sparkles'"},
+      {"render " + ur5 + " --camera 'position=1,2' -o " + out.string(), "'1,2'"},
+      {"render " + ur5 + " --camera 'follow=nowhere' -o " + out.string(), "'nowhere'"},
+      {"render " + ur5 + " -o " + (fs::temp_directory_path() / "klimt.bmp").string(), "klimt.bmp"},
+      {"render " + src("tests/data/bad/missing_mesh.urdf") + " -o " + out.string(), "missing_mesh.urdf"},
+      {"render /no/such/robot.urdf -o " + out.string(), "/no/such/robot.urdf"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    const CliRun r = klimt_cli(c.args);
+    EXPECT_FALSE(r.signaled);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(klimt_cli("render " + ur5).code, 2);  // no -o: usage
 }
 
 }  // namespace

@@ -1,0 +1,3 @@
+#version 330 core
+// Depth only; nothing to write.
+void main() {}

@@ -1,0 +1,140 @@
+// klimt run [SCENE] [-o DIR] [--size WxH] [--fps N] [--no-video] [--no-plots] [--gif] [--frames]
+//           [--quiet | --json] [--check]
+#include <malloc.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "cli/common.hpp"
+#include "klimt/error.hpp"
+#include "klimt/scene.hpp"
+
+namespace klimt::cli {
+namespace {
+
+// "[#########.........]  45%  4.5 / 10.0 s simulated  3.9 s wall  ETA 4.8 s" on one line.
+void progress_bar(const RunProgress& p) {
+  const double f = p.total_time > 0 ? std::min(1.0, p.sim_time / p.total_time) : 1.0;
+  const int width = 28, done = static_cast<int>(std::lround(f * width));
+  std::string bar(static_cast<size_t>(done), '#');
+  bar += std::string(static_cast<size_t>(width - done), '.');
+  char eta[32] = "";
+  if (f > 0.01 && f < 1) std::snprintf(eta, sizeof eta, "  ETA %.1f s", p.wall_time * (1 - f) / f);
+  std::fprintf(stderr, "\r[%s] %3d%%  %.1f / %.1f s simulated  %.1f s wall%s   ", bar.c_str(), static_cast<int>(f * 100), p.sim_time,
+               p.total_time, p.wall_time, eta);
+  std::fflush(stderr);
+}
+
+// llvmpipe allocates and frees its binning memory every frame, and so do the image and video
+// buffers: glibc's default gives it back to the kernel each time and pays page faults for it
+// again (a third of the run's CPU time in system time on a 2-core VM). Keep freed memory.
+void keep_freed_memory() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
+  mallopt(M_TOP_PAD, 64 << 20);
+}
+
+std::string default_scene() {
+  if (std::filesystem::exists("scenes/demo.yaml")) return "scenes/demo.yaml";
+#ifdef KLIMT_DEFAULT_SCENE
+  if (std::filesystem::exists(KLIMT_DEFAULT_SCENE)) return KLIMT_DEFAULT_SCENE;
+#endif
+  return "scenes/demo.yaml";
+}
+
+}  // namespace
+
+void add_run(CLI::App& app, Globals& globals, Action& action) {
+  auto* sub = app.add_subcommand("run", "Run a scene: assemble, plan, simulate, render; write a video, plots, a CSV and a report");
+  auto scene = std::make_shared<std::string>();
+  auto output = std::make_shared<std::string>();
+  auto size = std::make_shared<std::string>();
+  auto fps = std::make_shared<double>(0);
+  auto no_video = std::make_shared<bool>(false);
+  auto no_plots = std::make_shared<bool>(false);
+  auto gif = std::make_shared<bool>(false);
+  auto frames = std::make_shared<bool>(false);
+  auto quiet = std::make_shared<bool>(false);
+  auto json = std::make_shared<bool>(false);
+  auto check = std::make_shared<bool>(false);
+  sub->add_option("SCENE", *scene, "Scene file (default: scenes/demo.yaml)");
+  sub->add_option("-o,--output", *output, "Output folder (default: out/SCENE_NAME)");
+  sub->add_option("--size", *size, "Video size WIDTHxHEIGHT (default: the scene's, else 1280x720)");
+  sub->add_option("--fps", *fps, "Video frames per second (default: the scene's, else 30)")->check(CLI::Range(0.1, 240.0));
+  sub->add_flag("--no-video", *no_video, "Render no video");
+  sub->add_flag("--no-plots", *no_plots, "Write no plots");
+  sub->add_flag("--gif", *gif, "Write video.gif as well");
+  sub->add_flag("--frames", *frames, "Write every frame as frames/frame_NNNNN.png as well");
+  auto* q = sub->add_flag("--quiet", *quiet, "Print nothing but errors and warnings");
+  auto* j = sub->add_flag("--json", *json, "Print report.json to standard output");
+  q->excludes(j);
+  sub->add_flag("--check", *check, "Only read, assemble and plan the scene (with its collision check); write nothing");
+  add_package_path(sub, globals);
+  sub->callback([=, &globals, &action] {
+    action = [=, &globals] {
+      const std::string path = scene->empty() ? default_scene() : *scene;
+      const Scene s = read_scene(path);
+      if (*check) {
+        LoadOptions load;
+        load.package_path = globals.package_path;
+        const Assembly a = assemble(s, load);
+        const ScenePlan p = plan_scene(s, a);
+        if (!*quiet)
+          std::printf("%s: %zu robots, %d independent joints, %zu objects, %zu program entries, %.2f s planned\n", s.name.c_str(),
+                      s.robots.size(), a.model.nv, s.objects.size(), s.program.size(), p.duration);
+        return 0;
+      }
+      RunOptions o;
+      o.output_dir = *output;
+      o.load.package_path = globals.package_path;
+      if (*no_video) o.video = false;
+      if (*no_plots) o.plots = false;
+      if (*gif) o.gif = true;
+      if (*frames) o.frames = true;
+      if (*fps > 0) o.fps = *fps;
+      if (!size->empty()) {
+        int w = 0, h = 0;
+        char tail = 0;
+        if (std::sscanf(size->c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 16 || h < 16 || w > 7680 || h > 4320)
+          throw Error("--size '" + *size + "': expected WIDTHxHEIGHT, e.g. 1280x720 (16x16 to 7680x4320)");
+        o.width = w;
+        o.height = h;
+      }
+      const bool bar = !*quiet && isatty(STDERR_FILENO);
+      if (bar) o.progress = progress_bar;
+      keep_freed_memory();
+      RunResult r;
+      try {
+        r = run_scene(s, o);
+      } catch (...) {
+        if (bar) std::fprintf(stderr, "\n");
+        throw;
+      }
+      if (bar) std::fprintf(stderr, "\n");
+      if (*json) {
+        std::cout << r.report_json;
+      } else if (!*quiet) {
+        const nlohmann::json report = nlohmann::json::parse(r.report_json);
+        std::printf("%s: %.2f s simulated in %.2f s wall (real-time factor %.2f)\n", s.name.c_str(), r.duration, r.wall_time,
+                    r.real_time_factor);
+        const auto& g = report["grasp_success"];
+        if (!g.is_null()) std::printf("grasp success: %s\n", g.get<bool>() ? "yes" : "NO");
+        std::printf("max tracking error %.3g, torques %s their limits, %zu saturation events\n",
+                    report["overall"]["max_tracking_error"].get<double>(),
+                    report["overall"]["torque_within_limits"].get<bool>() ? "within" : "BEYOND",
+                    report["overall"]["saturation_events"].size());
+        std::string files;
+        for (const std::string& f : r.files) files += (files.empty() ? "" : ", ") + f;
+        std::printf("%s/: %s", r.output_dir.c_str(), files.c_str());
+        if (r.video_frames > 0) std::printf(" (%d frames)", r.video_frames);
+        std::printf("\n");
+      }
+      return 0;
+    };
+  });
+}
+
+}  // namespace klimt::cli

@@ -1,0 +1,270 @@
+// Assembly: every robot of a scene loaded, the mounted ones mounted on their hosts (section 3.3
+// of the paper: only on an RTCP), the whole compiled into one Model, and each robot's joints,
+// TCP and start configuration found in it.
+#include <algorithm>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <set>
+
+#include "klimt/error.hpp"
+#include "klimt/io.hpp"
+#include "klimt/scene.hpp"
+
+namespace klimt {
+
+const AssembledRobot* Assembly::find(const std::string& name) const {
+  for (const AssembledRobot& r : robots)
+    if (r.name == name) return &r;
+  return nullptr;
+}
+
+namespace {
+
+// One robot as loaded, with its own compiled model and the names its elements have in the
+// assembly (they change when a mount prefixes clashing names).
+struct Loaded {
+  const SceneRobot* scene = nullptr;
+  Chain chain;
+  Model own;
+  std::map<std::string, std::string> to_assembly;  ///< own name -> name in the assembly
+  bool mounted = false;
+  std::string name(const std::string& own_name) const {
+    auto it = to_assembly.find(own_name);
+    return it == to_assembly.end() ? own_name : it->second;
+  }
+};
+
+std::string names_of(const std::vector<std::string>& v) {
+  std::string s;
+  for (const std::string& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s.empty() ? "none" : s;
+}
+
+// The attribute `X` placed before every base of `chain`.
+void prefix_bases(Chain& chain, const Eigen::Isometry3d& X) {
+  if (X.isApprox(Eigen::Isometry3d::Identity(), 1e-15)) return;
+  const Attribute pre = Attribute::from_origin(Origin::from_transform(X));
+  for (Base& b : chain.bases) b.attribute = Attribute::compose(pre, b.attribute);
+}
+
+Loaded load(const SceneRobot& r, const LoadOptions& options) {
+  Loaded l;
+  l.scene = &r;
+  try {
+    l.chain = load_robot(r.path, options);
+  } catch (const Error& e) {
+    throw Error(r.where + ": model '" + r.model + "': " + e.what());
+  }
+  l.chain.name = r.name;  // a mount prefixes clashing names with the scene's robot name
+  if (!r.tcp_link.empty()) {
+    Link* link = l.chain.find_link(r.tcp_link);
+    if (!link) throw Error(r.where + ": tcp: the robot has no link named '" + r.tcp_link + "'");
+    if (l.chain.find_link(r.tcp) || l.chain.find_end_effector(r.tcp))
+      throw Error(r.where + ": tcp: the robot already has a frame named '" + r.tcp + "' (name the new TCP differently, or give only its name)");
+    link->successors.push_back({r.tcp, Attribute::from_origin(Origin::from_transform(r.tcp_offset)), "point", 0});
+    l.chain.end_effectors.push_back({r.tcp, EndEffectorKind::VTCP, 0});
+  }
+  try {
+    l.own = compile(l.chain);
+  } catch (const Error& e) {
+    throw Error(r.where + ": " + e.what());
+  }
+  return l;
+}
+
+// True when no movable joint lies between the frame (or body) and the robot's bases.
+bool rigid_to_base(const Model& m, FrameId f) {
+  int b = f.frame >= 0 ? m.frames[f.frame].body : f.body;
+  for (; b >= 0; b = m.bodies[b].parent)
+    if (m.bodies[b].joint >= 0) return false;
+  return true;
+}
+
+// The end effector `host` offers for a mount `at` (own name of the host), made an RTCP where the
+// host is a URDF robot (no end effectors of its own) and `at` names one of its links.
+std::string mount_frame(Chain& assembly, const Loaded& host, const SceneRobot& guest) {
+  const std::string what = guest.where + ": mount on '" + host.scene->name + "'";
+  std::vector<std::string> rtcps, all;
+  for (const EndEffector& e : host.chain.end_effectors) {
+    all.push_back(e.name + " (" + to_string(e.kind) + ")");
+    if (e.kind == EndEffectorKind::RTCP && assembly.find_end_effector(host.name(e.name))) rtcps.push_back(e.name);
+  }
+  if (guest.mount_at == "RTCP") {
+    if (rtcps.empty())
+      throw Error(what + ": '" + host.scene->name + "' has no free RTCP (its end effectors: " + names_of(all) +
+                  "); name a frame with 'at:'");
+    return host.name(rtcps.front());
+  }
+  if (const EndEffector* e = host.chain.find_end_effector(guest.mount_at)) {
+    if (e->kind == EndEffectorKind::VTCP)
+      throw Error(what + " at '" + guest.mount_at + "': it is a VTCP; the paper mounts chains only on an RTCP (free RTCPs of '" +
+                  host.scene->name + "': " + names_of(rtcps) + ")");
+    if (!assembly.find_end_effector(host.name(e->name)))
+      throw Error(what + " at '" + guest.mount_at + "': that RTCP already carries another robot");
+    return host.name(e->name);
+  }
+  if (host.chain.find_link(guest.mount_at)) {
+    if (!host.chain.end_effectors.empty())
+      throw Error(what + " at '" + guest.mount_at + "': it is a link, and '" + host.scene->name +
+                  "' declares its end effectors (" + names_of(all) + "); mount on one of its RTCPs");
+    // A URDF robot has no end effectors: its link (tool0, flange) stands for an RTCP there.
+    const std::string link = host.name(guest.mount_at);
+    const std::string rtcp = link + ".rtcp";
+    assembly.find_link(link)->successors.push_back({rtcp, Attribute{}, "point", 0});
+    assembly.end_effectors.push_back({rtcp, EndEffectorKind::RTCP, 0});
+    return rtcp;
+  }
+  throw Error(what + " at '" + guest.mount_at + "': '" + host.scene->name + "' has no frame of that name (end effectors: " +
+              names_of(all) + ")");
+}
+
+// Passes every warning on once: compiling the assembly repeats what compiling each robot said
+// (with the host's file name in front), and that is said once.
+class WarningOnce {
+ public:
+  WarningOnce() {
+    previous_ = set_warning_handler([this](const std::string& w) {
+      if (!seen_.insert(without_location(w)).second) return;
+      if (previous_) previous_(w);
+      else std::cerr << "warning: " << w << '\n';
+    });
+  }
+  ~WarningOnce() { set_warning_handler(previous_); }
+  WarningOnce(const WarningOnce&) = delete;
+  WarningOnce& operator=(const WarningOnce&) = delete;
+
+ private:
+  // "FILE:LINE: rest" -> "rest" (a location has no blank before its ": ").
+  static std::string without_location(const std::string& w) {
+    const size_t colon = w.find(": ");
+    return colon != std::string::npos && w.find(' ') > colon ? w.substr(colon + 2) : w;
+  }
+  WarningHandler previous_;
+  std::set<std::string> seen_;
+};
+
+}  // namespace
+
+Assembly assemble(const Scene& scene, const LoadOptions& options) {
+  const WarningOnce once;
+  std::vector<Loaded> loaded;
+  for (const SceneRobot& r : scene.robots) loaded.push_back(load(r, options));
+  auto index_of = [&](const std::string& name) {
+    for (size_t i = 0; i < loaded.size(); ++i)
+      if (loaded[i].scene->name == name) return static_cast<int>(i);
+    return -1;
+  };
+
+  // The root, placed by its base; then every robot whose host is in, until all are.
+  Assembly a;
+  int root = -1;
+  for (size_t i = 0; i < loaded.size(); ++i)
+    if (loaded[i].scene->mount_on.empty()) root = static_cast<int>(i);
+  if (root < 0) throw Error(scene.source + ": no robot stands on the ground (every robot is mounted)");
+  a.chain = loaded[root].chain;
+  prefix_bases(a.chain, loaded[root].scene->base);
+  a.chain.name = scene.name;
+  loaded[root].mounted = true;
+  for (bool progress = true; progress;) {
+    progress = false;
+    for (Loaded& g : loaded) {
+      if (g.mounted) continue;
+      const int h = index_of(g.scene->mount_on);
+      if (h < 0 || !loaded[h].mounted) continue;
+      const std::string rtcp = mount_frame(a.chain, loaded[h], *g.scene);
+      Chain guest = g.chain;
+      prefix_bases(guest, g.scene->base);
+      try {
+        a.chain = mount(a.chain, rtcp, guest);
+      } catch (const Error& e) {
+        throw Error(g.scene->where + ": mount on '" + g.scene->mount_on + "' at '" + g.scene->mount_at + "': " + e.what());
+      }
+      for (const auto& [fresh, original] : a.chain.mounts.back().renamed) g.to_assembly[original] = fresh;
+      g.mounted = true;
+      progress = true;
+    }
+  }
+  for (const Loaded& l : loaded)
+    if (!l.mounted) throw Error(l.scene->where + ": could not be mounted (its host is not part of the assembly)");
+  try {
+    a.model = compile(a.chain);
+  } catch (const Error& e) {
+    throw Error(scene.source + ": the assembly of the scene's robots: " + e.what());
+  }
+  const Model& m = a.model;
+
+  // Each robot's joints in the assembly, in its own order and by its own names.
+  for (const Loaded& l : loaded) {
+    AssembledRobot r;
+    r.name = l.scene->name;
+    r.where = l.scene->where;
+    r.host = l.scene->mount_on;
+    r.scope.owner = "robot '" + r.name + "'";
+    for (int ji : l.own.independent) {
+      const JointInfo& j = l.own.joints[ji];
+      if (j.nq != 1) continue;
+      const int aj = m.joint_index(l.name(j.name));
+      if (aj < 0 || m.joints[aj].iq < 0)
+        throw Error(r.where + ": joint '" + j.name + "' is not an independent joint of the assembly");
+      r.scope.joints.push_back(aj);
+      r.scope.names.push_back(j.name);
+    }
+    for (const JointInfo& j : l.own.joints) {
+      const int aj = m.joint_index(l.name(j.name));
+      if (aj >= 0) r.joints.push_back(aj);
+    }
+    a.robots.push_back(std::move(r));
+  }
+
+  // TCPs: given, or the frame of what the robot carries, or its own RTCP.
+  std::function<std::string(size_t)> auto_tcp = [&](size_t i) -> std::string {
+    const Loaded& l = loaded[i];
+    if (!l.scene->tcp.empty()) return l.name(l.scene->tcp);
+    for (size_t g = 0; g < loaded.size(); ++g) {
+      if (loaded[g].scene->mount_on != l.scene->name) continue;
+      // A gripper's frame that moves with its mount (grasp_center on the palm), else the mount.
+      const Loaded& guest = loaded[g];
+      if (!guest.scene->tcp.empty()) return guest.name(guest.scene->tcp);
+      for (size_t f = 0; f < guest.own.frames.size(); ++f)
+        if (rigid_to_base(guest.own, FrameId{-1, static_cast<int>(f)})) return guest.name(guest.own.frames[f].name);
+      if (!guest.chain.bases.empty()) return guest.name(guest.chain.bases.front().name);
+    }
+    for (const FrameInfo& f : l.own.frames)
+      if (f.kind == EndEffectorKind::RTCP) return l.name(f.name);
+    if (!l.own.frames.empty()) return l.name(l.own.frames.front().name);
+    return l.own.bodies.empty() ? "" : l.name(l.own.bodies.back().name);
+  };
+  for (size_t i = 0; i < loaded.size(); ++i) {
+    AssembledRobot& r = a.robots[i];
+    r.tcp_name = auto_tcp(i);
+    r.tcp = find_frame(m, r.tcp_name);
+    if (!loaded[i].scene->tcp.empty() && !r.tcp.valid())
+      throw Error(r.where + ": tcp '" + loaded[i].scene->tcp + "': no such frame in the assembly (an RTCP that carries a robot is gone)");
+  }
+
+  // The start configuration.
+  a.q_start = m.q_initial;
+  for (size_t i = 0; i < loaded.size(); ++i) {
+    const SceneRobot& sr = *loaded[i].scene;
+    if (sr.initial.empty()) continue;
+    MotionSpec spec;
+    spec.motion.kind = Motion::Kind::Ptp;
+    spec.joints = sr.initial;
+    spec.in_order = sr.initial_in_order;
+    spec.joints_where = sr.where + ": initial";
+    const Motion mo = resolve_motion(spec, m, a.robots[i].scope);
+    for (const auto& [iq, v] : mo.joints) {
+      for (int ji : m.independent) {
+        const JointInfo& j = m.joints[ji];
+        if (j.iq == iq && (v < j.lower - 1e-9 || v > j.upper + 1e-9))
+          throw Error(sr.where + ": initial: joint '" + j.name + "' at " + format_number(v) + " is outside its limits [" +
+                      format_number(j.lower) + ", " + format_number(j.upper) + "]");
+      }
+      a.q_start[iq] = v;
+    }
+  }
+  return a;
+}
+
+}  // namespace klimt

@@ -1,0 +1,73 @@
+// What the stages of a scene run share inside src/run (not part of the public API).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <string>
+#include <vector>
+
+#include "klimt/scene.hpp"
+
+namespace klimt::run {
+
+/// An oriented box: centre pose and half extents.
+struct Obb {
+  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d half = Eigen::Vector3d::Zero();
+};
+
+/// The bounding box of a geometry (in its own frame, from its origin); meshes by their bounds.
+/// Returns false when the geometry has no extent that can be bounded.
+bool geometry_box(const Geometry& g, Obb& box_in_frame);
+
+/// How deep two boxes overlap (the smallest overlap over the separating axes); <= 0: apart.
+double overlap(const Obb& a, const Obb& b);
+
+/// Checks the planned reference for moving links that run into static objects or the ground.
+/// Throws klimt::Error naming the program entry, the time, the link and the object.
+void check_collisions(const Scene& scene, const Assembly& assembly, const ScenePlan& plan,
+                      const std::vector<Eigen::Isometry3d>& object_poses);
+
+/// The entry of the plan that runs at time t (the last one started by then), or -1.
+int entry_at(const ScenePlan& plan, double t);
+
+/// "at t = 1.2340 s"
+std::string at_time(double t);
+
+/// Everything a run produced, for the metrics, the report, the CSV and the plots.
+struct RunData {
+  const Scene* scene = nullptr;
+  const Assembly* assembly = nullptr;
+  const ScenePlan* plan = nullptr;
+  sim::Recording recording;
+  sim::Summary summary;
+  /// At each recorded sample: the planned velocities of every joint (Recording order) and the
+  /// planned torques of the independent joints (inverse dynamics of the plan, no contacts).
+  std::vector<Eigen::VectorXd> qd_plan, tau_plan;
+  /// At each recorded sample: object positions (world), in scene order.
+  std::vector<std::vector<Eigen::Vector3d>> object_positions;
+  std::vector<Eigen::Isometry3d> object_start, object_end;
+  std::vector<double> entry_wall;  ///< wall seconds spent in each program entry
+  double duration = 0;             ///< simulated seconds (program and settling)
+  double settle_wall = 0;          ///< wall seconds of the settling after the program
+  double wall_time = 0;            ///< the whole run
+  double dt = 0;
+  long steps = 0;
+  // Video.
+  bool video = false;
+  int frames = 0, width = 0, height = 0;
+  double fps = 0;
+  std::vector<std::string> files;  ///< written, relative to the output folder
+};
+
+/// Fills the planned velocities and torques of `data` from its plan at the recorded times.
+void planned_at_samples(RunData& data);
+
+/// report.json (the metrics of README's scene-run section).
+std::string report_json(const RunData& data);
+/// trajectory.csv: planned and simulated q, qd and tau of every joint.
+std::string trajectory_csv(const RunData& data);
+/// Plots as PNG into `dir` (joint_positions.png, joint_velocities.png, joint_torques.png,
+/// tracking_error.png); returns the file names written.
+std::vector<std::string> write_plots(const RunData& data, const std::string& dir, int width, int height);
+
+}  // namespace klimt::run

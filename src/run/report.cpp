@@ -1,0 +1,384 @@
+// report.json: per program entry and overall, the tracking errors and torques per joint against
+// their limits, limit and saturation events, contacts; grasps and where their objects ended;
+// step-response figures; the video; wall time and real-time factor.
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "run/internal.hpp"
+
+namespace klimt::run {
+namespace {
+
+using nlohmann::json;
+
+json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+json xyz(const Eigen::Vector3d& p) { return json::array({p.x(), p.y(), p.z()}); }
+
+// Samples [first, last) of the recording that lie in [t0, t1].
+std::pair<size_t, size_t> samples_in(const sim::Recording& r, double t0, double t1) {
+  const double eps = 1e-9;
+  const size_t first = std::lower_bound(r.t.begin(), r.t.end(), t0 - eps) - r.t.begin();
+  const size_t last = std::upper_bound(r.t.begin(), r.t.end(), t1 + eps) - r.t.begin();
+  return {first, std::max(first, last)};
+}
+
+struct LimitEvent {
+  double t;
+  std::string joint, kind;
+  double value, limit;
+};
+
+// Position limits reached (within 1 mrad or 1 mm) and velocity limits exceeded (by 5 %), one
+// event per joint and kind while it lasts.
+std::vector<LimitEvent> limit_events(const Model& m, const sim::Recording& r) {
+  std::vector<LimitEvent> events;
+  const size_t n = m.joints.size();
+  std::vector<int> in_position(n, 0), in_velocity(n, 0);
+  for (size_t k = 0; k < r.t.size(); ++k)
+    for (size_t j = 0; j < n; ++j) {
+      const JointInfo& ji = m.joints[j];
+      const double q = r.q[k][j], qd = r.qd[k][j];
+      const bool low = std::isfinite(ji.lower) && q <= ji.lower + 1e-3, high = std::isfinite(ji.upper) && q >= ji.upper - 1e-3;
+      if ((low || high) && !in_position[j]) events.push_back({r.t[k], ji.name, "position", q, low ? ji.lower : ji.upper});
+      in_position[j] = low || high;
+      const bool fast = std::isfinite(ji.velocity) && std::abs(qd) > 1.05 * ji.velocity;
+      if (fast && !in_velocity[j]) events.push_back({r.t[k], ji.name, "velocity", qd, ji.velocity});
+      in_velocity[j] = fast;
+    }
+  return events;
+}
+
+bool is_robot(const std::string& body) { return body.rfind("link ", 0) == 0; }
+
+// The figures of one stretch of the run.
+json interval(const RunData& d, double t0, double t1, double wall, const std::vector<LimitEvent>& limits) {
+  const Model& m = d.assembly->model;
+  const sim::Recording& r = d.recording;
+  const auto [first, last] = samples_in(r, t0, t1);
+  const size_t n = m.joints.size();
+  std::vector<double> max_err(n, 0), max_tau(n, 0), sum_tau2(n, 0);
+  for (size_t k = first; k < last; ++k)
+    for (size_t j = 0; j < n; ++j) {
+      max_err[j] = std::max(max_err[j], std::abs(r.q[k][j] - r.qref[k][j]));
+      max_tau[j] = std::max(max_tau[j], std::abs(r.tau[k][j]));
+      sum_tau2[j] += r.tau[k][j] * r.tau[k][j];
+    }
+  const double count = static_cast<double>(last - first);
+  json joints = json::array();
+  double worst_error = 0, worst_ratio = 0;
+  bool within = true;
+  for (size_t j = 0; j < n; ++j) {
+    const JointInfo& ji = m.joints[j];
+    json jj = {{"name", ji.name}, {"max_tracking_error", max_err[j]}};
+    worst_error = std::max(worst_error, max_err[j]);
+    if (ji.iv >= 0) {
+      jj["max_torque"] = max_tau[j];
+      jj["rms_torque"] = count > 0 ? std::sqrt(sum_tau2[j] / count) : 0.0;
+      jj["effort_limit"] = number(ji.effort);
+      if (std::isfinite(ji.effort) && ji.effort > 0) {
+        jj["torque_ratio"] = max_tau[j] / ji.effort;
+        worst_ratio = std::max(worst_ratio, max_tau[j] / ji.effort);
+        within = within && max_tau[j] <= ji.effort * (1 + 1e-9);
+      }
+    } else {
+      jj["dependent"] = true;  // moved by its coupling; its force comes from the joint it follows
+    }
+    joints.push_back(jj);
+  }
+  json lim = json::array();
+  for (const LimitEvent& e : limits)
+    if (e.t >= t0 - 1e-9 && e.t <= t1 + 1e-9)
+      lim.push_back({{"t", e.t}, {"joint", e.joint}, {"kind", e.kind}, {"value", e.value}, {"limit", e.limit}});
+  json sat = json::array();
+  for (const sim::Recording::Saturation& s : r.saturations)
+    if (s.t >= t0 - 1e-9 && s.t <= t1 + 1e-9)
+      sat.push_back({{"t", s.t}, {"joint", s.joint}, {"tau_wanted", s.tau_wanted}, {"limit", s.limit}});
+  // Contacts by pair of bodies.
+  struct Pair {
+    long samples = 0;
+    double max_force = 0;
+  };
+  std::map<std::pair<std::string, std::string>, Pair> pairs;
+  long contact_samples = 0;
+  double max_force = 0;
+  for (size_t k = first; k < last && k < r.contacts.size(); ++k) {
+    if (!r.contacts[k].empty()) ++contact_samples;
+    std::map<std::pair<std::string, std::string>, double> here;
+    for (const sim::Contact& c : r.contacts[k]) {
+      auto key = std::minmax(c.body_a, c.body_b);
+      here[{key.first, key.second}] = std::max(here[{key.first, key.second}], c.normal_force);
+    }
+    for (const auto& [key, f] : here) {
+      Pair& p = pairs[key];
+      ++p.samples;
+      p.max_force = std::max(p.max_force, f);
+      max_force = std::max(max_force, f);
+    }
+  }
+  json pj = json::array();
+  for (const auto& [key, p] : pairs)
+    pj.push_back({{"a", key.first}, {"b", key.second}, {"samples", p.samples}, {"max_normal_force", p.max_force}});
+  const double duration = t1 - t0;
+  return {{"duration", duration},
+          {"wall_time", wall},
+          {"real_time_factor", wall > 0 ? json(duration / wall) : json(nullptr)},
+          {"max_tracking_error", worst_error},
+          {"max_torque_ratio", worst_ratio},
+          {"torque_within_limits", within},
+          {"joints", joints},
+          {"limit_events", lim},
+          {"saturation_events", sat},
+          {"contacts", {{"samples", contact_samples}, {"max_normal_force", max_force}, {"pairs", pj}}}};
+}
+
+// The textbook figures of a step of y at t0 (the response runs until t1), against its final
+// value y_end (the mean of the last 10 %): rise time from 10 to 90 % of the change, overshoot
+// beyond y_end in % of the change, settling time into the 2 % band around y_end (null when the
+// last sample is still outside it), and the steady-state error target - y_end.
+json response(const std::vector<double>& t, const std::vector<double>& y, double t0, double t1, double target) {
+  size_t k0 = 0;  // the last sample at or before the step
+  while (k0 + 1 < t.size() && t[k0 + 1] <= t0 + 1e-12) ++k0;
+  const double y0 = y[k0];
+  double sum = 0;
+  int count = 0;
+  for (size_t k = k0; k < t.size() && t[k] <= t1 + 1e-12; ++k)
+    if (t[k] >= t1 - 0.1 * (t1 - t0)) {
+      sum += y[k];
+      ++count;
+    }
+  const double y_end = count ? sum / count : y.back();
+  const double change = y_end - y0;
+  json out = {{"from", y0}, {"to", target}, {"final", y_end}, {"steady_state_error", target - y_end}};
+  if (std::abs(change) < 1e-12) {
+    out["rise_time"] = out["overshoot"] = out["settling_time"] = nullptr;
+    return out;
+  }
+  double t10 = -1, t90 = -1, peak = 0, settled = 0;
+  bool outside = false;
+  for (size_t k = k0 + 1; k < t.size() && t[k] <= t1 + 1e-12; ++k) {
+    const double s = (y[k] - y0) / change;
+    if (t10 < 0 && s >= 0.1) t10 = t[k];
+    if (t90 < 0 && s >= 0.9) t90 = t[k];
+    peak = std::max(peak, s);
+    outside = std::abs(s - 1) > 0.02;
+    if (outside) settled = (k + 1 < t.size() ? t[k + 1] : t1) - t0;
+  }
+  out["rise_time"] = t10 >= 0 && t90 >= 0 ? json(t90 - t10) : json(nullptr);
+  out["overshoot"] = std::max(0.0, peak - 1) * 100;
+  out["settling_time"] = outside ? json(nullptr) : json(settled);
+  return out;
+}
+
+json step_responses(const RunData& d) {
+  const Model& m = d.assembly->model;
+  const ScenePlan& plan = *d.plan;
+  const sim::Recording& r = d.recording;
+  json out = json::array();
+  auto column = [&](int joint, bool error) {
+    std::vector<double> y;
+    for (size_t k = 0; k < r.t.size(); ++k) y.push_back(error ? r.q[k][joint] - r.qref[k][joint] : r.q[k][joint]);
+    return y;
+  };
+  auto joint_of_iq = [&](int iq) {
+    for (size_t j = 0; j < m.joints.size(); ++j)
+      if (m.joints[j].iq == iq && m.joints[j].nq == 1) return static_cast<int>(j);
+    return -1;
+  };
+  // The end of the stretch that starts at t: the next step or detach, else the end of the run.
+  auto until = [&](double t) {
+    double end = d.duration;
+    for (const ScenePlan::Step& s : plan.steps)
+      if (s.t > t + 1e-9) end = std::min(end, s.t);
+    for (const ScenePlan::Event& e : plan.events)
+      if (e.t > t + 1e-9) end = std::min(end, e.t);
+    return end;
+  };
+  for (const ScenePlan::Step& s : plan.steps) {
+    json joints = json::array();
+    const double t1 = until(s.t);
+    for (size_t k = 0; k < s.iq.size(); ++k) {
+      if (std::abs(s.to[k] - s.from[k]) < 1e-12) continue;
+      const int j = joint_of_iq(s.iq[k]);
+      json jr = response(r.t, column(j, false), s.t, t1, s.to[k]);
+      jr["joint"] = m.joints[j].name;
+      joints.push_back(jr);
+    }
+    out.push_back({{"entry", plan.entries[s.entry].label}, {"kind", "step"}, {"t", s.t}, {"joints", joints}});
+  }
+  // A payload dropped (detached) during a program of steps: the response of the tracking error.
+  if (!plan.steps.empty() || !plan.has_trajectory)
+    for (const ScenePlan::Event& e : plan.events) {
+      if (e.attach) continue;
+      const double t1 = until(e.t);
+      json joints = json::array();
+      for (int ji : m.independent) {
+        if (m.joints[ji].nq != 1) continue;
+        // The tracking error responds; its target is zero.
+        json jr = response(r.t, column(ji, true), e.t, t1, 0.0);
+        if (std::abs(jr["from"].get<double>() - jr["final"].get<double>()) < 1e-5) continue;  // it did not feel the payload
+        jr["joint"] = m.joints[ji].name;
+        joints.push_back(jr);
+      }
+      out.push_back({{"entry", plan.entries[e.entry].label}, {"kind", "payload_drop"}, {"t", e.t}, {"joints", joints}});
+    }
+  return out;
+}
+
+// Grasps and objects: where each object ended against where the program put it.
+void objects(const RunData& d, json& report) {
+  const Scene& scene = *d.scene;
+  const ScenePlan& plan = *d.plan;
+  const sim::Recording& r = d.recording;
+  auto lift = [&](int o, double t0, double t1) {
+    double z = -kInf;
+    for (size_t k = 0; k < r.t.size() && k < d.object_positions.size(); ++k)
+      if (r.t[k] >= t0 - 1e-9 && r.t[k] <= t1 + 1e-9) z = std::max(z, d.object_positions[k][o].z());
+    return std::isfinite(z) ? z - d.object_start[o].translation().z() : 0.0;
+  };
+  auto touched = [&](int o, double t0, double t1) {
+    // sim.hpp names bodies "object NAME"; the simulation writes "object 'NAME'": both count.
+    const std::string name = "object " + scene.objects[o].spec.name, quoted = "object '" + scene.objects[o].spec.name + "'";
+    for (size_t k = 0; k < r.t.size() && k < r.contacts.size(); ++k) {
+      if (r.t[k] < t0 - 1e-9 || r.t[k] > t1 + 1e-9) continue;
+      for (const sim::Contact& c : r.contacts[k])
+        if (((c.body_a == name || c.body_a == quoted) && is_robot(c.body_b)) ||
+            ((c.body_b == name || c.body_b == quoted) && is_robot(c.body_a)))
+          return true;
+    }
+    return false;
+  };
+  json grasps = json::array();
+  bool all = true;
+  int checked = 0;
+  std::vector<bool> placed(scene.objects.size(), false);
+  for (const ScenePlan::Grasp& g : plan.grasps) {
+    const SceneObject& o = scene.objects[g.object];
+    const double t_open = g.t_open >= 0 ? g.t_open : d.duration;
+    const Eigen::Vector3d expected = o.place ? *o.place : g.expected;
+    const Eigen::Vector3d final_p = d.object_end[g.object].translation();
+    const double err = (final_p - expected).norm();
+    const bool attach = g.entry_close >= 0 && scene.program[g.entry_close].kind == SceneStep::Kind::Attach;
+    const bool held = attach || touched(g.object, g.t_close - 0.05, t_open);
+    const double lifted = lift(g.object, g.t_close, t_open);
+    const bool ok = held && err <= o.place_tolerance;
+    grasps.push_back({{"object", o.spec.name},
+                      {"robot", g.robot},
+                      {"close_entry", plan.entries[g.entry_close].label},
+                      {"open_entry", g.entry_open >= 0 ? json(plan.entries[g.entry_open].label) : json(nullptr)},
+                      {"t_close", g.t_close},
+                      {"t_open", g.t_open >= 0 ? json(g.t_open) : json(nullptr)},
+                      {"mechanism", attach ? "suction" : "fingers"},
+                      {"held", held},
+                      {"max_lift", lifted},
+                      {"expected_xyz", xyz(expected)},
+                      {"expected_from", o.place ? "place" : "program"},
+                      {"final_xyz", xyz(final_p)},
+                      {"place_error", err},
+                      {"tolerance", o.place_tolerance},
+                      {"success", ok}});
+    all = all && ok;
+    ++checked;
+    placed[g.object] = true;
+  }
+  json objs = json::array();
+  for (size_t i = 0; i < scene.objects.size(); ++i) {
+    const SceneObject& o = scene.objects[i];
+    const Eigen::Vector3d p0 = d.object_start[i].translation(), p1 = d.object_end[i].translation();
+    json oj = {{"name", o.spec.name},
+               {"static", o.spec.mass == 0},
+               {"start_xyz", xyz(p0)},
+               {"final_xyz", xyz(p1)},
+               {"displacement", (p1 - p0).norm()},
+               {"max_lift", lift(static_cast<int>(i), 0, d.duration)},
+               {"touched_by_robot", touched(static_cast<int>(i), 0, d.duration)}};
+    if (o.place) {
+      const double err = (p1 - *o.place).norm();
+      oj["place_xyz"] = xyz(*o.place);
+      oj["place_error"] = err;
+      oj["place_success"] = err <= o.place_tolerance;
+      if (!placed[i]) {
+        all = all && err <= o.place_tolerance;
+        ++checked;
+      }
+    }
+    objs.push_back(oj);
+  }
+  report["grasps"] = grasps;
+  report["objects"] = objs;
+  report["grasp_success"] = checked ? json(all) : json(nullptr);
+}
+
+}  // namespace
+
+std::string report_json(const RunData& d) {
+  const Scene& scene = *d.scene;
+  const Assembly& a = *d.assembly;
+  const Model& m = a.model;
+  const ScenePlan& plan = *d.plan;
+  json report;
+  report["scene"] = scene.name;
+  report["source"] = scene.source;
+  report["duration"] = d.duration;
+  report["wall_time"] = d.wall_time;
+  report["real_time_factor"] = d.wall_time > 0 ? json(d.duration / d.wall_time) : json(nullptr);
+  report["program_duration"] = plan.duration;
+  report["settle"] = d.duration - plan.duration;
+  report["dt"] = d.dt;
+  report["steps"] = d.steps;
+  report["controller"] = sim::to_string(scene.simulation.controller);
+
+  json robots = json::array();
+  for (const AssembledRobot& r : a.robots) {
+    json names = json::array();
+    for (int j : r.joints) names.push_back(m.joints[j].name);
+    robots.push_back({{"name", r.name},
+                      {"model", scene.find_robot(r.name)->model},
+                      {"mounted_on", r.host.empty() ? json(nullptr) : json(r.host)},
+                      {"tcp", r.tcp.valid() ? json(r.tcp_name) : json(nullptr)},
+                      {"joints", names}});
+  }
+  report["robots"] = robots;
+  json joints = json::array();
+  for (const JointInfo& j : m.joints)
+    joints.push_back({{"name", j.name},
+                      {"type", to_string(j.type)},
+                      {"dependent", j.iq < 0},
+                      {"lower", number(j.lower)},
+                      {"upper", number(j.upper)},
+                      {"velocity_limit", number(j.velocity)},
+                      {"effort_limit", number(j.effort)}});
+  report["joints"] = joints;
+
+  const std::vector<LimitEvent> limits = limit_events(m, d.recording);
+  report["overall"] = interval(d, 0, d.duration, d.wall_time, limits);
+  json motions = json::array();
+  for (size_t i = 0; i < plan.entries.size(); ++i) {
+    const ScenePlan::Entry& e = plan.entries[i];
+    json mj = interval(d, e.start, e.start + e.duration, d.entry_wall[i], limits);
+    mj["label"] = e.label;
+    mj["kind"] = e.kind;
+    mj["robot"] = e.robot.empty() ? json(nullptr) : json(e.robot);
+    mj["start"] = e.start;
+    motions.push_back(mj);
+  }
+  report["motions"] = motions;
+  report["settling"] = interval(d, plan.duration, d.duration, d.settle_wall, limits);
+  objects(d, report);
+  if (!plan.steps.empty()) report["step_response"] = step_responses(d);
+  report["video"] = d.video ? json{{"file", d.files.empty() ? json(nullptr) : json(d.files.front())},
+                                   {"frames", d.frames},
+                                   {"fps", d.fps},
+                                   {"duration", d.frames / d.fps},
+                                   {"width", d.width},
+                                   {"height", d.height}}
+                            : json(nullptr);
+  const sim::Summary& s = d.summary;
+  report["residuals"] = {{"coupling", s.max_coupling_residual}, {"closure", s.max_closure_residual}};
+  report["energy"] = {{"start", s.energy_start}, {"end", s.energy_end}};
+  report["files"] = d.files;
+  return report.dump(1) + "\n";
+}
+
+}  // namespace klimt::run
