@@ -1,9 +1,15 @@
 // The OSMesa renderer: an OpenGL 3.3 core context on llvmpipe, drawing a Frame into an Image.
 //
-// Per picture: a shadow pass (depth from the sun into a shadow map), then into a multisampled
-// framebuffer the sky, the ground, the opaque items, the overlays and the transparent items;
-// the samples are resolved, read back and flipped (GL's rows are bottom-up), and labels are
-// drawn on the image. Meshes are uploaded once per Mesh and kept; per item only uniforms change.
+// Per picture: a shadow pass (depth from the sun into a shadow map; skipped while no caster
+// moved), then into the picture buffer the opaque items near to far, the ground and the sky
+// behind them, the overlays and the transparent parts far to near; FXAA over the part the
+// items cover (or an MSAA resolve), a read-back flipped to top-down rows, and the labels drawn
+// on the image. Meshes are uploaded once per Mesh and kept; per item only uniforms change.
+//
+// llvmpipe shades vertices and sets up triangles on the calling thread and rasterizes on worker
+// threads; robot meshes have more triangles than the picture has pixels, so the cost is per
+// triangle (see bench/README.md): few shader outputs, back faces culled on closed meshes,
+// cheap fragment shaders.
 #include <GL/osmesa.h>
 // osmesa.h includes GL/gl.h, which includes GL/glext.h (prototypes: GL_GLEXT_PROTOTYPES).
 

@@ -313,23 +313,25 @@ void draw_text(Image& image, int x, int y, const std::string& text, int scale,
 // ---- The renderer -------------------------------------------------------------------------
 
 struct RenderOptions {
-  /// Anti-aliasing: FXAA, a post pass over the picture (the default: on llvmpipe it costs a few
-  /// per cent), or MSAA with `samples` > 1 (4: smoother edges, but llvmpipe's cost per triangle
-  /// triples, about 3x the time for meshes like the Panda's). MSAA takes precedence.
+  /// Anti-aliasing: FXAA, a post pass over the part of the picture the items cover (the default;
+  /// about 15 % of a frame on llvmpipe), or MSAA with `samples` > 1 (4: smoother edges, but
+  /// llvmpipe's cost per triangle triples: about twice the time for meshes like the Panda's).
+  /// MSAA takes precedence.
   bool fxaa = true;
   int samples = 1;          ///< MSAA samples per pixel (1: none; llvmpipe offers up to 4)
   /// Texels per side of the shadow map; 0: from the image size (1024 up to 1024 pixels, then
   /// 2048); -1: no shadows.
   int shadow_map = 0;
-  /// Direction the sunlight travels, world frame (from above, behind the default camera's left).
+  /// Direction the sunlight travels, world frame (from above, from the +x, -y side: the front left
+  /// of the default camera's view).
   Eigen::Vector3d light_direction{-0.35, 0.45, -1.0};
   bool sky = true;          ///< sky gradient; false: a plain light background
 };
 
 /// Draws frames offscreen with OSMesa (OpenGL 3.3 core; llvmpipe, no display or GPU). Blinn-Phong
-/// lighting with one directional light, PCF shadow mapping, hemisphere ambient, MSAA, a ground
-/// grid and a sky gradient. Meshes are uploaded once (per Mesh) and kept; same frame and camera
-/// give the same pixels. One renderer per thread.
+/// lighting with one directional light, PCF shadow mapping, hemisphere ambient, FXAA or MSAA, a
+/// ground grid and a sky gradient. Meshes are uploaded once (per Mesh) and kept; same frame and
+/// camera give the same pixels. One renderer per thread (create and use it on that thread).
 class Renderer {
  public:
   /// Creates the GL context and buffers. Throws klimt::Error with the reason when OSMesa cannot

@@ -30,12 +30,19 @@ const std::string kIiwa = "kuka_iiwa_bullet/kuka_iiwa/model.urdf";
 
 class RenderFrame : public test::Fixture {};
 
-// A folder of its own for files a test writes.
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("klimt_render_" + std::to_string(::getpid())) / name;
-  fs::create_directories(dir);
-  return dir;
-}
+// A folder of its own for the files a test writes, removed afterwards.
+struct Scratch {
+  fs::path path;
+  explicit Scratch(const std::string& name)
+      : path(fs::temp_directory_path() / ("klimt_render_" + std::to_string(::getpid()) + "_" + name)) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~Scratch() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
 
 std::string write(const fs::path& path, const std::string& text) {
   std::ofstream(path, std::ios::binary) << text;
@@ -181,7 +188,8 @@ TEST_F(RenderFrame, MeshScaleIsCarriedAndYUpColladaStaysUpright) {
 
 TEST_F(RenderFrame, ColladaUpAxisIsNotApplied) {
   // One triangle in a Y_UP file: its vertices come out as written, in metres per <unit>.
-  const fs::path dir = scratch("collada");
+  const Scratch scratch("collada");
+  const fs::path& dir = scratch.path;
   const std::string dae = R"(<?xml version="1.0" encoding="utf-8"?>
 <COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
   <asset><unit name="centimetre" meter="0.01"/><up_axis>Y_UP</up_axis></asset>
@@ -228,7 +236,8 @@ TEST_F(RenderFrame, NegativeScaleMirrorsAndKeepsTrianglesFacingOut) {
 }
 
 TEST_F(RenderFrame, EveryMeshFormatWithItsColours) {
-  const fs::path dir = scratch("formats");
+  const Scratch scratch("formats");
+  const fs::path& dir = scratch.path;
   // OBJ with an MTL colour.
   write(dir / "red.mtl", "newmtl red\nKd 0.8 0.1 0.1\n");
   const auto obj = render::load_mesh(write(dir / "quad.obj",
@@ -287,7 +296,8 @@ TEST_F(RenderFrame, EveryMeshFormatWithItsColours) {
 }
 
 TEST_F(RenderFrame, BadMeshFilesAreErrorsNamingTheFile) {
-  const fs::path dir = scratch("bad");
+  const Scratch scratch("bad");
+  const fs::path& dir = scratch.path;
   test::expect_error([&] { render::load_mesh((dir / "missing.stl").string()); }, {"missing.stl", "not found"});
   const std::string junk = write(dir / "junk.dae", "this is not collada");
   test::expect_error([&] { render::load_mesh(junk); }, {"junk.dae", "cannot read"});

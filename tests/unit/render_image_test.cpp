@@ -35,12 +35,19 @@ const std::string kUr5 = "ur5/ur_description/urdf/ur5.urdf";
 
 class RenderImage : public test::Fixture {};
 
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("klimt_render_img_" + std::to_string(::getpid())) / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+// A folder of its own for the files a test writes, removed afterwards.
+struct Scratch {
+  fs::path path;
+  explicit Scratch(const std::string& name)
+      : path(fs::temp_directory_path() / ("klimt_render_img_" + std::to_string(::getpid()) + "_" + name)) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~Scratch() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
 
 struct Scene {
   Model model;
@@ -198,7 +205,8 @@ TEST_F(RenderImage, MissingGlContextIsAClearError) {
 }
 
 TEST_F(RenderImage, PngRoundTrip) {
-  const fs::path dir = scratch("png");
+  const Scratch scratch("png");
+  const fs::path& dir = scratch.path;
   render::Image rgb(5, 3, 3), rgba(4, 4, 4);
   for (std::size_t i = 0; i < rgb.pixels.size(); ++i) rgb.pixels[i] = static_cast<std::uint8_t>(i * 17);
   for (std::size_t i = 0; i < rgba.pixels.size(); ++i) rgba.pixels[i] = static_cast<std::uint8_t>(255 - i * 3);
@@ -289,7 +297,8 @@ VideoInfo read_video(const std::string& path) {
 }
 
 TEST_F(RenderImage, VideosReadBackWithTheirFramesAndDuration) {
-  const fs::path dir = scratch("video");
+  const Scratch scratch("video");
+  const fs::path& dir = scratch.path;
   Scene s(test::robot_path(kUr5), {0.4, -1.2, 1.3, -1.6, -1.5, 0.3});
   // An odd size: H.264 wants even, the MP4 is padded by one pixel.
   const int w = 161, h = 121, n = 45;
