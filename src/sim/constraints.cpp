@@ -7,25 +7,28 @@
 
 namespace klimt::sim {
 
-CouplingConstraint::CouplingConstraint(btMultiBody* body, const Model& model, Data& data, int coupling, double erp)
-    : btMultiBodyConstraint(body, body, model.joints[model.couplings[coupling].joint].body,
-                            model.joints[model.couplings[coupling].joint].body, /*numRows=*/1,
-                            /*isUnilateral=*/false, MAX_MULTIBODY_CONSTRAINT_TYPE),
-      model_(model),
-      data_(data),
-      coupling_(coupling),
-      erp_(erp) {}
+JointSpaceConstraint::JointSpaceConstraint(btMultiBody* body, int link, int rows, bool unilateral, int type)
+    : btMultiBodyConstraint(body, body, link, link, rows, unilateral, type) {}
 
-void CouplingConstraint::finalizeMultiDof() {
+void JointSpaceConstraint::finalizeMultiDof() {
   allocateJacobiansMultiDof();
   m_numDofsFinalized = m_jacSizeBoth;
 }
 
-int CouplingConstraint::getIslandIdA() const {
+// Every row acts inside one multibody: its island is the link's.
+int JointSpaceConstraint::getIslandIdA() const {
   const btMultiBodyLinkCollider* c = m_bodyA->getLink(m_linkA).m_collider;
   return c ? c->getIslandTag() : -1;
 }
-int CouplingConstraint::getIslandIdB() const { return getIslandIdA(); }
+int JointSpaceConstraint::getIslandIdB() const { return getIslandIdA(); }
+
+CouplingConstraint::CouplingConstraint(btMultiBody* body, const Model& model, Data& data, int coupling, double erp)
+    : JointSpaceConstraint(body, model.joints[model.couplings[coupling].joint].body, /*rows=*/1,
+                           /*unilateral=*/false, MAX_MULTIBODY_CONSTRAINT_TYPE),
+      model_(model),
+      data_(data),
+      coupling_(coupling),
+      erp_(erp) {}
 
 void CouplingConstraint::createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
                                               const btContactSolverInfo& info) {
@@ -62,20 +65,9 @@ void CouplingConstraint::createConstraintRows(btMultiBodyConstraintArray& rows, 
 }
 
 JointLimitConstraint::JointLimitConstraint(btMultiBody* body, int link, double lower, double upper)
-    : btMultiBodyConstraint(body, body, link, link, /*numRows=*/2, /*isUnilateral=*/true, MULTIBODY_CONSTRAINT_LIMIT),
+    : JointSpaceConstraint(body, link, /*rows=*/2, /*unilateral=*/true, MULTIBODY_CONSTRAINT_LIMIT),
       lower_(lower),
       upper_(upper) {}
-
-void JointLimitConstraint::finalizeMultiDof() {
-  allocateJacobiansMultiDof();
-  m_numDofsFinalized = m_jacSizeBoth;
-}
-
-int JointLimitConstraint::getIslandIdA() const {
-  const btMultiBodyLinkCollider* c = m_bodyA->getLink(m_linkA).m_collider;
-  return c ? c->getIslandTag() : -1;
-}
-int JointLimitConstraint::getIslandIdB() const { return getIslandIdA(); }
 
 void JointLimitConstraint::createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
                                                 const btContactSolverInfo& info) {

@@ -9,21 +9,27 @@
 
 namespace klimt::sim {
 
+/// Rows on the joints of one multibody: the Jacobian storage and the island both kinds share.
+class JointSpaceConstraint : public btMultiBodyConstraint {
+ public:
+  JointSpaceConstraint(btMultiBody* body, int link, int rows, bool unilateral, int type);
+  void finalizeMultiDof() override;
+  int getIslandIdA() const override;
+  int getIslandIdB() const override;
+  void debugDraw(btIDebugDraw*) override {}
+};
+
 /// A dependent joint whose coupling is an expression (or has several inputs), held as one
 /// bilateral row: q_dep' - sum_k (df/dx_k) x_k' = 0, with the position error q_dep - f(x)
 /// corrected at the given erp. The partial derivatives are taken again every step (central
 /// differences of the expression), so the row follows the curve.
-class CouplingConstraint : public btMultiBodyConstraint {
+class CouplingConstraint : public JointSpaceConstraint {
  public:
   /// `data` is a workspace of `model` that the constraint may overwrite while it builds its row.
   CouplingConstraint(btMultiBody* body, const Model& model, Data& data, int coupling, double erp);
 
-  void finalizeMultiDof() override;
-  int getIslandIdA() const override;
-  int getIslandIdB() const override;
   void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
                             const btContactSolverInfo& info) override;
-  void debugDraw(btIDebugDraw*) override {}
 
  private:
   const Model& model_;
@@ -36,16 +42,12 @@ class CouplingConstraint : public btMultiBodyConstraint {
 /// as the next step would cross the limit, and lets the joint arrive exactly at it. Bullet's
 /// btMultiBodyJointLimitConstraint acts only once the limit is passed, so a joint driven at full
 /// effort overshoots by its speed times dt and more.
-class JointLimitConstraint : public btMultiBodyConstraint {
+class JointLimitConstraint : public JointSpaceConstraint {
  public:
   JointLimitConstraint(btMultiBody* body, int link, double lower, double upper);
 
-  void finalizeMultiDof() override;
-  int getIslandIdA() const override;
-  int getIslandIdB() const override;
   void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
                             const btContactSolverInfo& info) override;
-  void debugDraw(btIDebugDraw*) override {}
 
  private:
   double lower_, upper_;
