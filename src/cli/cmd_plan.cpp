@@ -12,14 +12,6 @@
 namespace klimt::cli {
 namespace {
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot be read");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // ROS's trajectory_msgs/JointTrajectory as JSON (time_from_start as builtin_interfaces/Duration).
 nlohmann::json to_json(const JointTrajectory& jt) {
   nlohmann::json points = nlohmann::json::array();
@@ -74,7 +66,7 @@ void add_plan(CLI::App& app, Globals& globals, Action& action) {
   sub->callback([=, &globals, &action] {
     action = [=, &globals] {
       const Model m = compile(load_chain(*model, globals));
-      const std::vector<Motion> motions = read_program(read_file(*program), *program, m);
+      const std::vector<Motion> motions = read_program(read_text_file(*program), *program, m);
       PlanOptions opt;
       opt.frame = *frame;
       opt.rate = std::max(*rate, 250.0);  // IK of Cartesian motions at least at 250 Hz

@@ -16,14 +16,6 @@
 namespace klimt::cli {
 namespace {
 
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot be read");
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 struct SimulateArgs {
   std::string model, program, frame, q0, controller = "computed-torque", integrator, csv, torque_input, position_input;
   double duration = -1, dt = 1e-3, rate = 100;
@@ -83,13 +75,13 @@ int run_simulate(const SimulateArgs& a, const Globals& globals) {
     PlanOptions po;
     po.frame = a.frame;
     po.rate = 1.0 / a.dt;
-    trajectory = plan(m, read_program(read_text(a.program), a.program, m), q0, po);
+    trajectory = plan(m, read_program(read_text_file(a.program), a.program, m), q0, po);
     if (duration < 0) duration = trajectory->duration() + 0.5;
   }
   if (!a.torque_input.empty() || !a.position_input.empty()) {
     const bool torque = !a.torque_input.empty();
     const std::string& path = torque ? a.torque_input : a.position_input;
-    input = sim::read_joint_input(read_text(path), path, m,
+    input = sim::read_joint_input(read_text_file(path), path, m,
                                   torque ? sim::JointInput::Kind::Torque : sim::JointInput::Kind::Position);
     if (duration < 0) duration = input->t.back();
   }

@@ -1,5 +1,8 @@
 #include "cli/common.hpp"
 
+#include <fstream>
+#include <sstream>
+
 #include <cmath>
 #include <cstdlib>
 
@@ -10,6 +13,14 @@ namespace klimt::cli {
 void add_package_path(CLI::App* sub, Globals& globals) {
   sub->add_option("--package-path", globals.package_path,
                   "Folder searched for package:// URIs (repeatable; also KLIMT_PACKAGE_PATH)");
+}
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot be read");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
 }
 
 Chain load_chain(const std::string& path, const Globals& globals) {

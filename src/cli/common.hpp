@@ -27,6 +27,9 @@ void add_package_path(CLI::App* sub, Globals& globals);
 
 Chain load_chain(const std::string& path, const Globals& globals);
 
+/// The whole text of a file. Throws klimt::Error naming the path when it cannot be read.
+std::string read_text_file(const std::string& path);
+
 /// Joint values: "V1,V2,..." (independent joints in order) or "NAME=V,..." (joint or link
 /// names; others keep their initial values). Throws klimt::Error on a bad list.
 Eigen::VectorXd parse_q(const Model& model, const std::string& spec);

@@ -1,5 +1,6 @@
 // sim::Simulation: steps a World along a reference with a controller and records the run;
 // joint input files; the CSV of a recording.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -7,6 +8,27 @@
 #include "klimt/sim.hpp"
 
 namespace klimt::sim {
+
+namespace {
+
+// The input at time t, linearly interpolated (held before the first and after the last row);
+// `rate` gets the slope of the segment (zero outside). No allocation.
+void interpolate(const JointInput& input, double t, Eigen::VectorXd& value, Eigen::VectorXd* rate) {
+  const std::vector<double>& ts = input.t;
+  const size_t k = std::upper_bound(ts.begin(), ts.end(), t) - ts.begin();
+  if (rate) rate->setZero();
+  if (k == 0 || t <= ts.front()) {
+    value = input.values.front();
+  } else if (k >= ts.size()) {
+    value = input.values.back();
+  } else {
+    const double dt = ts[k] - ts[k - 1], u = (t - ts[k - 1]) / dt;
+    value = (1 - u) * input.values[k - 1] + u * input.values[k];
+    if (rate) *rate = (input.values[k] - input.values[k - 1]) / dt;
+  }
+}
+
+}  // namespace
 
 struct Simulation::Impl {
   Impl(World& w, const SimulationOptions& o)
@@ -90,17 +112,7 @@ void Simulation::Impl::reference(double t) {
       a_ref.setZero();
     }
   } else if (input && input->kind == JointInput::Kind::Position && !input->t.empty()) {
-    const std::vector<double>& ts = input->t;
-    if (t <= ts.front()) {
-      q_ref = input->values.front();
-    } else if (t >= ts.back()) {
-      q_ref = input->values.back();
-    } else {
-      const size_t k = std::upper_bound(ts.begin(), ts.end(), t) - ts.begin();
-      const double u = (t - ts[k - 1]) / (ts[k] - ts[k - 1]);
-      q_ref = (1 - u) * input->values[k - 1] + u * input->values[k];
-      v_ref = (input->values[k] - input->values[k - 1]) / (ts[k] - ts[k - 1]);
-    }
+    interpolate(*input, t, q_ref, &v_ref);
   } else {
     q_ref = q_hold;
   }
@@ -121,14 +133,7 @@ void Simulation::step() {
     s.v[k] = v_all[j.iv_all];
   }
   if (s.input && s.input->kind == JointInput::Kind::Torque) {
-    const std::vector<double>& ts = s.input->t;
-    size_t k = std::upper_bound(ts.begin(), ts.end(), t) - ts.begin();
-    if (k == 0) s.tau = s.input->values.front();
-    else if (k >= ts.size()) s.tau = s.input->values.back();
-    else {
-      const double u = (t - ts[k - 1]) / (ts[k] - ts[k - 1]);
-      s.tau = (1 - u) * s.input->values[k - 1] + u * s.input->values[k];
-    }
+    interpolate(*s.input, t, s.tau, nullptr);
     s.saturated.setZero();
   } else {
     s.controller.compute(s.q, s.v, s.q_ref, s.v_ref, s.a_ref, s.tau, s.saturated);

@@ -251,9 +251,8 @@ void World::Impl::add_constraints() {
   }
   // Loop closures: the second attachment's point (and frame) on body a meets body b's joint.
   for (const LoopClosure& lc : model.closures) {
-    const Body& b = model.bodies[lc.body_b];
-    const Eigen::Isometry3d X_CbJ = X_BC[lc.body_b].inverse() * (b.joint < 0 ? Eigen::Isometry3d::Identity()
-                                                                                 : Eigen::Isometry3d::Identity());
+    // Body b's joint sits at its body frame's origin.
+    const Eigen::Isometry3d X_CbJ = X_BC[lc.body_b].inverse();
     if (lc.body_a < 0) {
       // Against the world: the closure frame is a world pose.
       std::unique_ptr<btMultiBodyConstraint> con;
