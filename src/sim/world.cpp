@@ -106,6 +106,14 @@ struct World::Impl {
   btAlignedObjectArray<btVector3> scratch_m;
   std::vector<btVector3> scratch_omega, scratch_vel;
 
+  // Caps the impulse, finalises and adds a constraint of the robot, and keeps it.
+  void add_constraint(std::unique_ptr<btMultiBodyConstraint> c) {
+    c->setMaxAppliedImpulse(kMaxImpulse);
+    c->finalizeMultiDof();
+    world->addMultiBodyConstraint(c.get());
+    constraints.push_back(std::move(c));
+  }
+
   void build_multibody();
   void add_colliders();
   void add_constraints();
@@ -235,17 +243,11 @@ void World::Impl::add_constraints() {
       gear->setGearRatio(-cp.multiplier);
       gear->setRelativePositionTarget(cp.offset);
       gear->setErp(options.constraint_erp);
-      gear->setMaxAppliedImpulse(kMaxImpulse);
-      gear->finalizeMultiDof();
-      world->addMultiBodyConstraint(gear.get());
-      constraints.push_back(std::move(gear));
+      add_constraint(std::move(gear));
       ++stats.gear_constraints;
     } else {
       auto row = std::make_unique<CouplingConstraint>(mb.get(), model, data, c, options.constraint_erp);
-      row->setMaxAppliedImpulse(kMaxImpulse);
-      row->finalizeMultiDof();
-      world->addMultiBodyConstraint(row.get());
-      constraints.push_back(std::move(row));
+      add_constraint(std::move(row));
       ++stats.coupling_constraints;
     }
   }
@@ -265,10 +267,7 @@ void World::Impl::add_constraints() {
         con = std::make_unique<btMultiBodyPoint2Point>(mb.get(), lc.body_b, nullptr,
                                                        to_bt(Eigen::Vector3d(X_CbJ.translation())),
                                                        to_bt(Eigen::Vector3d(lc.X_AF.translation())));
-      con->setMaxAppliedImpulse(kMaxImpulse);
-      con->finalizeMultiDof();
-      world->addMultiBodyConstraint(con.get());
-      constraints.push_back(std::move(con));
+      add_constraint(std::move(con));
     } else {
       const Eigen::Isometry3d X_CaF = X_BC[lc.body_a].inverse() * lc.X_AF;
       std::unique_ptr<btMultiBodyConstraint> con;
@@ -282,10 +281,7 @@ void World::Impl::add_constraints() {
         con = std::make_unique<btMultiBodyPoint2Point>(mb.get(), lc.body_a, mb.get(), lc.body_b,
                                                        to_bt(Eigen::Vector3d(X_CaF.translation())),
                                                        to_bt(Eigen::Vector3d(X_CbJ.translation())));
-      con->setMaxAppliedImpulse(kMaxImpulse);
-      con->finalizeMultiDof();
-      world->addMultiBodyConstraint(con.get());
-      constraints.push_back(std::move(con));
+      add_constraint(std::move(con));
     }
     ++stats.closure_constraints;
   }
@@ -294,10 +290,7 @@ void World::Impl::add_constraints() {
     if (j.iv < 0 || !(std::isfinite(j.lower) || std::isfinite(j.upper))) continue;
     const double lower = std::isfinite(j.lower) ? j.lower : -1e9, upper = std::isfinite(j.upper) ? j.upper : 1e9;
     auto limit = std::make_unique<JointLimitConstraint>(mb.get(), j.body, lower, upper);
-    limit->setMaxAppliedImpulse(kMaxImpulse);
-    limit->finalizeMultiDof();
-    world->addMultiBodyConstraint(limit.get());
-    constraints.push_back(std::move(limit));
+    add_constraint(std::move(limit));
     ++stats.limit_constraints;
   }
 }
@@ -437,10 +430,7 @@ int World::add_point_closure(int body_a, const Eigen::Vector3d& p_A, int body_b,
   auto con = std::make_unique<btMultiBodyPoint2Point>(s.mb.get(), body_a, s.mb.get(), body_b,
                                                       to_bt(Eigen::Vector3d(s.X_BC[body_a].inverse() * p_A)),
                                                       to_bt(Eigen::Vector3d(s.X_BC[body_b].inverse() * p_B)));
-  con->setMaxAppliedImpulse(kMaxImpulse);
-  con->finalizeMultiDof();
-  s.world->addMultiBodyConstraint(con.get());
-  s.constraints.push_back(std::move(con));
+  s.add_constraint(std::move(con));
   s.point_closures.push_back({body_a, body_b, p_A, p_B});
   ++s.stats.closure_constraints;
   return static_cast<int>(s.model.closures.size() + s.point_closures.size()) - 1;
