@@ -67,6 +67,9 @@ void render_panda(benchmark::State& state, int width, int height, render::Render
   std::size_t triangles = 0;
   for (const render::Item& item : panda.frame.items) triangles += item.mesh ? item.mesh->triangles() : 0;
   state.counters["triangles"] = static_cast<double>(triangles);
+  // What the last frame drew after the level-of-detail choice.
+  state.counters["drawn"] = static_cast<double>(renderer.last_stats().triangles);
+  state.counters["shadow_drawn"] = static_cast<double>(renderer.last_stats().shadow_triangles);
 }
 
 render::RenderOptions defaults() { return {}; }
@@ -80,6 +83,16 @@ render::RenderOptions no_fxaa() {
   o.fxaa = false;
   return o;
 }
+render::RenderOptions full_detail() {
+  render::RenderOptions o;
+  o.lod_pixels = 0;
+  return o;
+}
+render::RenderOptions coarse() {
+  render::RenderOptions o;
+  o.lod_pixels = 1000;
+  return o;
+}
 render::RenderOptions no_shadows() {
   render::RenderOptions o;
   o.shadow_map = -1;
@@ -89,6 +102,8 @@ render::RenderOptions no_shadows() {
 BENCHMARK_CAPTURE(render_panda, 640x480, 640, 480, defaults(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(render_panda, 1280x720, 1280, 720, defaults(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(render_panda, 640x480_still, 640, 480, defaults(), false)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(render_panda, 640x480_full_detail, 640, 480, full_detail(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(render_panda, 640x480_coarse, 640, 480, coarse(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(render_panda, 640x480_no_shadows, 640, 480, no_shadows(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(render_panda, 640x480_no_fxaa, 640, 480, no_fxaa(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(render_panda, 640x480_msaa4, 640, 480, msaa4(), true)->Unit(benchmark::kMillisecond)->UseRealTime();

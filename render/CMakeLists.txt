@@ -1,5 +1,5 @@
 # klimt::render — offscreen rendering with OSMesa (OpenGL 3.3 core on llvmpipe), meshes through
-# assimp, PNG through libpng, MP4 through libavcodec/libavformat/libswscale, GIF by klimt itself.
+# assimp (simplified into levels of detail by meshoptimizer), PNG through libpng, MP4 through libavcodec/libavformat/libswscale, GIF by klimt itself.
 # It sees only klimt's public headers; the core never includes GL.
 #
 # Link order matters: libOSMesa exports every gl* function, and a libGL linked before it makes
@@ -9,6 +9,7 @@ pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
 pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET GLOBAL libavcodec libavformat libswscale libavutil)
 find_package(assimp 5.2 REQUIRED CONFIG)
 find_package(PNG REQUIRED)
+find_package(meshoptimizer REQUIRED CONFIG)  # Debian: libmeshoptimizer-dev
 
 # The shaders live in render/shaders/*.vert|frag and are embedded into the library at build time,
 # so that the binaries do not depend on the source tree.
@@ -54,4 +55,4 @@ target_compile_options(klimt_render PRIVATE ${KLIMT_WARNINGS})
 target_compile_definitions(klimt_render PRIVATE GL_GLEXT_PROTOTYPES=1)
 target_link_libraries(klimt_render
   PUBLIC klimt::core
-  PRIVATE PkgConfig::OSMESA assimp::assimp PNG::PNG PkgConfig::LIBAV)
+  PRIVATE PkgConfig::OSMESA assimp::assimp meshoptimizer::meshoptimizer PNG::PNG PkgConfig::LIBAV)

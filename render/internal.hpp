@@ -36,6 +36,10 @@ Eigen::AlignedBox3d world_bounds(const Item& item);
 /// Computes Mesh::bounds and Mesh::closed from the vertices and indices.
 void finish_mesh(Mesh& mesh);
 
+/// Orders each part's triangles for vertex reuse and fills Mesh::lods (see there). Meshes under
+/// 2,000 triangles get no levels: drawing them costs little either way.
+void build_lods(Mesh& mesh);
+
 /// A rotation that takes z to the direction of `v` (identity for a zero vector).
 inline Eigen::Matrix3d rotation_z_to(const Eigen::Vector3d& v) {
   const double n = v.norm();

@@ -170,7 +170,30 @@ struct GpuMesh {
   const Mesh* mesh = nullptr;
   MeshHandle keep;  // keeps a loaded mesh alive as long as its buffers
   bool vertex_colors = false;  // some part has per-vertex colours
+  // The element buffer holds the full mesh's indices, then those of each of Mesh::lods; level k
+  // (0: the full mesh) starts at level_first[k].
+  std::vector<std::uint32_t> level_first;
+
+  // The run of triangles of part `p` at level `level`: first index in the element buffer, count.
+  std::pair<std::uint32_t, std::uint32_t> run(int level, std::size_t p) const {
+    if (level == 0) return {mesh->parts[p].first_index, mesh->parts[p].index_count};
+    const auto& [first, count] = mesh->lods[level - 1].parts[p];
+    return {level_first[level] + first, count};
+  }
+  std::uint32_t level_indices(int level) const {
+    return static_cast<std::uint32_t>(level == 0 ? mesh->indices.size() : mesh->lods[level - 1].indices.size());
+  }
+  // The coarsest level whose error is at most `tolerance` metres.
+  int level_for(double tolerance) const {
+    for (int k = static_cast<int>(mesh->lods.size()); k > 0; --k)
+      if (mesh->lods[k - 1].error <= tolerance) return k;
+    return 0;
+  }
 };
+
+void* index_offset(std::uint32_t first) {
+  return reinterpret_cast<void*>(static_cast<std::uintptr_t>(first) * sizeof(std::uint32_t));
+}
 
 // sRGB to linear light, with the shaders' gamma of 2.
 Eigen::Vector3f linear(const Eigen::Vector3f& c) { return c.cwiseProduct(c); }
@@ -231,6 +254,7 @@ struct Renderer::Impl {
   LineProgram line;
   FxaaProgram fxaa_program;
   std::unordered_map<const Mesh*, GpuMesh> meshes;
+  Stats stats;
 
   // Per frame, reused (no allocation once they have grown).
   std::vector<unsigned char> readback;
@@ -243,7 +267,13 @@ struct Renderer::Impl {
     Matrix4d view_proj, inv_view_proj, light_view_proj, light_matrix;
     Vector3d camera, to_light, centre;
     double radius = 1, normal_offset = 0;
+    // Level of detail: the camera's viewing direction and the size of a pixel one metre in front
+    // of it, metres; the size of a shadow-map texel, metres.
+    Vector3d forward = Vector3d::UnitX();
+    double pixel_per_depth = 0, shadow_texel = 0;
   } view;
+  // The level of detail to draw `item` with (0: full), by RenderOptions::lod_pixels.
+  int level_of(const Item& item, const GpuMesh& g, bool shadow_pass) const;
 
   Impl(int w, int h, const RenderOptions& o);
   ~Impl();
@@ -501,8 +531,17 @@ const GpuMesh& Renderer::Impl::gpu(const Mesh& mesh, const MeshHandle& keep) {
                GL_STATIC_DRAW);
   glGenBuffers(1, &g.ebo);
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, g.ebo);
-  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.indices.size() * sizeof(std::uint32_t)),
-               mesh.indices.data(), GL_STATIC_DRAW);
+  std::size_t total = mesh.indices.size();
+  for (const Mesh::Lod& lod : mesh.lods) total += lod.indices.size();
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(total * sizeof(std::uint32_t)), nullptr, GL_STATIC_DRAW);
+  std::size_t at = 0;
+  for (std::size_t k = 0; k <= mesh.lods.size(); ++k) {
+    const std::vector<std::uint32_t>& indices = k == 0 ? mesh.indices : mesh.lods[k - 1].indices;
+    g.level_first.push_back(static_cast<std::uint32_t>(at));
+    glBufferSubData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLintptr>(at * sizeof(std::uint32_t)),
+                    static_cast<GLsizeiptr>(indices.size() * sizeof(std::uint32_t)), indices.data());
+    at += indices.size();
+  }
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(Vertex), reinterpret_cast<void*>(offsetof(Vertex, position)));
   glEnableVertexAttribArray(1);
@@ -536,6 +575,20 @@ const GpuMesh& Renderer::Impl::gpu_of(const Item& item) {
   return gpu(detail::unit_box(), nullptr);
 }
 
+int Renderer::Impl::level_of(const Item& item, const GpuMesh& g, bool shadow_pass) const {
+  if (g.mesh->lods.empty() || !(options.lod_pixels > 0)) return 0;
+  // Shadow edges are filtered over two texels: an error of a texel does not show.
+  double metres_per_pixel = 2 * view.shadow_texel;
+  if (!shadow_pass) {
+    // The pixel size at the item's nearest depth: its bounding sphere's front.
+    const Eigen::AlignedBox3d box = detail::world_bounds(item);
+    const double depth = (box.center() - view.camera).dot(view.forward) - 0.5 * box.diagonal().norm();
+    if (!(depth > 0)) return 0;  // around or behind the camera: full detail
+    metres_per_pixel = depth * view.pixel_per_depth;
+  }
+  return g.level_for(options.lod_pixels * metres_per_pixel);
+}
+
 Matrix4d Renderer::Impl::model_matrix(const Item& item) const {
   Matrix4d M = item.X_WG.matrix();
   if (item.shape != Shape::Mesh) M.topLeftCorner<3, 3>() *= detail::primitive_scale(item).asDiagonal();
@@ -565,6 +618,9 @@ void Renderer::Impl::setup_view(const Frame& frame, const Camera& camera) {
   far_d = std::max(far_d, near_d * 2);
   const double aspect = static_cast<double>(width) / height;
   v.view_proj = camera.projection(aspect, near_d, far_d) * camera.view();
+  v.forward = (camera.target - camera.position).normalized();
+  if (!v.forward.allFinite()) v.forward = Vector3d::UnitX();
+  v.pixel_per_depth = 2 * std::tan(0.5 * camera.fov_deg * M_PI / 180) / height;
   v.inv_view_proj = v.view_proj.inverse();
 
   // The sun: an orthographic box around the shadow casters, snapped to whole texels and sized in
@@ -586,6 +642,7 @@ void Renderer::Impl::setup_view(const Frame& frame, const Camera& camera) {
   V.block<1, 3>(1, 0) = up.transpose();
   V.block<1, 3>(2, 0) = -L.transpose();
   const double texel = 2 * rs / shadow_size;
+  v.shadow_texel = texel;
   Vector3d cl = V.topLeftCorner<3, 3>() * c;
   cl.x() = std::round(cl.x() / texel) * texel;
   cl.y() = std::round(cl.y() / texel) * texel;
@@ -642,7 +699,10 @@ void Renderer::Impl::shadow_pass(const Frame& frame) {
     }
     uniform(shadow.model, model_matrix(item));
     glBindVertexArray(g.vao);
-    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(g.mesh->indices.size()), GL_UNSIGNED_INT, nullptr);
+    const int level = level_of(item, g, true);
+    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(g.level_indices(level)), GL_UNSIGNED_INT,
+                   index_offset(g.level_first[level]));
+    stats.shadow_triangles += g.level_indices(level) / 3;
   }
   glDisable(GL_POLYGON_OFFSET_FILL);
   glDisable(GL_CULL_FACE);
@@ -715,7 +775,9 @@ void Renderer::Impl::draw_items(const std::vector<const Item*>& items, bool tran
       if (vc_pass && (!g.vertex_colors || item->override_material)) continue;
       bool matrices = false;
       const bool item_transparent = item->rgba[3] * alpha < 0.999;
-      for (const Mesh::Part& part : g.mesh->parts) {
+      int level = -1;
+      for (std::size_t part_index = 0; part_index < g.mesh->parts.size(); ++part_index) {
+        const Mesh::Part& part = g.mesh->parts[part_index];
         const bool own = part.has_color && !item->override_material;
         const bool vc = own && part.vertex_colors;
         if (vc != vc_pass) continue;
@@ -734,6 +796,7 @@ void Renderer::Impl::draw_items(const std::vector<const Item*>& items, bool tran
           if (g.mesh->solid && !transparent_parts) glEnable(GL_CULL_FACE);
           else glDisable(GL_CULL_FACE);
           glBindVertexArray(g.vao);
+          level = level_of(*item, g, false);
           matrices = true;
         }
         Eigen::Vector3f rgb;
@@ -743,8 +806,9 @@ void Renderer::Impl::draw_items(const std::vector<const Item*>& items, bool tran
         glUniform4f(p->color, rgb.x(), rgb.y(), rgb.z(), static_cast<float>(a));
         glUniform1f(p->specular, part.specular);
         glUniform1f(p->shininess, part.shininess);
-        glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(part.index_count), GL_UNSIGNED_INT,
-                       reinterpret_cast<void*>(static_cast<std::uintptr_t>(part.first_index) * sizeof(std::uint32_t)));
+        const auto [first, count] = g.run(level, part_index);
+        glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(count), GL_UNSIGNED_INT, index_offset(first));
+        stats.triangles += count / 3;
       }
     }
   }
@@ -945,6 +1009,7 @@ void Renderer::Impl::draw_labels(const Frame& frame, const Camera& camera, Image
 
 void Renderer::Impl::render(const Frame& frame, const Camera& camera, Image& out) {
   make_current();
+  stats = Stats{};
   setup_view(frame, camera);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_2D, 0);
@@ -997,6 +1062,7 @@ int Renderer::width() const { return impl_->width; }
 int Renderer::height() const { return impl_->height; }
 std::string Renderer::gl_info() const { return impl_->info; }
 std::size_t Renderer::uploaded_meshes() const { return impl_->meshes.size(); }
+const Renderer::Stats& Renderer::last_stats() const { return impl_->stats; }
 
 Image Renderer::render(const Frame& frame, const Camera& camera) {
   Image out;

@@ -18,6 +18,7 @@ PACKAGES=(
   libbullet-dev libbullet-extras-dev   # physics: btMultiBody (the float64 set, bullet-float64.pc)
   libosmesa6-dev                       # offscreen OpenGL (llvmpipe)
   libassimp-dev                        # meshes: STL, OBJ, DAE, glTF, PLY, X3D
+  libmeshoptimizer-dev                 # levels of detail for meshes (render)
   libpng-dev                           # PNG images
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev  # MP4 (H.264) and GIF
   libplplot-dev plplot-driver-cairo    # plots of scene runs (pngcairo)

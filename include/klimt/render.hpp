@@ -27,6 +27,7 @@
 #include <optional>
 #include <string>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "klimt/kinematics.hpp"
@@ -67,6 +68,21 @@ struct Mesh {
   /// Triangles, counter-clockwise seen from outside (a mirroring scale flips them back).
   std::vector<std::uint32_t> indices;
   std::vector<Part> parts;
+  /// A coarser version of the mesh for when its triangles are smaller than a pixel: the same
+  /// vertices, fewer triangles (quadric edge collapse, meshoptimizer), one index run per part.
+  struct Lod {
+    /// How far the simplified surface may lie from the full one, metres (meshoptimizer's
+    /// quadric error, scale applied).
+    double error = 0;
+    std::vector<std::uint32_t> indices;
+    /// (first index, index count) in `indices`, one per entry of Mesh::parts.
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> parts;
+    std::size_t triangles() const { return indices.size() / 3; }
+  };
+  /// Coarser levels, finer to coarser (increasing error, fewer triangles); empty for small meshes
+  /// and primitives. The renderer picks the coarsest whose error stays under
+  /// RenderOptions::lod_pixels on the picture.
+  std::vector<Lod> lods;
   Eigen::AlignedBox3d bounds;  ///< in the mesh frame, scale applied
   /// Every edge is shared by exactly two triangles of opposite orientation (a closed, oriented
   /// surface).
@@ -326,6 +342,11 @@ struct RenderOptions {
   /// of the default camera's view).
   Eigen::Vector3d light_direction{-0.35, 0.45, -1.0};
   bool sky = true;          ///< sky gradient; false: a plain light background
+  /// Level of detail: a mesh is drawn with the coarsest of its Mesh::lods whose error, seen from
+  /// the camera at the item's nearest point, is at most this many pixels (in the shadow pass:
+  /// twice as many shadow-map texels, whose edges are filtered over two). 0: always the full
+  /// mesh.
+  double lod_pixels = 0.5;
 };
 
 /// Draws frames offscreen with OSMesa (OpenGL 3.3 core; llvmpipe, no display or GPU). Blinn-Phong
@@ -353,6 +374,12 @@ class Renderer {
   std::string gl_info() const;
   /// Meshes uploaded so far.
   std::size_t uploaded_meshes() const;
+  /// What the last render() drew: triangles of the picture pass (items and overlays, after the
+  /// level-of-detail choice) and of the shadow pass (0 when the shadow map was reused).
+  struct Stats {
+    std::size_t triangles = 0, shadow_triangles = 0;
+  };
+  const Stats& last_stats() const;
 
  private:
   struct Impl;

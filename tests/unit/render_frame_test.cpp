@@ -305,6 +305,74 @@ TEST_F(RenderFrame, BadMeshFilesAreErrorsNamingTheFile) {
                      {"robotiq_arg2f_base_link.stl", "scale"});
 }
 
+// Distance from p to the triangle abc (Ericson, Real-Time Collision Detection, 5.1.5).
+double point_triangle_distance(const Vector3d& p, const Vector3d& a, const Vector3d& b, const Vector3d& c) {
+  const Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
+  const Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + ab * (d1 / (d1 - d3)))).norm();
+  const Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + ac * (d2 / (d2 - d6)))).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
+    return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
+  const double denom = 1 / (va + vb + vc);
+  return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
+}
+
+TEST_F(RenderFrame, LevelsOfDetailStayWithinTheirErrorOfTheFullMesh) {
+  const std::string dir = "franka_panda/example-robot-data/robots/panda_description/meshes/visual/";
+  const auto mesh = render::load_mesh(test::robot_path(dir + "link1.dae"));
+  ASSERT_GE(mesh->lods.size(), 3u);
+  std::size_t previous = mesh->triangles();
+  double previous_error = 0;
+  auto position = [&](std::uint32_t i) {
+    const float* q = mesh->vertices[i].position;
+    return Vector3d(q[0], q[1], q[2]);
+  };
+  for (const render::Mesh::Lod& lod : mesh->lods) {
+    EXPECT_LT(lod.triangles(), previous * 9 / 10 + 1);  // each level saves a tenth at least
+    EXPECT_GE(lod.error, previous_error);
+    ASSERT_EQ(lod.parts.size(), mesh->parts.size());
+    std::uint32_t covered = 0;
+    for (const auto& [first, count] : lod.parts) {
+      EXPECT_EQ(first, covered);
+      covered += count;
+    }
+    EXPECT_EQ(covered, lod.indices.size());
+    for (std::uint32_t i : lod.indices) ASSERT_LT(i, mesh->vertices.size());
+    previous = lod.triangles();
+    previous_error = lod.error;
+  }
+  // The first level is below a millimetre on a 20 cm link, and leaves out most triangles.
+  EXPECT_LT(mesh->lods.front().error, 1e-3);
+  EXPECT_LT(mesh->lods.front().triangles(), mesh->triangles() / 3);
+  // Checked by brute force (every triangle of the level for every 7th vertex of the full mesh):
+  // no vertex lies farther from the simplified surface than the stated error.
+  const render::Mesh::Lod& lod = mesh->lods[1];
+  double worst = 0;
+  for (std::size_t v = 0; v < mesh->vertices.size(); v += 7) {
+    const Vector3d p = position(static_cast<std::uint32_t>(v));
+    double nearest = 1e9;
+    for (std::size_t t = 0; t + 2 < lod.indices.size(); t += 3)
+      nearest = std::min(nearest, point_triangle_distance(p, position(lod.indices[t]), position(lod.indices[t + 1]),
+                                                          position(lod.indices[t + 2])));
+    worst = std::max(worst, nearest);
+  }
+  EXPECT_GT(worst, 0.5 * lod.error) << "stated error " << lod.error;  // not overly cautious
+  EXPECT_LE(worst, lod.error * (1 + 1e-9)) << "stated error " << lod.error;
+  // Small meshes get no levels.
+  const auto finger = render::load_mesh(test::robot_path(dir + "finger.dae"));
+  EXPECT_TRUE(finger->lods.empty());
+}
+
 TEST_F(RenderFrame, GeneratedGeometryFollowsTheKinematicParameters) {
   const Model m = compile(load_robot(test::source_path("assets/robots/industrial6.yaml")));
   Data d(m);

@@ -18,6 +18,7 @@ extern "C" {
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 
 #include "klimt/io.hpp"
 #include "klimt/kinematics.hpp"
@@ -135,6 +136,30 @@ TEST_F(RenderImage, SameInputSamePixels) {
   const render::ImageDifference d = render::compare_images(c.render(s.frame, camera), first);
   EXPECT_GT(d.max_abs, 0);
   EXPECT_LT(d.mean_abs, 3.0);
+}
+
+TEST_F(RenderImage, LevelsOfDetailLookLikeTheFullMeshes) {
+  Scene s(test::robot_path(kPanda), {0.3, -0.5, 0.2, -2.0, 0.1, 1.6, 0.8, 0.03});
+  const render::Camera camera = render::auto_frame(s.frame, 640.0 / 480);
+  render::Renderer lod(640, 480);
+  render::RenderOptions full_options;
+  full_options.lod_pixels = 0;
+  render::Renderer full(640, 480, full_options);
+  const render::Image a = lod.render(s.frame, camera), b = full.render(s.frame, camera);
+  std::size_t triangles = 0;
+  for (const render::Item& item : s.frame.items) triangles += item.mesh ? item.mesh->triangles() : 0;
+  EXPECT_EQ(full.last_stats().triangles, triangles);
+  EXPECT_EQ(full.last_stats().shadow_triangles, triangles);
+  EXPECT_LT(lod.last_stats().triangles, triangles * 2 / 3);
+  EXPECT_LT(lod.last_stats().shadow_triangles, lod.last_stats().triangles);
+  // Errors under half a pixel: the pictures differ by a fraction of a grey level on average,
+  // and hardly a pixel by more than 32 (edges of silhouettes shifted under a pixel).
+  const render::ImageDifference d = render::compare_images(a, b);
+  EXPECT_GT(d.max_abs, 0);
+  EXPECT_LT(d.mean_abs, 0.5);
+  EXPECT_LT(d.fraction_over, 0.002);
+  std::cout << "lod " << lod.last_stats().triangles << " / shadow " << lod.last_stats().shadow_triangles << " of "
+            << triangles << " triangles; mean " << d.mean_abs << ", over 32: " << 100 * d.fraction_over << " %\n";
 }
 
 TEST_F(RenderImage, TheRobotIsWhereTheCameraLooksAndTheSkyAbove) {
