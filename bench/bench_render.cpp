@@ -2,7 +2,7 @@
 // visual meshes (135k triangles) at 640x480 and 1280x720 while it moves (every frame new poses,
 // so the shadow map is redrawn too, as in a simulation video), the same with MSAA and without
 // shadows or FXAA to show where the time goes, and H.264 / GIF encoding of 1280x720 frames at
-// 30 fps.
+// 30 fps. Levels of detail at their default (1 pixel) unless the name says otherwise.
 // `items_per_second` is frames per second; `realtime` is encoding speed over 30 fps.
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
@@ -62,14 +62,18 @@ void render_panda(benchmark::State& state, int width, int height, render::Render
     benchmark::DoNotOptimize(image.pixels.data());
   }
   state.SetItemsProcessed(state.iterations());
-  // All threads together: on two cores the frame rate cannot beat 2 / cpu_ms_per_frame.
-  state.counters["cpu_ms_per_frame"] = 1e3 * (process_cpu() - cpu0) / static_cast<double>(state.iterations());
+  // All threads of the process together (with benchmark threads: per frame of all of them): on
+  // two cores the frame rate cannot beat 2 / cpu_ms_per_frame.
+  const double frames = static_cast<double>(state.iterations() * state.threads());
+  const auto average = benchmark::Counter::kAvgThreads;
+  state.counters["cpu_ms_per_frame"] = benchmark::Counter(1e3 * (process_cpu() - cpu0) / frames, average);
   std::size_t triangles = 0;
   for (const render::Item& item : panda.frame.items) triangles += item.mesh ? item.mesh->triangles() : 0;
-  state.counters["triangles"] = static_cast<double>(triangles);
+  state.counters["triangles"] = benchmark::Counter(static_cast<double>(triangles), average);
   // What the last frame drew after the level-of-detail choice.
-  state.counters["drawn"] = static_cast<double>(renderer.last_stats().triangles);
-  state.counters["shadow_drawn"] = static_cast<double>(renderer.last_stats().shadow_triangles);
+  state.counters["drawn"] = benchmark::Counter(static_cast<double>(renderer.last_stats().triangles), average);
+  state.counters["shadow_drawn"] =
+      benchmark::Counter(static_cast<double>(renderer.last_stats().shadow_triangles), average);
 }
 
 render::RenderOptions defaults() { return {}; }
@@ -88,9 +92,9 @@ render::RenderOptions full_detail() {
   o.lod_pixels = 0;
   return o;
 }
-render::RenderOptions coarse() {
+render::RenderOptions half_pixel() {
   render::RenderOptions o;
-  o.lod_pixels = 1000;
+  o.lod_pixels = 0.5;
   return o;
 }
 render::RenderOptions no_shadows() {
@@ -103,7 +107,11 @@ BENCHMARK_CAPTURE(render_panda, 640x480, 640, 480, defaults(), true)->Unit(bench
 BENCHMARK_CAPTURE(render_panda, 1280x720, 1280, 720, defaults(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(render_panda, 640x480_still, 640, 480, defaults(), false)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(render_panda, 640x480_full_detail, 640, 480, full_detail(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(render_panda, 640x480_coarse, 640, 480, coarse(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(render_panda, 640x480_lod_half_pixel, 640, 480, half_pixel(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Two renderers on two threads, each drawing every other frame, as `klimt run` renders a video:
+// one renderer's geometry work overlaps the other's rasterization.
+BENCHMARK_CAPTURE(render_panda, 640x480_two_renderers, 640, 480, defaults(), true)
+    ->Unit(benchmark::kMillisecond)->UseRealTime()->Threads(2);
 BENCHMARK_CAPTURE(render_panda, 640x480_no_shadows, 640, 480, no_shadows(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(render_panda, 640x480_no_fxaa, 640, 480, no_fxaa(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(render_panda, 640x480_msaa4, 640, 480, msaa4(), true)->Unit(benchmark::kMillisecond)->UseRealTime();

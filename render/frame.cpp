@@ -353,9 +353,14 @@ Frame build_frame(const Model& model, const Data& data, const FrameOptions& opti
       l.p_B = Vector3d::Zero();
     }
 
-  // The ground under the lowest point of the robot (0 unless the robot reaches below it).
+  // The ground under the lowest point of the robot (0 unless the robot reaches below it), made
+  // for the robot as it stands now.
   const Eigen::AlignedBox3d box = frame.bounds();
   frame.ground.z = box.isEmpty() ? 0.0 : std::min(0.0, box.min().z());
+  if (!box.isEmpty()) {
+    frame.ground.center = box.center();
+    frame.ground.radius = 0.5 * box.diagonal().norm();
+  }
   return frame;
 }
 

@@ -14,6 +14,7 @@
 // osmesa.h includes GL/gl.h, which includes GL/glext.h (prototypes: GL_GLEXT_PROTOTYPES).
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -208,6 +209,8 @@ void uniform(GLint loc, const Matrix4d& m) {
 }
 // Quantises a length to 1/8 octaves (shadow maps that do not shimmer as the scene moves).
 double quantise_up(double x) { return std::exp2(std::ceil(std::log2(std::max(x, 1e-6)) * 8.0) / 8.0); }
+// Down to a power of two (a near clip plane that stays while the scene moves).
+double quantise_down(double x) { return std::exp2(std::floor(std::log2(std::max(x, 1e-12)))); }
 
 std::string gl_error_name(GLenum e) {
   switch (e) {
@@ -246,6 +249,10 @@ struct Renderer::Impl {
   GLuint scene_fbo = 0, scene_tex = 0, scene_depth = 0;  // FXAA: the picture before the post pass
   bool fxaa = false;
   GLuint shadow_fbo = 0, shadow_tex = 0;
+  // The background without MSAA: sky and ground (unshadowed), colour and depth, kept while the
+  // camera and the stage stay (see draw_background).
+  GLuint background_fbo = 0, background_color = 0, background_depth = 0;
+  std::vector<double> background_key, last_background_key;
   GLuint ground_vao = 0, ground_vbo = 0, sky_vao = 0, line_vao = 0, line_vbo = 0;
   SceneProgram scene, scene_vc;  // uniform colours per part, and per-vertex colours
   ShadowProgram shadow;
@@ -271,6 +278,7 @@ struct Renderer::Impl {
     // of it, metres; the size of a shadow-map texel, metres.
     Vector3d forward = Vector3d::UnitX();
     double pixel_per_depth = 0, shadow_texel = 0;
+    Eigen::AlignedBox3d casters;  // world bounds of what casts shadows
   } view;
   // The level of detail to draw `item` with (0: full), by RenderOptions::lod_pixels.
   int level_of(const Item& item, const GpuMesh& g, bool shadow_pass) const;
@@ -290,7 +298,15 @@ struct Renderer::Impl {
   void setup_view(const Frame& frame, const Camera& camera);
   void shadow_pass(const Frame& frame);
   void draw_sky();
-  void draw_ground(const Frame& frame);
+  // with_shadows false: the ground as if nothing cast a shadow. rect (GL pixels x0, y0, x1, y1):
+  // only there, on the ground already in the depth buffer.
+  void draw_ground(const Frame& frame, bool with_shadows, const int* rect = nullptr);
+  void draw_background(const Frame& frame);
+  // The shadowed part of the ground on a kept background: the ground drawn again where each
+  // caster's shadow can fall (see footprint_rect), overlapping rectangles merged.
+  void draw_ground_shadows(const Frame& frame);
+  bool footprint_rect(const Eigen::AlignedBox3d& caster, double ground_z, std::array<int, 4>& rect) const;
+  std::vector<std::array<int, 4>> shadow_rects;
   void begin_scene(const SceneProgram& p);
   void draw_items(const std::vector<const Item*>& items, bool transparent_parts, double alpha);
   void build_overlays(const Frame& frame);
@@ -354,10 +370,11 @@ Renderer::Impl::~Impl() {
     glDeleteBuffers(1, &g.vbo);
     glDeleteBuffers(1, &g.ebo);
   }
-  const GLuint fbos[] = {msaa_fbo, resolve_fbo, shadow_fbo, scene_fbo};
-  glDeleteFramebuffers(4, fbos);
-  const GLuint rbs[] = {msaa_color, msaa_depth, resolve_color, resolve_depth, scene_depth};
-  glDeleteRenderbuffers(5, rbs);
+  const GLuint fbos[] = {msaa_fbo, resolve_fbo, shadow_fbo, scene_fbo, background_fbo};
+  glDeleteFramebuffers(5, fbos);
+  const GLuint rbs[] = {msaa_color, msaa_depth, resolve_color, resolve_depth, scene_depth, background_color,
+                        background_depth};
+  glDeleteRenderbuffers(7, rbs);
   const GLuint textures[] = {shadow_tex, scene_tex};
   glDeleteTextures(2, textures);
   const GLuint vaos[] = {ground_vao, sky_vao, line_vao};
@@ -458,6 +475,20 @@ void Renderer::Impl::create_framebuffers() {
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, scene_depth);
     out_of_memory("picture buffers");
     check("picture");
+  }
+  if (samples == 1 && options.keep_background) {
+    glGenFramebuffers(1, &background_fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, background_fbo);
+    glGenRenderbuffers(1, &background_color);
+    glBindRenderbuffer(GL_RENDERBUFFER, background_color);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, background_color);
+    glGenRenderbuffers(1, &background_depth);
+    glBindRenderbuffer(GL_RENDERBUFFER, background_depth);
+    glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, background_depth);
+    out_of_memory("background buffers");
+    check("background");
   }
   // Shadow map: a depth texture compared in the shader (sampler2DShadow, bilinear PCF).
   glGenTextures(1, &shadow_tex);
@@ -601,19 +632,31 @@ void Renderer::Impl::setup_view(const Frame& frame, const Camera& camera) {
   for (const Axes& a : frame.axes) box.extend(a.X_WF.translation());
   if (box.isEmpty())
     box = Eigen::AlignedBox3d(camera.target - Vector3d::Constant(0.5), camera.target + Vector3d::Constant(0.5));
-  v.centre = box.center();
-  v.radius = std::max(0.5 * box.diagonal().norm(), 0.02);
+  // The scene's bounding sphere now, and the stage: the sphere the ground's size, grid and haze
+  // are made for (Ground::radius, or the scene's), its radius in steps of 1/8 octave and its
+  // centre on a grid of an eighth of that. The stage and the clip planes (the far one in 1/8, the
+  // near one in whole octaves) stay while the robot moves, so that the background can be kept
+  // (draw_background).
+  const Vector3d scene_centre = box.center();
+  const double scene_radius = std::max(0.5 * box.diagonal().norm(), 0.02);
+  const bool fixed_stage = frame.ground.radius > 0;
+  v.radius = quantise_up(fixed_stage ? frame.ground.radius : scene_radius);
+  const double step = v.radius / 8;
+  v.centre = ((fixed_stage ? frame.ground.center : scene_centre) / step).array().round().matrix() * step;
   v.camera = camera.position;
 
-  // Clip planes from the scene: everything, and the ground to its faded edge.
+  // Clip planes: the scene, and the ground to its faded edge.
   const double ground_half = std::max(8.0 * v.radius, 2.0);
-  const double dist = (camera.position - v.centre).norm();
-  double far_d = camera.far > 0 ? camera.far : dist + 1.5 * ground_half + v.radius;
+  const double scene_dist = (camera.position - scene_centre).norm();
+  double far_d = camera.far;
+  if (far_d <= 0)
+    far_d = quantise_up(std::max((camera.position - v.centre).norm() + 1.5 * ground_half + 1.25 * v.radius,
+                                 scene_dist + scene_radius));
   double near_d = camera.near;
   if (near_d <= 0) {
-    double closest = dist - v.radius;
+    double closest = scene_dist - scene_radius;
     if (frame.ground.visible) closest = std::min(closest, std::abs(camera.position.z() - frame.ground.z));
-    near_d = std::max({0.8 * closest, far_d * 2e-5, 1e-4});
+    near_d = std::max({quantise_down(0.8 * closest), far_d * 2e-5, 1e-4});
   }
   far_d = std::max(far_d, near_d * 2);
   const double aspect = static_cast<double>(width) / height;
@@ -632,6 +675,7 @@ void Renderer::Impl::setup_view(const Frame& frame, const Camera& camera) {
   Eigen::AlignedBox3d casters;
   for (const Item& item : frame.items)
     if (item.cast_shadow) casters.extend(detail::world_bounds(item));
+  v.casters = casters;
   if (casters.isEmpty()) casters = box;
   const Vector3d c = casters.center();
   const double rs = quantise_up(std::max(0.5 * casters.diagonal().norm(), 0.01) * 1.02);
@@ -725,10 +769,18 @@ void Renderer::Impl::draw_sky() {
   glDepthFunc(GL_LESS);
 }
 
-void Renderer::Impl::draw_ground(const Frame& frame) {
+void Renderer::Impl::draw_ground(const Frame& frame, bool with_shadows, const int* rect) {
   if (!frame.ground.visible) return;
   glEnable(GL_DEPTH_TEST);
-  glDepthFunc(GL_LESS);
+  if (rect) {
+    // The same square again: its fragments have the depth already stored.
+    glDepthFunc(GL_LEQUAL);
+    glDepthMask(GL_FALSE);
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(rect[0], rect[1], rect[2] - rect[0], rect[3] - rect[1]);
+  } else {
+    glDepthFunc(GL_LESS);
+  }
   glUseProgram(ground.id);
   const double half = std::max(8.0 * view.radius, 2.0);
   double spacing = frame.ground.spacing;
@@ -745,10 +797,100 @@ void Renderer::Impl::draw_ground(const Frame& frame) {
   uniform(ground.horizon, kHorizon);
   uniform(ground.sun, Eigen::Vector3f(kSun * static_cast<float>(std::max(view.to_light.z(), 0.0))));
   uniform(ground.sky_ambient, kSkyAmbient);
-  glUniform1f(ground.shadows, shadows ? 1.0f : 0.0f);
+  glUniform1f(ground.shadows, shadows && with_shadows ? 1.0f : 0.0f);
   glUniform2f(ground.shadow_texel, 1.0f / shadow_size, 1.0f / shadow_size);
   glBindVertexArray(ground_vao);
   glDrawArrays(GL_TRIANGLES, 0, 6);
+  if (rect) {
+    glDisable(GL_SCISSOR_TEST);
+    glDepthMask(GL_TRUE);
+    glDepthFunc(GL_LESS);
+  }
+}
+
+// The sky and the unshadowed ground change only with the camera and the stage: drawn into
+// background_fbo when one of them changed, and copied (colour and depth) into the picture.
+void Renderer::Impl::draw_background(const Frame& frame) {
+  background_key.clear();
+  background_key.insert(background_key.end(), view.view_proj.data(), view.view_proj.data() + 16);
+  background_key.insert(background_key.end(), view.camera.data(), view.camera.data() + 3);
+  background_key.insert(background_key.end(), view.centre.data(), view.centre.data() + 3);
+  background_key.insert(background_key.end(), {view.radius, frame.ground.visible ? 1.0 : 0.0, frame.ground.z,
+                                               frame.ground.spacing});
+  const bool redraw = background_key != last_background_key;
+  if (redraw) {
+    last_background_key.swap(background_key);
+    glBindFramebuffer(GL_FRAMEBUFFER, background_fbo);
+    glViewport(0, 0, width, height);
+    glDepthMask(GL_TRUE);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    draw_ground(frame, false);
+    draw_sky();
+  }
+  stats.background_reused = !redraw;
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, background_fbo);
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, target_fbo());
+  glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+  glBindFramebuffer(GL_FRAMEBUFFER, target_fbo());
+}
+
+// Where the shadow of what lies in `caster` can fall on the ground, as a rectangle of GL pixels
+// (x0, y0, x1, y1): the footprint of the box along the sunlight, widened by the shadow filter's
+// reach; false when it is off the picture. Everywhere else the shadow lookups see nothing and
+// the ground is the unshadowed one of the background.
+bool Renderer::Impl::footprint_rect(const Eigen::AlignedBox3d& caster, double ground_z, std::array<int, 4>& rect) const {
+  const Vector3d L = -view.to_light;
+  const double z = ground_z;
+  Eigen::AlignedBox2d footprint;
+  for (int k = 0; k < 8; ++k) {
+    const Vector3d p = caster.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k));
+    footprint.extend(p.head<2>());
+    footprint.extend((p + L * ((z - p.z()) / L.z())).head<2>());
+  }
+  const double margin = 4 * view.shadow_texel + 2 * view.normal_offset;
+  footprint.min().array() -= margin;
+  footprint.max().array() += margin;
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector2d c = footprint.corner(static_cast<Eigen::AlignedBox2d::CornerType>(k));
+    const Eigen::Vector4d h = view.view_proj * Eigen::Vector4d(c.x(), c.y(), z, 1);
+    if (!(h.w() > 1e-9)) {  // a corner behind the camera: the whole picture
+      rect[0] = 0, rect[1] = 0, rect[2] = width, rect[3] = height;
+      return true;
+    }
+    const double px = (0.5 * h.x() / h.w() + 0.5) * width, py = (0.5 * h.y() / h.w() + 0.5) * height;
+    x0 = std::min(x0, px), x1 = std::max(x1, px), y0 = std::min(y0, py), y1 = std::max(y1, py);
+  }
+  rect[0] = static_cast<int>(std::clamp(std::floor(x0) - 2, 0.0, static_cast<double>(width)));
+  rect[1] = static_cast<int>(std::clamp(std::floor(y0) - 2, 0.0, static_cast<double>(height)));
+  rect[2] = static_cast<int>(std::clamp(std::ceil(x1) + 2, 0.0, static_cast<double>(width)));
+  rect[3] = static_cast<int>(std::clamp(std::ceil(y1) + 2, 0.0, static_cast<double>(height)));
+  return rect[2] > rect[0] && rect[3] > rect[1];
+}
+
+void Renderer::Impl::draw_ground_shadows(const Frame& frame) {
+  if (!shadows || !frame.ground.visible || view.casters.isEmpty() || view.to_light.z() <= 0) return;
+  shadow_rects.clear();
+  std::array<int, 4> r;
+  for (const Item& item : frame.items)
+    if (item.cast_shadow && footprint_rect(detail::world_bounds(item), frame.ground.z, r)) shadow_rects.push_back(r);
+  // Rectangles whose union is no larger than the two apart are drawn as one.
+  auto area = [](const std::array<int, 4>& a) { return static_cast<long>(a[2] - a[0]) * (a[3] - a[1]); };
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (std::size_t i = 0; i < shadow_rects.size() && !merged; ++i)
+      for (std::size_t j = i + 1; j < shadow_rects.size() && !merged; ++j) {
+        const std::array<int, 4>&a = shadow_rects[i], &b = shadow_rects[j];
+        const std::array<int, 4> u = {std::min(a[0], b[0]), std::min(a[1], b[1]), std::max(a[2], b[2]),
+                                      std::max(a[3], b[3])};
+        if (area(u) <= area(a) + area(b)) {
+          shadow_rects[i] = u;
+          shadow_rects.erase(shadow_rects.begin() + static_cast<std::ptrdiff_t>(j));
+          merged = true;
+        }
+      }
+  }
+  for (const std::array<int, 4>& rect : shadow_rects) draw_ground(frame, true, rect.data());
 }
 
 void Renderer::Impl::begin_scene(const SceneProgram& p) {
@@ -1018,7 +1160,10 @@ void Renderer::Impl::render(const Frame& frame, const Camera& camera, Image& out
   glBindFramebuffer(GL_FRAMEBUFFER, target_fbo());
   glViewport(0, 0, width, height);
   glDepthMask(GL_TRUE);
-  glClear(GL_DEPTH_BUFFER_BIT);
+  const bool cached_background = background_fbo != 0;
+  if (cached_background) draw_background(frame);
+  else glClear(GL_DEPTH_BUFFER_BIT);
+  glViewport(0, 0, width, height);
   glBindTexture(GL_TEXTURE_2D, shadow_tex);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
@@ -1032,8 +1177,12 @@ void Renderer::Impl::render(const Frame& frame, const Camera& camera, Image& out
   opaque.clear();
   for (const auto& [d, item] : order) opaque.push_back(item);
   draw_items(opaque, false, 1.0);
-  draw_ground(frame);
-  draw_sky();
+  if (cached_background) {
+    draw_ground_shadows(frame);
+  } else {
+    draw_ground(frame, true);
+    draw_sky();
+  }
   draw_overlays(frame);
   std::reverse(opaque.begin(), opaque.end());
   glEnable(GL_BLEND);

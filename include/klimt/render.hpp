@@ -184,7 +184,12 @@ struct Label {
 struct Ground {
   bool visible = true;
   double z = 0;        ///< height of the plane in the world
-  double spacing = 0;  ///< grid spacing in metres; 0: from the scene's size (0.1 m for a 1 m robot)
+  double spacing = 0;  ///< grid spacing in metres; 0: from the stage's size (0.1 m for a 1 m robot)
+  /// The stage: the sphere the ground's size, grid and haze are made for. build_frame sets it
+  /// to the robot's bounds at the pose it is built in, so that the ground stays put while the
+  /// robot moves (and the renderer can keep it). radius 0: the bounds of each picture's items.
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  double radius = 0;
 };
 
 /// Everything one picture shows.
@@ -346,7 +351,11 @@ struct RenderOptions {
   /// the camera at the item's nearest point, is at most this many pixels (in the shadow pass:
   /// twice as many shadow-map texels, whose edges are filtered over two). 0: always the full
   /// mesh.
-  double lod_pixels = 0.5;
+  double lod_pixels = 1.0;
+  /// Keep the sky and the unshadowed ground while the camera and the stage stay, and draw only
+  /// the ground's shadowed part again (not with MSAA). false: all of it for every picture; the
+  /// pixels are the same.
+  bool keep_background = true;
 };
 
 /// Draws frames offscreen with OSMesa (OpenGL 3.3 core; llvmpipe, no display or GPU). Blinn-Phong
@@ -378,6 +387,9 @@ class Renderer {
   /// level-of-detail choice) and of the shadow pass (0 when the shadow map was reused).
   struct Stats {
     std::size_t triangles = 0, shadow_triangles = 0;
+    /// The sky and ground were those of the picture before (same camera and stage; not with
+    /// MSAA), only the shadows on the ground were drawn again.
+    bool background_reused = false;
   };
   const Stats& last_stats() const;
 

@@ -8,6 +8,9 @@ uniform mat4 u_light_matrix;
 uniform float u_normal_offset;
 out vec3 v_world;
 out vec3 v_light;
+// Drawn twice into the same picture (the background, then its shadowed part): the same depth both
+// times.
+invariant gl_Position;
 void main() {
   vec3 world = u_center + vec3(a_corner * u_half_size, 0.0);
   v_world = world;

@@ -162,6 +162,39 @@ TEST_F(RenderImage, LevelsOfDetailLookLikeTheFullMeshes) {
             << triangles << " triangles; mean " << d.mean_abs << ", over 32: " << 100 * d.fraction_over << " %\n";
 }
 
+TEST_F(RenderImage, AKeptBackgroundGivesTheSamePixels) {
+  // The UR5 swinging under a fixed camera: its shadow moves over the ground. A renderer that keeps
+  // the sky and ground and redraws only the shadowed part gives the pixels of one that draws all.
+  Scene s(test::robot_path(kUr5), {0.4, -1.2, 1.3, -1.6, -1.5, 0.3});
+  const render::Camera camera = render::auto_frame(s.frame, 4.0 / 3);
+  render::RenderOptions every;
+  every.keep_background = false;
+  render::Renderer kept(320, 240), drawn(320, 240, every);
+  Eigen::VectorXd q = s.model.q_initial;
+  q << 0.4, -1.2, 1.3, -1.6, -1.5, 0.3;
+  int reused = 0;
+  render::Image first;
+  for (int i = 0; i < 6; ++i) {
+    q[0] += 0.06;
+    q[1] += 0.02;
+    fk(s.model, s.data, q);
+    render::update_poses(s.frame, s.model, s.data);
+    const render::Image a = kept.render(s.frame, camera), b = drawn.render(s.frame, camera);
+    ASSERT_EQ(a.pixels, b.pixels) << "picture " << i;
+    reused += kept.last_stats().background_reused ? 1 : 0;
+    EXPECT_FALSE(drawn.last_stats().background_reused);
+    if (i == 0) first = a;
+  }
+  EXPECT_GE(reused, 4);  // the stage stays while the arm swings
+  // The shadow did move: the last picture is not the first.
+  fk(s.model, s.data, q);
+  EXPECT_GT(render::compare_images(kept.render(s.frame, camera), first).fraction_over, 0.001);
+  // A new camera draws the background again.
+  kept.render(s.frame, render::Camera::orbit(camera.target, camera.distance(), camera.azimuth_deg() + 20,
+                                              camera.elevation_deg()));
+  EXPECT_FALSE(kept.last_stats().background_reused);
+}
+
 TEST_F(RenderImage, TheRobotIsWhereTheCameraLooksAndTheSkyAbove) {
   render::Frame frame;
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
