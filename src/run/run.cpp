@@ -82,6 +82,14 @@ class Channel {
     ready_.notify_one();
     return true;
   }
+  /// Queues an item when there is room, without waiting; false (the item is dropped) otherwise.
+  bool try_push(T item) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (closed_ || items_.size() >= capacity_) return false;
+    items_.push_back(std::move(item));
+    ready_.notify_one();
+    return true;
+  }
   /// Takes an item when one is queued, without waiting.
   bool try_pop(T& item) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -253,7 +261,9 @@ class FramePipeline {
           ++frames_;
           render::Image done = std::move(it->second);
           waiting.erase(it);
-          spare_.push(std::move(done));
+          // Never waits: once the renderers have stopped taking buffers back, a full channel
+          // would block the encoder for good (the run hung at its end about one time in ten).
+          spare_.try_push(std::move(done));
         }
       }
       if (!waiting.empty()) throw Error("video: frames missing from the renderers");
