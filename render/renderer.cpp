@@ -212,6 +212,26 @@ double quantise_up(double x) { return std::exp2(std::ceil(std::log2(std::max(x, 
 // Down to a power of two (a near clip plane that stays while the scene moves).
 double quantise_down(double x) { return std::exp2(std::floor(std::log2(std::max(x, 1e-12)))); }
 
+// Joins rectangles (x0, y0, x1, y1) whose union is no larger than the two apart, until none are
+// left to join: fewer, larger passes over the same pixels, and none drawn twice over much.
+void merge_rects(std::vector<std::array<int, 4>>& rects) {
+  auto area = [](const std::array<int, 4>& a) { return static_cast<long>(a[2] - a[0]) * (a[3] - a[1]); };
+  for (bool merged = true; merged;) {
+    merged = false;
+    for (std::size_t i = 0; i < rects.size() && !merged; ++i)
+      for (std::size_t j = i + 1; j < rects.size() && !merged; ++j) {
+        const std::array<int, 4>&a = rects[i], &b = rects[j];
+        const std::array<int, 4> u = {std::min(a[0], b[0]), std::min(a[1], b[1]), std::max(a[2], b[2]),
+                                      std::max(a[3], b[3])};
+        if (area(u) <= area(a) + area(b)) {
+          rects[i] = u;
+          rects.erase(rects.begin() + static_cast<std::ptrdiff_t>(j));
+          merged = true;
+        }
+      }
+  }
+}
+
 std::string gl_error_name(GLenum e) {
   switch (e) {
     case GL_OUT_OF_MEMORY:
@@ -270,6 +290,10 @@ struct Renderer::Impl {
   std::vector<std::pair<double, const Item*>> order;
   std::vector<const Item*> opaque, overlays_hidden;
   std::vector<double> shadow_key, last_shadow_key;  // what the shadow map was drawn from
+  // The depth map of the casters at rest, what it was drawn from, and which casters rest.
+  GLuint static_shadow_fbo = 0, static_shadow_tex = 0;
+  std::vector<double> static_key, last_static_key;
+  std::vector<char> resting;
   struct View {
     Matrix4d view_proj, inv_view_proj, light_view_proj, light_matrix;
     Vector3d camera, to_light, centre;
@@ -297,6 +321,8 @@ struct Renderer::Impl {
 
   void setup_view(const Frame& frame, const Camera& camera);
   void shadow_pass(const Frame& frame);
+  void begin_shadow_map(GLuint fbo);
+  void draw_caster(const Item& item);
   void draw_sky();
   // with_shadows false: the ground as if nothing cast a shadow. rect (GL pixels x0, y0, x1, y1):
   // only there, on the ground already in the depth buffer.
@@ -312,7 +338,11 @@ struct Renderer::Impl {
   void build_overlays(const Frame& frame);
   void draw_overlays(const Frame& frame);
   GLuint target_fbo() const { return samples > 1 ? msaa_fbo : (fxaa ? scene_fbo : resolve_fbo); }
-  void post_pass(const Frame& frame, const Camera& camera);
+  void post_pass(const Frame& frame);
+  // The picture's rectangle (GL pixels x0, y0, x1, y1) that holds `box`, widened by `margin`
+  // pixels; false when it is off the picture.
+  bool screen_rect(const Eigen::AlignedBox3d& box, int margin, std::array<int, 4>& rect) const;
+  std::vector<std::array<int, 4>> fxaa_rects;
   void read_image(Image& out);
   void draw_labels(const Frame& frame, const Camera& camera, Image& out);
   void render(const Frame& frame, const Camera& camera, Image& out);
@@ -370,13 +400,13 @@ Renderer::Impl::~Impl() {
     glDeleteBuffers(1, &g.vbo);
     glDeleteBuffers(1, &g.ebo);
   }
-  const GLuint fbos[] = {msaa_fbo, resolve_fbo, shadow_fbo, scene_fbo, background_fbo};
-  glDeleteFramebuffers(5, fbos);
+  const GLuint fbos[] = {msaa_fbo, resolve_fbo, shadow_fbo, scene_fbo, background_fbo, static_shadow_fbo};
+  glDeleteFramebuffers(6, fbos);
   const GLuint rbs[] = {msaa_color, msaa_depth, resolve_color, resolve_depth, scene_depth, background_color,
                         background_depth};
   glDeleteRenderbuffers(7, rbs);
-  const GLuint textures[] = {shadow_tex, scene_tex};
-  glDeleteTextures(2, textures);
+  const GLuint textures[] = {shadow_tex, scene_tex, static_shadow_tex};
+  glDeleteTextures(3, textures);
   const GLuint vaos[] = {ground_vao, sky_vao, line_vao};
   glDeleteVertexArrays(3, vaos);
   const GLuint bufs[] = {ground_vbo, line_vbo};
@@ -508,6 +538,21 @@ void Renderer::Impl::create_framebuffers() {
   glReadBuffer(GL_NONE);
   out_of_memory("shadow map");
   check("shadow");
+  if (shadows) {
+    glGenTextures(1, &static_shadow_tex);
+    glBindTexture(GL_TEXTURE_2D, static_shadow_tex);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT24, shadow_size, shadow_size, 0, GL_DEPTH_COMPONENT, GL_FLOAT,
+                 nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glGenFramebuffers(1, &static_shadow_fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, static_shadow_fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_TEXTURE_2D, static_shadow_tex, 0);
+    glDrawBuffer(GL_NONE);
+    glReadBuffer(GL_NONE);
+    out_of_memory("shadow map");
+    check("resting shadow");
+  }
   glClearDepth(1.0);
   glClear(GL_DEPTH_BUFFER_BIT);  // an empty map: everything lit
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
@@ -678,7 +723,10 @@ void Renderer::Impl::setup_view(const Frame& frame, const Camera& camera) {
   v.casters = casters;
   if (casters.isEmpty()) casters = box;
   const Vector3d c = casters.center();
-  const double rs = quantise_up(std::max(0.5 * casters.diagonal().norm(), 0.01) * 1.02);
+  // The box's centre is snapped to an eighth of its half-size (a whole number of texels for map
+  // sizes that are multiples of 16), so that it stays while the casters move a little and the map
+  // of the casters at rest can be kept (shadow_pass); the half-size leaves room for that snap.
+  const double rs = quantise_up(std::max(0.5 * casters.diagonal().norm(), 0.01) * 1.13);
   const Vector3d up_ref = std::abs(L.z()) > 0.99 ? Vector3d::UnitX() : Vector3d::UnitZ();
   const Vector3d right = L.cross(up_ref).normalized(), up = right.cross(L);
   Matrix4d V = Matrix4d::Identity();
@@ -687,10 +735,8 @@ void Renderer::Impl::setup_view(const Frame& frame, const Camera& camera) {
   V.block<1, 3>(2, 0) = -L.transpose();
   const double texel = 2 * rs / shadow_size;
   v.shadow_texel = texel;
-  Vector3d cl = V.topLeftCorner<3, 3>() * c;
-  cl.x() = std::round(cl.x() / texel) * texel;
-  cl.y() = std::round(cl.y() / texel) * texel;
-  cl.z() = std::round(cl.z() / texel) * texel;
+  const double snap = rs / 8;
+  const Vector3d cl = ((V.topLeftCorner<3, 3>() * c) / snap).array().round().matrix() * snap;
   // Orthographic: x, y in [cl - rs, cl + rs]; depth along L over the casters' sphere.
   const double d_near = -cl.z() - 1.05 * rs, d_far = -cl.z() + 1.05 * rs;
   Matrix4d P = Matrix4d::Identity();
@@ -705,12 +751,41 @@ void Renderer::Impl::setup_view(const Frame& frame, const Camera& camera) {
   v.normal_offset = 1.5 * texel;
 }
 
+void Renderer::Impl::draw_caster(const Item& item) {
+  const GpuMesh& g = gpu_of(item);
+  if (g.mesh->solid) {
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_BACK);
+  } else {
+    glDisable(GL_CULL_FACE);
+  }
+  uniform(shadow.model, model_matrix(item));
+  glBindVertexArray(g.vao);
+  const int level = level_of(item, g, true);
+  glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(g.level_indices(level)), GL_UNSIGNED_INT,
+                 index_offset(g.level_first[level]));
+  stats.shadow_triangles += g.level_indices(level) / 3;
+}
+
+void Renderer::Impl::begin_shadow_map(GLuint fbo) {
+  glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+  glViewport(0, 0, shadow_size, shadow_size);
+  glEnable(GL_DEPTH_TEST);
+  glDepthMask(GL_TRUE);
+  glDepthFunc(GL_LESS);
+  glEnable(GL_POLYGON_OFFSET_FILL);
+  glPolygonOffset(1.1f, 2.0f);
+  glUseProgram(shadow.id);
+  uniform(shadow.light_view_proj, view.light_view_proj);
+}
+
 void Renderer::Impl::shadow_pass(const Frame& frame) {
   if (!shadows) return;
   // The map depends only on the casters and the light: when neither moved (an orbiting camera, a
-  // still scene), the last one is still right.
+  // still scene), the last one is still right. Per caster: mesh, shape, proportions, pose.
+  constexpr std::size_t kLight = 16, kPerCaster = 19;
   shadow_key.clear();
-  shadow_key.insert(shadow_key.end(), view.light_view_proj.data(), view.light_view_proj.data() + 16);
+  shadow_key.insert(shadow_key.end(), view.light_view_proj.data(), view.light_view_proj.data() + kLight);
   for (const Item& item : frame.items) {
     if (!item.cast_shadow) continue;
     const Matrix4d M = model_matrix(item);
@@ -720,34 +795,46 @@ void Renderer::Impl::shadow_pass(const Frame& frame) {
     shadow_key.insert(shadow_key.end(), M.data(), M.data() + 16);
   }
   if (shadow_key == last_shadow_key) return;
-  last_shadow_key.swap(shadow_key);
 
-  glBindFramebuffer(GL_FRAMEBUFFER, shadow_fbo);
-  glViewport(0, 0, shadow_size, shadow_size);
-  glEnable(GL_DEPTH_TEST);
-  glDepthMask(GL_TRUE);
-  glDepthFunc(GL_LESS);
-  glClear(GL_DEPTH_BUFFER_BIT);
-  glEnable(GL_POLYGON_OFFSET_FILL);
-  glPolygonOffset(1.1f, 2.0f);
-  glUseProgram(shadow.id);
-  uniform(shadow.light_view_proj, view.light_view_proj);
-  for (const Item& item : frame.items) {
-    if (!item.cast_shadow) continue;
-    const GpuMesh& g = gpu_of(item);
-    if (g.mesh->solid) {
-      glEnable(GL_CULL_FACE);
-      glCullFace(GL_BACK);
-    } else {
-      glDisable(GL_CULL_FACE);
+  // Casters that rest (as in the last map: a robot's base, a table) are kept in a depth map of
+  // their own, copied in, and only the others are drawn over it; depth testing makes that the
+  // same map as drawing them all.
+  const bool comparable = last_shadow_key.size() == shadow_key.size() &&
+                          std::equal(shadow_key.begin(), shadow_key.begin() + kLight, last_shadow_key.begin());
+  resting.assign((shadow_key.size() - kLight) / kPerCaster, 0);
+  static_key.clear();
+  if (comparable) {
+    static_key.insert(static_key.end(), shadow_key.begin(), shadow_key.begin() + kLight);
+    for (std::size_t c = 0; c < resting.size(); ++c) {
+      const auto at = shadow_key.begin() + static_cast<std::ptrdiff_t>(kLight + c * kPerCaster);
+      resting[c] = std::equal(at, at + kPerCaster, last_shadow_key.begin() + (at - shadow_key.begin()));
+      if (!resting[c]) continue;
+      static_key.push_back(static_cast<double>(c));
+      static_key.insert(static_key.end(), at, at + kPerCaster);
     }
-    uniform(shadow.model, model_matrix(item));
-    glBindVertexArray(g.vao);
-    const int level = level_of(item, g, true);
-    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(g.level_indices(level)), GL_UNSIGNED_INT,
-                   index_offset(g.level_first[level]));
-    stats.shadow_triangles += g.level_indices(level) / 3;
   }
+  last_shadow_key.swap(shadow_key);
+  const bool any_resting = static_key.size() > kLight;
+  if (any_resting && static_key != last_static_key) {
+    begin_shadow_map(static_shadow_fbo);
+    glClear(GL_DEPTH_BUFFER_BIT);
+    std::size_t c = 0;
+    for (const Item& item : frame.items)
+      if (item.cast_shadow && resting[c++]) draw_caster(item);
+    last_static_key.swap(static_key);
+  }
+  if (any_resting) {
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, static_shadow_fbo);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, shadow_fbo);
+    glBlitFramebuffer(0, 0, shadow_size, shadow_size, 0, 0, shadow_size, shadow_size, GL_DEPTH_BUFFER_BIT, GL_NEAREST);
+    begin_shadow_map(shadow_fbo);
+  } else {
+    begin_shadow_map(shadow_fbo);
+    glClear(GL_DEPTH_BUFFER_BIT);
+  }
+  std::size_t c = 0;
+  for (const Item& item : frame.items)
+    if (item.cast_shadow && !(any_resting && resting[c++])) draw_caster(item);
   glDisable(GL_POLYGON_OFFSET_FILL);
   glDisable(GL_CULL_FACE);
 }
@@ -850,22 +937,9 @@ bool Renderer::Impl::footprint_rect(const Eigen::AlignedBox3d& caster, double gr
   const double margin = 4 * view.shadow_texel + 2 * view.normal_offset;
   footprint.min().array() -= margin;
   footprint.max().array() += margin;
-  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-  for (int k = 0; k < 4; ++k) {
-    const Eigen::Vector2d c = footprint.corner(static_cast<Eigen::AlignedBox2d::CornerType>(k));
-    const Eigen::Vector4d h = view.view_proj * Eigen::Vector4d(c.x(), c.y(), z, 1);
-    if (!(h.w() > 1e-9)) {  // a corner behind the camera: the whole picture
-      rect[0] = 0, rect[1] = 0, rect[2] = width, rect[3] = height;
-      return true;
-    }
-    const double px = (0.5 * h.x() / h.w() + 0.5) * width, py = (0.5 * h.y() / h.w() + 0.5) * height;
-    x0 = std::min(x0, px), x1 = std::max(x1, px), y0 = std::min(y0, py), y1 = std::max(y1, py);
-  }
-  rect[0] = static_cast<int>(std::clamp(std::floor(x0) - 2, 0.0, static_cast<double>(width)));
-  rect[1] = static_cast<int>(std::clamp(std::floor(y0) - 2, 0.0, static_cast<double>(height)));
-  rect[2] = static_cast<int>(std::clamp(std::ceil(x1) + 2, 0.0, static_cast<double>(width)));
-  rect[3] = static_cast<int>(std::clamp(std::ceil(y1) + 2, 0.0, static_cast<double>(height)));
-  return rect[2] > rect[0] && rect[3] > rect[1];
+  return screen_rect(Eigen::AlignedBox3d(Vector3d(footprint.min().x(), footprint.min().y(), z),
+                                         Vector3d(footprint.max().x(), footprint.max().y(), z)),
+                     2, rect);
 }
 
 void Renderer::Impl::draw_ground_shadows(const Frame& frame) {
@@ -874,22 +948,7 @@ void Renderer::Impl::draw_ground_shadows(const Frame& frame) {
   std::array<int, 4> r;
   for (const Item& item : frame.items)
     if (item.cast_shadow && footprint_rect(detail::world_bounds(item), frame.ground.z, r)) shadow_rects.push_back(r);
-  // Rectangles whose union is no larger than the two apart are drawn as one.
-  auto area = [](const std::array<int, 4>& a) { return static_cast<long>(a[2] - a[0]) * (a[3] - a[1]); };
-  for (bool merged = true; merged;) {
-    merged = false;
-    for (std::size_t i = 0; i < shadow_rects.size() && !merged; ++i)
-      for (std::size_t j = i + 1; j < shadow_rects.size() && !merged; ++j) {
-        const std::array<int, 4>&a = shadow_rects[i], &b = shadow_rects[j];
-        const std::array<int, 4> u = {std::min(a[0], b[0]), std::min(a[1], b[1]), std::max(a[2], b[2]),
-                                      std::max(a[3], b[3])};
-        if (area(u) <= area(a) + area(b)) {
-          shadow_rects[i] = u;
-          shadow_rects.erase(shadow_rects.begin() + static_cast<std::ptrdiff_t>(j));
-          merged = true;
-        }
-      }
-  }
+  merge_rects(shadow_rects);
   for (const std::array<int, 4>& rect : shadow_rects) draw_ground(frame, true, rect.data());
 }
 
@@ -1047,45 +1106,58 @@ void Renderer::Impl::draw_overlays(const Frame& frame) {
 // FXAA from the picture texture into the resolve target, only over the part of the picture the
 // items and overlays cover: the sky is smooth and the ground's grid is anti-aliased already, so
 // the rest is copied as it is (on llvmpipe the pass costs as much as a third of a frame).
-void Renderer::Impl::post_pass(const Frame& frame, const Camera& camera) {
-  if (!fxaa) return;
-  Eigen::AlignedBox3d box = frame.bounds();
-  for (const Axes& a : frame.axes)
-    for (int k = 0; k < 3; ++k) box.extend(a.X_WF * Vector3d(a.length * 1.2 * Vector3d::Unit(k)));
-  for (const Contact& c : frame.contacts) box.extend(c.p_W).extend(c.p_W + c.f_W * frame.contact_force_scale);
-  int x0 = 0, y0 = 0, x1 = width, y1 = height;  // GL pixel rows, bottom-up
-  if (!box.isEmpty()) {
-    double px0 = 1e300, py0 = 1e300, px1 = -1e300, py1 = -1e300;
-    bool behind = false;
-    for (int corner = 0; corner < 8 && !behind; ++corner) {
-      const auto p = project(camera, width, height, box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(corner)));
-      if (!p) behind = true;
-      else px0 = std::min(px0, p->x()), px1 = std::max(px1, p->x()), py0 = std::min(py0, p->y()), py1 = std::max(py1, p->y());
+bool Renderer::Impl::screen_rect(const Eigen::AlignedBox3d& box, int margin, std::array<int, 4>& rect) const {
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (int k = 0; k < 8; ++k) {
+    const Eigen::Vector4d h = view.view_proj * box.corner(static_cast<Eigen::AlignedBox3d::CornerType>(k)).homogeneous();
+    if (!(h.w() > 1e-9)) {  // around or behind the camera: the whole picture
+      rect = {0, 0, width, height};
+      return true;
     }
-    if (!behind) {
-      constexpr int margin = 3;
-      x0 = std::clamp(static_cast<int>(std::floor(px0)) - margin, 0, width);
-      x1 = std::clamp(static_cast<int>(std::ceil(px1)) + margin, 0, width);
-      y0 = std::clamp(height - static_cast<int>(std::ceil(py1)) - margin, 0, height);
-      y1 = std::clamp(height - static_cast<int>(std::floor(py0)) + margin, 0, height);
-    }
+    const double px = (0.5 * h.x() / h.w() + 0.5) * width, py = (0.5 * h.y() / h.w() + 0.5) * height;
+    x0 = std::min(x0, px), x1 = std::max(x1, px), y0 = std::min(y0, py), y1 = std::max(y1, py);
   }
+  auto clamp = [](double v, int hi) { return static_cast<int>(std::clamp(v, 0.0, static_cast<double>(hi))); };
+  rect = {clamp(std::floor(x0) - margin, width), clamp(std::floor(y0) - margin, height),
+          clamp(std::ceil(x1) + margin, width), clamp(std::ceil(y1) + margin, height)};
+  return rect[2] > rect[0] && rect[3] > rect[1];
+}
+
+void Renderer::Impl::post_pass(const Frame& frame) {
+  if (!fxaa) return;
+  // FXAA where something is drawn over the background (a few pixels around each item, overlay
+  // and trail): the sky is smooth and the ground's grid anti-aliased in its own shader.
+  constexpr int margin = 3;
+  fxaa_rects.clear();
+  std::array<int, 4> r;
+  auto add = [&](const Eigen::AlignedBox3d& box) {
+    if (!box.isEmpty() && screen_rect(box, margin, r)) fxaa_rects.push_back(r);
+  };
+  for (const Item& item : frame.items) add(detail::world_bounds(item));
+  for (const Item& item : overlay_items) add(detail::world_bounds(item));
+  for (const Trail& t : frame.trails) {
+    Eigen::AlignedBox3d box;
+    for (const Vector3d& p : t.points) box.extend(p);
+    add(box);
+  }
+  merge_rects(fxaa_rects);
   glBindFramebuffer(GL_READ_FRAMEBUFFER, scene_fbo);
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo);
-  if (x1 - x0 < width || y1 - y0 < height)
-    glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-  if (x1 <= x0 || y1 <= y0) return;
+  glBlitFramebuffer(0, 0, width, height, 0, 0, width, height, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+  if (fxaa_rects.empty()) return;
   glBindFramebuffer(GL_FRAMEBUFFER, resolve_fbo);
   glViewport(0, 0, width, height);
   glEnable(GL_SCISSOR_TEST);
-  glScissor(x0, y0, x1 - x0, y1 - y0);
   glDisable(GL_DEPTH_TEST);
   glDisable(GL_BLEND);
   glActiveTexture(GL_TEXTURE1);
   glBindTexture(GL_TEXTURE_2D, scene_tex);
   glUseProgram(fxaa_program.id);
   glBindVertexArray(sky_vao);
-  glDrawArrays(GL_TRIANGLES, 0, 3);
+  for (const std::array<int, 4>& rect : fxaa_rects) {
+    glScissor(rect[0], rect[1], rect[2] - rect[0], rect[3] - rect[1]);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+  }
   glBindTexture(GL_TEXTURE_2D, 0);
   glActiveTexture(GL_TEXTURE0);
   glDisable(GL_SCISSOR_TEST);
@@ -1192,7 +1264,7 @@ void Renderer::Impl::render(const Frame& frame, const Camera& camera, Image& out
   glDepthMask(GL_TRUE);
   glDisable(GL_BLEND);
 
-  post_pass(frame, camera);
+  post_pass(frame);
   read_image(out);
   glBindVertexArray(0);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);

@@ -162,7 +162,7 @@ TEST_F(RenderImage, LevelsOfDetailLookLikeTheFullMeshes) {
             << triangles << " triangles; mean " << d.mean_abs << ", over 32: " << 100 * d.fraction_over << " %\n";
 }
 
-TEST_F(RenderImage, AKeptBackgroundGivesTheSamePixels) {
+TEST_F(RenderImage, AKeptBackgroundAndKeptShadowsGiveTheSamePixels) {
   // The UR5 swinging under a fixed camera: its shadow moves over the ground. A renderer that keeps
   // the sky and ground and redraws only the shadowed part gives the pixels of one that draws all.
   Scene s(test::robot_path(kUr5), {0.4, -1.2, 1.3, -1.6, -1.5, 0.3});
@@ -186,6 +186,18 @@ TEST_F(RenderImage, AKeptBackgroundGivesTheSamePixels) {
     if (i == 0) first = a;
   }
   EXPECT_GE(reused, 4);  // the stage stays while the arm swings
+  // The base rests while the arm swings: its shadow was kept from an earlier picture and only
+  // the moving links were drawn into the shadow map. A new renderer draws them all, and the same
+  // pixels come out.
+  render::Renderer fresh(320, 240);
+  const render::Image last = fresh.render(s.frame, camera);
+  EXPECT_EQ(last.pixels, kept.render(s.frame, camera).pixels);
+  q[0] += 0.06;
+  fk(s.model, s.data, q);
+  render::update_poses(s.frame, s.model, s.data);
+  kept.render(s.frame, camera);
+  EXPECT_LT(kept.last_stats().shadow_triangles, fresh.last_stats().shadow_triangles);
+  EXPECT_EQ(render::Renderer(320, 240).render(s.frame, camera).pixels, kept.render(s.frame, camera).pixels);
   // The shadow did move: the last picture is not the first.
   fk(s.model, s.data, q);
   EXPECT_GT(render::compare_images(kept.render(s.frame, camera), first).fraction_over, 0.001);
