@@ -32,4 +32,4 @@ simulation:
   settle: 0.5
 camera: {position: [1.6, -1.1, 1.2], target: [0.62, 0.0, 0.5], fov: 40}
 # No FXAA: on llvmpipe it nearly doubles the cost of a frame, and the demo runs within real time.
-output: {video: true, fps: 30, size: [1280, 720], plots: true, antialias: none}
+output: {video: true, fps: 30, size: [1280, 720], plots: true, antialias: fxaa}

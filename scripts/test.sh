@@ -12,7 +12,9 @@ export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
 . scripts/shared-robots.sh
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DKLIMT_SANITIZE=ON -DKLIMT_BUILD_BENCH=OFF \
   "${ROBOTS_ARG[@]}" >/dev/null
-ninja -C build-asan -j"$(nproc)" unit_tests sim_tests klimt
+# Only the two test programs: neither runs the CLI, so the sanitized build skips it (and the
+# renderer and scene runner it links), which saves minutes on two cores.
+ninja -C build-asan -j"$(nproc)" unit_tests sim_tests
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   build-asan/tests/unit_tests --gtest_brief=1
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
