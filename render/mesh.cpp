@@ -135,14 +135,19 @@ double deviation(const Mesh& mesh, const std::vector<std::uint32_t>& indices, do
            static_cast<std::uint64_t>(z + (1 << 20));
   };
   // The grid: cells numbered as first met, then the triangles of cell i at
-  // members[first[i]] .. members[first[i + 1]] (a counting sort).
+  // members[first[i]] .. members[first[i + 1]] (a counting sort). Triangles whose box spans many
+  // cells (large flat faces the simplifier left) are checked by every vertex instead.
   std::unordered_map<std::uint64_t, std::uint32_t> cells;
   cells.reserve(indices.size() / 2);
-  std::vector<std::uint32_t> entry_cell, entry_triangle, first;
+  std::vector<std::uint32_t> entry_cell, entry_triangle, first, large;
   for (std::uint32_t t = 0; t + 2 < indices.size(); t += 3) {
     Eigen::AlignedBox3d box;
     for (int k = 0; k < 3; ++k) box.extend(position(indices[t + k]));
     const auto lo = cell(box.min()), hi = cell(box.max());
+    if ((hi - lo + 1).prod() > 64) {
+      large.push_back(t);
+      continue;
+    }
     for (std::int64_t x = lo[0]; x <= hi[0]; ++x)
       for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
         for (std::int64_t z = lo[2]; z <= hi[2]; ++z) {
@@ -166,20 +171,21 @@ double deviation(const Mesh& mesh, const std::vector<std::uint32_t>& indices, do
     const auto c = cell(p);
     double nearest2 = reach * reach;
     // Only vertices that could raise the maximum need their exact distance; the own cell first.
+    auto check = [&](std::uint32_t t) {
+      nearest2 = std::min(nearest2, squared_distance_to_triangle(p, position(indices[t]), position(indices[t + 1]),
+                                                                 position(indices[t + 2])));
+    };
     auto search = [&](std::int64_t x, std::int64_t y, std::int64_t z) {
       const auto it = cells.find(key(x, y, z));
       if (it == cells.end()) return;
-      for (std::uint32_t e = first[it->second]; e < first[it->second + 1] && nearest2 > worst2; ++e) {
-        const std::uint32_t t = members[e];
-        nearest2 = std::min(nearest2, squared_distance_to_triangle(p, position(indices[t]), position(indices[t + 1]),
-                                                                   position(indices[t + 2])));
-      }
+      for (std::uint32_t e = first[it->second]; e < first[it->second + 1] && nearest2 > worst2; ++e) check(members[e]);
     };
     search(c[0], c[1], c[2]);
     for (std::int64_t x = c[0] - 1; x <= c[0] + 1 && nearest2 > worst2; ++x)
       for (std::int64_t y = c[1] - 1; y <= c[1] + 1 && nearest2 > worst2; ++y)
         for (std::int64_t z = c[2] - 1; z <= c[2] + 1 && nearest2 > worst2; ++z)
           if (x != c[0] || y != c[1] || z != c[2]) search(x, y, z);
+    for (std::size_t k = 0; k < large.size() && nearest2 > worst2; ++k) check(large[k]);
     worst2 = std::max(worst2, nearest2);
   }
   return std::sqrt(worst2);
@@ -252,7 +258,6 @@ void build_lods(Mesh& mesh) {
   if (!(extent > 0)) return;
   std::vector<std::uint32_t> scratch, part_source;
   std::size_t previous = mesh.indices.size();
-  // Vertices that are not referenced (none, after assimp) would count as far from every level.
   const double size = mesh.bounds.diagonal().norm();
   // Levels a factor of two apart in error, from a thousandth of the extent (for a 20 cm link:
   // 0.2 mm, a pixel when it fills a 4K picture) to a sixteenth of it.

@@ -1,10 +1,13 @@
 // The OSMesa renderer: an OpenGL 3.3 core context on llvmpipe, drawing a Frame into an Image.
 //
 // Per picture: a shadow pass (depth from the sun into a shadow map; skipped while no caster
-// moved), then into the picture buffer the opaque items near to far, the ground and the sky
-// behind them, the overlays and the transparent parts far to near; FXAA over the part the
-// items cover (or an MSAA resolve), a read-back flipped to top-down rows, and the labels drawn
-// on the image. Meshes are uploaded once per Mesh and kept; per item only uniforms change.
+// moved; casters at rest come from a depth map of their own), then into the picture buffer the
+// kept background (sky and unshadowed ground, redrawn when the camera or stage changed), the
+// opaque items near to far, the ground again where shadows can fall, the overlays and the
+// transparent parts far to near; FXAA around the items (or an MSAA resolve, which draws ground
+// and sky behind the items every time), a read-back flipped to top-down rows, and the labels
+// drawn on the image. Meshes are uploaded once per Mesh with all their levels of detail; per
+// item only uniforms and the level change.
 //
 // llvmpipe shades vertices and sets up triangles on the calling thread and rasterizes on worker
 // threads; robot meshes have more triangles than the picture has pixels, so the cost is per
@@ -653,7 +656,7 @@ const GpuMesh& Renderer::Impl::gpu_of(const Item& item) {
 
 int Renderer::Impl::level_of(const Item& item, const GpuMesh& g, bool shadow_pass) const {
   if (g.mesh->lods.empty() || !(options.lod_pixels > 0)) return 0;
-  // Shadow edges are filtered over two texels: an error of a texel does not show.
+  // Shadow edges are filtered over about two texels: an error within that width does not show.
   double metres_per_pixel = 2 * view.shadow_texel;
   if (!shadow_pass) {
     // The pixel size at the item's nearest depth: its bounding sphere's front.
@@ -711,8 +714,8 @@ void Renderer::Impl::setup_view(const Frame& frame, const Camera& camera) {
   v.pixel_per_depth = 2 * std::tan(0.5 * camera.fov_deg * M_PI / 180) / height;
   v.inv_view_proj = v.view_proj.inverse();
 
-  // The sun: an orthographic box around the shadow casters, snapped to whole texels and sized in
-  // steps of 1/8 octave, so that shadows stay put while things move.
+  // The sun: an orthographic box around the shadow casters, snapped to a grid of whole texels and
+  // sized in steps of 1/8 octave, so that shadows stay put while things move.
   Vector3d L = options.light_direction;
   if (!(L.norm() > 1e-9)) L = Vector3d(0, 0, -1);
   L.normalize();
