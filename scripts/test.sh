@@ -1,22 +1,26 @@
 #!/usr/bin/env bash
 # Installs dependencies, builds, and runs every test: all ctest suites on the normal build, then
-# the unit and simulation tests again on a build with AddressSanitizer and UndefinedBehaviorSanitizer.
+# the unit, simulation and rendering tests again on a build with AddressSanitizer and
+# UndefinedBehaviorSanitizer.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
 ./scripts/build.sh
 (cd build && ctest --output-on-failure -j"$(nproc)" --timeout 300)
 
-echo "== sanitizer stage (address, undefined): unit and simulation tests =="
+echo "== sanitizer stage (address, undefined): unit, simulation and rendering tests =="
 export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
 . scripts/shared-robots.sh
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DKLIMT_SANITIZE=ON -DKLIMT_BUILD_BENCH=OFF \
   "${ROBOTS_ARG[@]}" >/dev/null
-# Only the two test programs: neither runs the CLI, so the sanitized build skips it (and the
-# renderer and scene runner it links), which saves minutes on two cores.
-ninja -C build-asan -j"$(nproc)" unit_tests sim_tests
+# Only the test programs: none of them runs the CLI, so the sanitized build skips it (and the
+# scene runner it links), which saves minutes on two cores.
+ninja -C build-asan -j"$(nproc)" unit_tests sim_tests render_tests
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   build-asan/tests/unit_tests --gtest_brief=1
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   build-asan/tests/sim_tests --gtest_brief=1
+# The renderer (about 3 minutes under the sanitizers): OSMesa's own leaks are suppressed.
+LSAN_OPTIONS=suppressions="$PWD/tests/lsan.supp" ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 build-asan/tests/render_tests --gtest_brief=1
 echo "all tests passed"
