@@ -31,5 +31,5 @@ simulation:
     - {robot: hand, joint: f1_proximal, kp: 100000, kd: 630}
   settle: 0.5
 camera: {position: [1.6, -1.1, 1.2], target: [0.62, 0.0, 0.5], fov: 40}
-# No FXAA: on llvmpipe it nearly doubles the cost of a frame, and the demo runs within real time.
+# FXAA: anti-aliased edges; the demo still runs within real time on two free cores.
 output: {video: true, fps: 30, size: [1280, 720], plots: true, antialias: fxaa}
