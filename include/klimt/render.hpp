@@ -71,8 +71,9 @@ struct Mesh {
   /// A coarser version of the mesh for when its triangles are smaller than a pixel: the same
   /// vertices, fewer triangles (quadric edge collapse, meshoptimizer), one index run per part.
   struct Lod {
-    /// How far the simplified surface may lie from the full one, metres (meshoptimizer's
-    /// quadric error, scale applied).
+    /// How far the full mesh lies from this level, metres (scale applied): the largest distance
+    /// of a full-mesh vertex from the level's triangles, measured when the mesh is loaded, and at
+    /// least the error of the level before.
     double error = 0;
     std::vector<std::uint32_t> indices;
     /// (first index, index count) in `indices`, one per entry of Mesh::parts.
@@ -384,7 +385,8 @@ class Renderer {
   /// Meshes uploaded so far.
   std::size_t uploaded_meshes() const;
   /// What the last render() drew: triangles of the picture pass (items and overlays, after the
-  /// level-of-detail choice) and of the shadow pass (0 when the shadow map was reused).
+  /// level-of-detail choice) and those drawn into the shadow map (0 when it was reused; casters
+  /// at rest that were kept from an earlier picture are not drawn again).
   struct Stats {
     std::size_t triangles = 0, shadow_triangles = 0;
     /// The sky and ground were those of the picture before (same camera and stage; not with

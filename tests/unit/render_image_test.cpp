@@ -152,8 +152,9 @@ TEST_F(RenderImage, LevelsOfDetailLookLikeTheFullMeshes) {
   EXPECT_EQ(full.last_stats().shadow_triangles, triangles);
   EXPECT_LT(lod.last_stats().triangles, triangles * 2 / 3);
   EXPECT_LT(lod.last_stats().shadow_triangles, lod.last_stats().triangles);
-  // Errors under half a pixel: the pictures differ by a fraction of a grey level on average,
-  // and hardly a pixel by more than 32 (edges of silhouettes shifted under a pixel).
+  // Errors under a pixel (the default): the pictures differ by a fraction of a grey level on
+  // average, and hardly a pixel by more than 32 (silhouettes and shadow edges shifted by less
+  // than a pixel).
   const render::ImageDifference d = render::compare_images(a, b);
   EXPECT_GT(d.max_abs, 0);
   EXPECT_LT(d.mean_abs, 0.5);
@@ -199,7 +200,6 @@ TEST_F(RenderImage, AKeptBackgroundAndKeptShadowsGiveTheSamePixels) {
   EXPECT_LT(kept.last_stats().shadow_triangles, fresh.last_stats().shadow_triangles);
   EXPECT_EQ(render::Renderer(320, 240).render(s.frame, camera).pixels, kept.render(s.frame, camera).pixels);
   // The shadow did move: the last picture is not the first.
-  fk(s.model, s.data, q);
   EXPECT_GT(render::compare_images(kept.render(s.frame, camera), first).fraction_over, 0.001);
   // A new camera draws the background again.
   kept.render(s.frame, render::Camera::orbit(camera.target, camera.distance(), camera.azimuth_deg() + 20,
