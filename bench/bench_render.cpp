@@ -76,45 +76,21 @@ void render_panda(benchmark::State& state, int width, int height, render::Render
       benchmark::Counter(static_cast<double>(renderer.last_stats().shadow_triangles), average);
 }
 
-render::RenderOptions defaults() { return {}; }
-render::RenderOptions msaa4() {
-  render::RenderOptions o;
-  o.samples = 4;
-  return o;
-}
-render::RenderOptions no_fxaa() {
-  render::RenderOptions o;
-  o.fxaa = false;
-  return o;
-}
-render::RenderOptions full_detail() {
-  render::RenderOptions o;
-  o.lod_pixels = 0;
-  return o;
-}
-render::RenderOptions half_pixel() {
-  render::RenderOptions o;
-  o.lod_pixels = 0.5;
-  return o;
-}
-render::RenderOptions no_shadows() {
-  render::RenderOptions o;
-  o.shadow_map = -1;
-  return o;
-}
+// The options of each case: the defaults but for the one field its name says.
+using Options = render::RenderOptions;
 
-BENCHMARK_CAPTURE(render_panda, 640x480, 640, 480, defaults(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(render_panda, 1280x720, 1280, 720, defaults(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(render_panda, 640x480_still, 640, 480, defaults(), false)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(render_panda, 640x480_full_detail, 640, 480, full_detail(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(render_panda, 640x480_lod_half_pixel, 640, 480, half_pixel(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(render_panda, 640x480, 640, 480, Options{}, true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(render_panda, 1280x720, 1280, 720, Options{}, true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(render_panda, 640x480_still, 640, 480, Options{}, false)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(render_panda, 640x480_full_detail, 640, 480, Options{.lod_pixels = 0}, true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(render_panda, 640x480_lod_half_pixel, 640, 480, Options{.lod_pixels = 0.5}, true)->Unit(benchmark::kMillisecond)->UseRealTime();
 // Two renderers on two threads, each drawing every other frame, as `klimt run` renders a video:
 // one renderer's geometry work overlaps the other's rasterization.
-BENCHMARK_CAPTURE(render_panda, 640x480_two_renderers, 640, 480, defaults(), true)
+BENCHMARK_CAPTURE(render_panda, 640x480_two_renderers, 640, 480, Options{}, true)
     ->Unit(benchmark::kMillisecond)->UseRealTime()->Threads(2);
-BENCHMARK_CAPTURE(render_panda, 640x480_no_shadows, 640, 480, no_shadows(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(render_panda, 640x480_no_fxaa, 640, 480, no_fxaa(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK_CAPTURE(render_panda, 640x480_msaa4, 640, 480, msaa4(), true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(render_panda, 640x480_no_shadows, 640, 480, Options{.shadow_map = -1}, true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(render_panda, 640x480_no_fxaa, 640, 480, Options{.fxaa = false}, true)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(render_panda, 640x480_msaa4, 640, 480, Options{.samples = 4}, true)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Ten seconds of 30 fps video per iteration (300 frames, cycling through 30 different 1280x720
 // pictures of the Panda orbiting), finish() (flushing the encoder, writing the file) included.
