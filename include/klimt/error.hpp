@@ -4,6 +4,7 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace klimt {
 
@@ -25,6 +26,16 @@ WarningHandler set_warning_handler(WarningHandler handler);
 
 /// Reports a warning through the current handler.
 void warn(const std::string& message);
+
+/// Up to `max` of `candidates` nearest to `name` by edit distance (case-insensitive), closest
+/// first, for "did you mean" hints; names that share nothing with `name` are left out.
+std::vector<std::string> nearest_names(const std::string& name, const std::vector<std::string>& candidates,
+                                       std::size_t max = 3);
+
+/// "no KIND named 'NAME' (nearest: A, B, C)" — or "(there are: ...)" / "(for example: ...)" when
+/// no candidate is close, "(there are none)" when there are no candidates: the one wording of an
+/// unknown name everywhere.
+std::string unknown_name(const std::string& kind, const std::string& name, const std::vector<std::string>& candidates);
 
 /// Formats a double the way klimt prints values in messages and files (shortest exact form).
 std::string format_number(double value);

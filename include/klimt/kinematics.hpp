@@ -36,6 +36,10 @@ struct FrameId {
 /// Looks up a link or end-effector name; invalid FrameId when there is none.
 FrameId find_frame(const Model& model, const std::string& name);
 
+/// The same, throwing klimt::Error "CONTEXT: no link or end effector named 'X' (nearest: ...)"
+/// when there is none; CONTEXT defaults to the model's source file (or its name).
+FrameId require_frame(const Model& model, const std::string& name, const std::string& context = {});
+
 /// World pose of a frame after fk().
 const Eigen::Isometry3d& frame_pose(const Data& data, FrameId frame);
 

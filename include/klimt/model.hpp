@@ -103,6 +103,18 @@ struct Model {
   int joint_index(const std::string& name) const;
 };
 
+// Checked lookups: each throws klimt::Error "CONTEXT: no link named 'X' (nearest: ...)", where
+// CONTEXT defaults to the model's source file (or its name). Use these wherever a name comes
+// from a user; the *_index members above return -1 for code that tests membership.
+
+/// Body index of link `name`.
+int require_body(const Model& model, const std::string& name, const std::string& context = {});
+/// Joint index by joint name or by the name of the link that carries it.
+int require_joint(const Model& model, const std::string& name, const std::string& context = {});
+/// The independent coordinate (index into q) of a one-coordinate joint, by joint or link name;
+/// also throws for a dependent joint (command the joints it follows) or a floating one.
+int require_coordinate(const Model& model, const std::string& name, const std::string& context = {});
+
 /// Validates `chain` and compiles it. Throws klimt::Error naming the file, element and value for
 /// every kind of bad input: unknown successor, link without a path to a base, dependency on an
 /// unknown link, dependency cycle, expression syntax error, duplicate name, zero joint axis,

@@ -1,6 +1,8 @@
 // Geometric Jacobians and frame velocities.
 #include "klimt/kinematics.hpp"
 
+#include "klimt/error.hpp"
+
 namespace klimt {
 
 FrameId find_frame(const Model& model, const std::string& name) {
@@ -8,6 +10,16 @@ FrameId find_frame(const Model& model, const std::string& name) {
   f.body = model.body_index(name);
   if (f.body < 0) f.frame = model.frame_index(name);
   return f;
+}
+
+FrameId require_frame(const Model& model, const std::string& name, const std::string& context) {
+  const FrameId f = find_frame(model, name);
+  if (f.valid()) return f;
+  std::vector<std::string> names;
+  for (const Body& b : model.bodies) names.push_back(b.name);
+  for (const FrameInfo& fr : model.frames) names.push_back(fr.name);
+  throw Error((!context.empty() ? context : !model.source.empty() ? model.source : model.name) + ": " +
+              unknown_name("link or end effector", name, names));
 }
 
 const Eigen::Isometry3d& frame_pose(const Data& data, FrameId frame) {

@@ -436,4 +436,41 @@ int Model::joint_index(const std::string& n) const {
   return -1;
 }
 
+namespace {
+
+std::string context_of(const Model& model, const std::string& context) {
+  return !context.empty() ? context : !model.source.empty() ? model.source : model.name;
+}
+
+std::vector<std::string> joint_names(const Model& model) {
+  std::vector<std::string> names;
+  for (const JointInfo& j : model.joints) names.push_back(j.name);
+  return names;
+}
+
+}  // namespace
+
+int require_body(const Model& model, const std::string& name, const std::string& context) {
+  const int b = model.body_index(name);
+  if (b >= 0) return b;
+  std::vector<std::string> names;
+  for (const Body& body : model.bodies) names.push_back(body.name);
+  throw Error(context_of(model, context) + ": " + unknown_name("link", name, names));
+}
+
+int require_joint(const Model& model, const std::string& name, const std::string& context) {
+  const int j = model.joint_index(name);
+  if (j >= 0) return j;
+  throw Error(context_of(model, context) + ": " + unknown_name("joint", name, joint_names(model)));
+}
+
+int require_coordinate(const Model& model, const std::string& name, const std::string& context) {
+  const int j = require_joint(model, name, context);
+  const JointInfo& ji = model.joints[j];
+  if (ji.iq < 0)
+    throw Error(context_of(model, context) + ": joint '" + name + "' depends on others; command the joints it follows");
+  if (ji.nq != 1) throw Error(context_of(model, context) + ": joint '" + name + "' is floating; it cannot be commanded by name");
+  return ji.iq;
+}
+
 }  // namespace klimt
