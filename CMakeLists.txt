@@ -48,14 +48,17 @@ add_library(klimt_core
   src/kinematics/jacobian.cpp
   src/kinematics/ik.cpp
   src/io/resources.cpp
-  src/io/yaml_robot.cpp
+  src/io/yaml_robot_read.cpp
+  src/io/yaml_robot_write.cpp
   src/io/urdf_read.cpp
   src/io/urdf_write.cpp
   src/io/load.cpp
   src/dynamics/dynamics.cpp
   src/trajectory/profiles.cpp
   src/trajectory/plan.cpp
-  src/trajectory/program.cpp
+  src/trajectory/resolve.cpp
+  src/io/program_yaml.cpp
+  src/io/yaml_util.cpp
 )
 add_library(klimt::core ALIAS klimt_core)
 # The hot loops (fk, jacobian, ik, sincos, dynamics) are written for the vectorizer, which GCC 12 runs
@@ -118,6 +121,13 @@ add_library(klimt_run
   src/run/assemble.cpp
   src/run/plan_scene.cpp
   src/run/plan_check.cpp
+  src/run/options.cpp
+  src/run/simulation.cpp
+  src/run/output_folder.cpp
+  src/run/frame_pipeline.cpp
+  src/run/pictures.cpp
+  src/run/record.cpp
+  src/run/outputs.cpp
   src/run/run.cpp
   src/run/metrics.cpp
   src/run/report.cpp

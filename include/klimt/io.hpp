@@ -1,10 +1,12 @@
-// Reading and writing robot files: klimt YAML (with the dh_table shorthand) and URDF.
+// Reading and writing robot files (klimt YAML with the dh_table shorthand, URDF) and programs.
 #pragma once
 
 #include <string>
 #include <vector>
 
 #include "klimt/chain.hpp"
+#include "klimt/model.hpp"
+#include "klimt/trajectory.hpp"
 
 namespace klimt {
 
@@ -25,6 +27,10 @@ Chain read_yaml_robot(const std::string& text, const std::string& source,
 /// Parses URDF text; `source` names the file in messages and anchors relative paths.
 Chain read_urdf(const std::string& text, const std::string& source,
                 const LoadOptions& options = {});
+
+/// Reads a program (a YAML list of motions) for `model`, its joint names resolved against the
+/// whole model. Throws klimt::Error naming the file, line and entry.
+std::vector<Motion> read_program(const std::string& text, const std::string& source, const Model& model);
 
 /// Writes a chain as klimt YAML. Relative mesh paths are rewritten relative to `out_dir`.
 std::string write_yaml_robot(const Chain& chain, const std::string& out_dir = "");

@@ -187,14 +187,37 @@ struct ControllerOptions {
   /// Kp = omega^2, Kd = 2 zeta omega, for every joint unless `kp`/`kd` are given.
   double omega = 60, zeta = 1.0;
   /// Per-joint gains (size model.nv) that replace the defaults. For PD their unit is N m/rad
-  /// and N m s/rad; the default PD gains are diag(M(q0)) * omega^2 and diag(M(q0)) * 2 zeta omega.
+  /// and N m s/rad; the default PD gains are diag(M(q0)) * omega^2 and diag(M(q0)) * 2 zeta omega
+  /// (see default_gains).
   Eigen::VectorXd kp, kd;
+  /// Where PD's default gains take each joint's inertia, q0 above (independent coordinates;
+  /// empty: the model's initial values).
+  Eigen::VectorXd q_gains;
+  /// Single gains replaced after the defaults (or kp/kd): one joint, by independent velocity index.
+  struct GainOverride {
+    int iv = -1;
+    std::optional<double> kp, kd;
+  };
+  std::vector<GainOverride> overrides;
   /// The dynamics the controller believes in (default: the simulated model itself). A payload
   /// or a model error makes the two differ.
   const Model* model = nullptr;
   /// The gravity of the feed-forward (Simulation sets the world's).
   Eigen::Vector3d gravity = kGravity;
 };
+
+/// The gains of a controller: Kp and Kd per independent velocity.
+struct Gains {
+  Eigen::VectorXd kp, kd;
+};
+
+/// The default gains of `options` at configuration `q` (independent coordinates): omega^2 and
+/// 2 zeta omega for computed torque (the error dynamics' units, 1/s^2 and 1/s); the same scaled by
+/// each joint's own inertia diag(M(q)) for PD; options.kp/kd replace them where given, and
+/// options.overrides replace single joints last. Passive gets computed torque's (unused). The one
+/// source of the gains: the Controller and the scene run both call it. Throws klimt::Error for a
+/// bad size, a negative or non-finite gain, or an override of a joint that does not exist.
+Gains default_gains(const Model& model, const ControllerOptions& options, const Eigen::Ref<const Eigen::VectorXd>& q);
 
 /// A feedback controller in independent coordinates. Saturates at each joint's effort limit.
 class Controller {

@@ -102,12 +102,8 @@ class Trajectory {
 Trajectory plan(const Model& model, const std::vector<Motion>& motions, const Eigen::VectorXd& q_start,
                 const PlanOptions& options = {});
 
-/// Reads a program (a YAML list of motions) for `model`. Throws klimt::Error naming the file,
-/// line and entry.
-std::vector<Motion> read_program(const std::string& text, const std::string& source, const Model& model);
-
 /// A motion as a file writes it, before its joint names are resolved against a model:
-/// read_program resolves them against the whole model, a scene (scene.hpp) against one robot
+/// read_program (io.hpp) resolves them against the whole model, a scene (scene.hpp) against one robot
 /// of its assembly.
 struct MotionSpec {
   Motion motion;  ///< everything but `joints`
@@ -140,6 +136,18 @@ JointScope whole_model_scope(const Model& model);
 /// Turns a MotionSpec into a Motion for `model` within `scope`. Throws klimt::Error naming the
 /// location and the joint (unknown, dependent, wrong count).
 Motion resolve_motion(const MotionSpec& spec, const Model& model, const JointScope& scope);
+
+/// The one joint resolver of programs, start poses and gains: the independent coordinate (index
+/// into q) that `name` addresses within `scope` (the whole model's scope also takes link names).
+/// Throws klimt::Error "WHERE: OWNER: no independent joint named 'X' (nearest: ...)", or why the
+/// joint cannot be commanded (dependent, floating).
+int resolve_coordinate(const Model& model, const JointScope& scope, const std::string& name, const std::string& where);
+
+/// Joint values as a file writes them, all of the scope in order (`in_order`) or by name, as
+/// (independent coordinate, value) pairs. `where` locates the list for a wrong count.
+std::vector<std::pair<int, double>> resolve_joint_values(const std::vector<MotionSpec::JointValue>& values, bool in_order,
+                                                         const std::string& where, const Model& model,
+                                                         const JointScope& scope);
 
 /// A trajectory sampled at `rate` Hz into the shape of ROS's trajectory_msgs/JointTrajectory:
 /// every joint (dependent ones included) by name, positions, velocities, accelerations and

@@ -13,7 +13,7 @@
 #include "io/yaml_util.hpp"
 #include "klimt/error.hpp"
 #include "klimt/scene.hpp"
-#include "trajectory/motion_yaml.hpp"
+#include "io/motion_yaml.hpp"
 
 namespace klimt {
 

@@ -1,14 +1,16 @@
-// What the strict YAML readers (robot files, programs) share: loading with a located error,
-// locations of nodes, and the check for unknown keys.
+// What the strict YAML readers (robot files, scenes, programs) share: loading with a located
+// error, locations of nodes, the check for unknown keys, and klimt's one number grammar.
 #pragma once
 
 #include <yaml-cpp/yaml.h>
 
+#include <Eigen/Core>
 #include <initializer_list>
 #include <optional>
 #include <string>
 #include <utility>
 
+#include "io/number.hpp"
 #include "klimt/error.hpp"
 
 namespace klimt::detail {
@@ -43,5 +45,17 @@ inline std::optional<std::pair<YAML::Node, std::string>> unknown_key(const YAML:
   }
   return std::nullopt;
 }
+
+/// Whether a number may be infinite or NaN where it is read.
+enum class Finite { Required, NotRequired };
+
+/// A number (parse_number) from a scalar node. Throws klimt::Error "SOURCE:LINE: WHAT must be a
+/// number" (not a scalar), "... WHAT is 'X' (expected a number)", or with Finite::Required
+/// "... (expected a finite number)" for an infinite or NaN value.
+double yaml_number(const YAML::Node& n, const std::string& source, const std::string& what,
+                   Finite finite = Finite::Required);
+
+/// A list of three finite numbers.
+Eigen::Vector3d yaml_vec3(const YAML::Node& n, const std::string& source, const std::string& what);
 
 }  // namespace klimt::detail

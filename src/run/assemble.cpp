@@ -59,7 +59,11 @@ Loaded load(const SceneRobot& r, const LoadOptions& options) {
   l.chain.name = r.name;  // a mount prefixes clashing names with the scene's robot name
   if (!r.tcp_link.empty()) {
     Link* link = l.chain.find_link(r.tcp_link);
-    if (!link) throw Error(r.where + ": tcp: the robot has no link named '" + r.tcp_link + "'");
+    if (!link) {
+      std::vector<std::string> names;
+      for (const Link& k : l.chain.links) names.push_back(k.name);
+      throw Error(r.where + ": tcp: the robot has " + unknown_name("link", r.tcp_link, names));
+    }
     if (l.chain.find_link(r.tcp) || l.chain.find_end_effector(r.tcp))
       throw Error(r.where + ": tcp: the robot already has a frame named '" + r.tcp + "' (name the new TCP differently, or give only its name)");
     link->successors.push_back({r.tcp, Attribute::from_origin(Origin::from_transform(r.tcp_offset)), "point", 0});
@@ -248,13 +252,7 @@ Assembly assemble(const Scene& scene, const LoadOptions& options) {
   for (size_t i = 0; i < loaded.size(); ++i) {
     const SceneRobot& sr = *loaded[i].scene;
     if (sr.initial.empty()) continue;
-    MotionSpec spec;
-    spec.motion.kind = Motion::Kind::Ptp;
-    spec.joints = sr.initial;
-    spec.in_order = sr.initial_in_order;
-    spec.joints_where = sr.where + ": initial";
-    const Motion mo = resolve_motion(spec, m, a.robots[i].scope);
-    for (const auto& [iq, v] : mo.joints) {
+    for (const auto& [iq, v] : resolve_joint_values(sr.initial, sr.initial_in_order, sr.where + ": initial", m, a.robots[i].scope)) {
       for (int ji : m.independent) {
         const JointInfo& j = m.joints[ji];
         if (j.iq == iq && (v < j.lower - 1e-9 || v > j.upper + 1e-9))

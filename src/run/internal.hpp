@@ -16,7 +16,8 @@ struct Obb {
 };
 
 /// The bounding box of a geometry (in its own frame, from its origin); meshes by their bounds.
-/// Returns false when the geometry has no extent that can be bounded.
+/// Returns false when the geometry has no extent that can be bounded; throws klimt::Error for a
+/// mesh that cannot be read.
 bool geometry_box(const Geometry& g, Obb& box_in_frame);
 
 /// How deep two boxes overlap (the smallest overlap over the separating axes); <= 0: apart.

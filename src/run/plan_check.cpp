@@ -20,15 +20,12 @@ bool geometry_box(const Geometry& g, Obb& box) {
     case Geometry::Kind::Capsule: box.half = {g.radius, g.radius, 0.5 * g.length + g.radius}; return g.radius > 0;
     case Geometry::Kind::Mesh: {
       if (g.mesh_path.empty()) return false;
-      try {
-        const render::MeshHandle mesh = render::MeshCache::shared().get(g.mesh_path, g.scale);
-        if (mesh->bounds.isEmpty()) return false;
-        box.X_WB = box.X_WB * Eigen::Translation3d(mesh->bounds.center());
-        box.half = 0.5 * mesh->bounds.sizes();
-        return true;
-      } catch (const Error&) {
-        return false;  // the renderer reports an unreadable mesh; the check goes on without it
-      }
+      // An unreadable mesh throws: a check that went on without it would pass a plan it never saw.
+      const render::MeshHandle mesh = render::MeshCache::shared().get(g.mesh_path, g.scale);
+      if (mesh->bounds.isEmpty()) return false;
+      box.X_WB = box.X_WB * Eigen::Translation3d(mesh->bounds.center());
+      box.half = 0.5 * mesh->bounds.sizes();
+      return true;
     }
   }
   return false;
@@ -82,7 +79,11 @@ void check_collisions(const Scene& scene, const Assembly& a, const ScenePlan& pl
     if (!moves) continue;
     for (const Geometry& g : m.collision[b]) {
       Obb box;
-      if (geometry_box(g, box)) shapes.push_back({b, box});
+      try {
+        if (geometry_box(g, box)) shapes.push_back({b, box});
+      } catch (const Error& e) {
+        throw Error(scene.source + ": collision check: link '" + m.bodies[b].name + "': " + e.what());
+      }
     }
   }
   struct Static {
@@ -96,7 +97,11 @@ void check_collisions(const Scene& scene, const Assembly& a, const ScenePlan& pl
     Geometry g = obj.spec.geometry;
     g.origin = Origin{};
     Obb box;
-    if (!geometry_box(g, box)) continue;
+    try {
+      if (!geometry_box(g, box)) continue;
+    } catch (const Error& e) {
+      throw Error(obj.where + ": collision check: " + e.what());
+    }
     box.X_WB = poses[o] * box.X_WB;
     statics.push_back({obj.spec.name, box});
   }

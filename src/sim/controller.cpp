@@ -21,6 +21,48 @@ ControllerKind parse_controller(const std::string& text) {
   throw Error("controller: unknown controller '" + text + "' (expected computed-torque, pd or passive)");
 }
 
+Gains default_gains(const Model& m, const ControllerOptions& options, const Eigen::Ref<const Eigen::VectorXd>& q) {
+  if (q.size() != m.nq)
+    throw Error("controller: the configuration of the gains has " + std::to_string(q.size()) + " values, the model " +
+                std::to_string(m.nq));
+  const double w = options.omega, z = options.zeta;
+  Gains g;
+  if (options.kind != ControllerKind::Pd) {
+    // Gains of the error dynamics e'' + Kd e' + Kp e = 0 (unit: 1/s^2 and 1/s).
+    g.kp = Eigen::VectorXd::Constant(m.nv, w * w);
+    g.kd = Eigen::VectorXd::Constant(m.nv, 2 * z * w);
+  } else {
+    // Joint-space gains scaled by each joint's own inertia at q.
+    Data d(m);
+    Eigen::MatrixXd M(m.nv, m.nv);
+    crba(m, d, q, M);
+    g.kp = M.diagonal() * w * w;
+    g.kd = M.diagonal() * 2 * z * w;
+  }
+  auto valid = [](double v) { return std::isfinite(v) && v >= 0; };
+  auto take = [&](const Eigen::VectorXd& given, Eigen::VectorXd& gain, const char* name) {
+    if (given.size() == 0) return;
+    if (given.size() != m.nv)
+      throw Error(std::string("controller: ") + name + " needs " + std::to_string(m.nv) + " values, got " +
+                  std::to_string(given.size()));
+    if (!given.allFinite() || (given.array() < 0).any())
+      throw Error(std::string("controller: ") + name + " must be finite and not negative");
+    gain = given;
+  };
+  take(options.kp, g.kp, "kp");
+  take(options.kd, g.kd, "kd");
+  for (const ControllerOptions::GainOverride& o : options.overrides) {
+    if (o.iv < 0 || o.iv >= m.nv)
+      throw Error("controller: a gain override names velocity " + std::to_string(o.iv) + ", the model has " +
+                  std::to_string(m.nv));
+    if ((o.kp && !valid(*o.kp)) || (o.kd && !valid(*o.kd)))
+      throw Error("controller: the gains of joint '" + m.joints[m.independent[o.iv]].name + "' must be finite and not negative");
+    if (o.kp) g.kp[o.iv] = *o.kp;
+    if (o.kd) g.kd[o.iv] = *o.kd;
+  }
+  return g;
+}
+
 struct Controller::Impl {
   Impl(const Model& plant, const ControllerOptions& o)
       : options(o), model(o.model ? *o.model : plant), data(model), a_cmd(model.nv), effort(model.nv) {}
@@ -41,29 +83,9 @@ Controller::Controller(const Model& model, const ControllerOptions& options)
     throw Error("controller: omega must be positive and zeta not negative, got " + format_number(options.omega) +
                 " and " + format_number(options.zeta));
   for (int k = 0; k < m.nv; ++k) s.effort[k] = m.joints[m.independent[k]].effort;
-  const double w = options.omega, z = options.zeta;
-  if (options.kind == ControllerKind::ComputedTorque) {
-    // Gains of the error dynamics e'' + Kd e' + Kp e = 0 (unit: 1/s^2 and 1/s).
-    s.kp = Eigen::VectorXd::Constant(m.nv, w * w);
-    s.kd = Eigen::VectorXd::Constant(m.nv, 2 * z * w);
-  } else {
-    // Joint-space gains scaled by each joint's own inertia at the initial pose.
-    Eigen::MatrixXd M(m.nv, m.nv);
-    crba(m, s.data, m.q_initial, M);
-    s.kp = M.diagonal() * w * w;
-    s.kd = M.diagonal() * 2 * z * w;
-  }
-  auto take = [&](const Eigen::VectorXd& given, Eigen::VectorXd& gain, const char* name) {
-    if (given.size() == 0) return;
-    if (given.size() != m.nv)
-      throw Error(std::string("controller: ") + name + " needs " + std::to_string(m.nv) + " values, got " +
-                  std::to_string(given.size()));
-    if (!given.allFinite() || (given.array() < 0).any())
-      throw Error(std::string("controller: ") + name + " must be finite and not negative");
-    gain = given;
-  };
-  take(options.kp, s.kp, "kp");
-  take(options.kd, s.kd, "kd");
+  Gains g = default_gains(m, options, options.q_gains.size() ? options.q_gains : m.q_initial);
+  s.kp = std::move(g.kp);
+  s.kd = std::move(g.kd);
 }
 
 Controller::~Controller() = default;

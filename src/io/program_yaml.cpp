@@ -1,32 +1,20 @@
 // Programs: a YAML list of motions, read strictly (unknown keys are errors with their line).
 // Reading is in two steps: each entry into a MotionSpec (names as written), then the names
-// resolved against a model (read_program: the whole model; scenes: one robot of an assembly).
+// resolved against a model (read_program: the whole model; scenes: one robot of an assembly;
+// the resolution lives with the planner, src/trajectory/resolve.cpp).
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 
+#include "io/motion_yaml.hpp"
 #include "io/yaml_util.hpp"
 #include "klimt/error.hpp"
+#include "klimt/io.hpp"
 #include "klimt/trajectory.hpp"
-#include "trajectory/motion_yaml.hpp"
 
 namespace klimt {
 namespace detail {
-
-double yaml_number(const YAML::Node& n, const std::string& source, const std::string& what) {
-  if (!n.IsScalar()) throw Error(yaml_where(source, n) + ": " + what + " must be a number");
-  char* end = nullptr;
-  const double v = std::strtod(n.Scalar().c_str(), &end);
-  if (n.Scalar().empty() || *end != '\0' || !std::isfinite(v))
-    throw Error(yaml_where(source, n) + ": " + what + " is '" + n.Scalar() + "' (expected a finite number)");
-  return v;
-}
-
-Eigen::Vector3d yaml_vec3(const YAML::Node& n, const std::string& source, const std::string& what) {
-  if (!n.IsSequence() || n.size() != 3) throw Error(yaml_where(source, n) + ": " + what + " must be a list of 3 numbers");
-  return {yaml_number(n[0], source, what), yaml_number(n[1], source, what), yaml_number(n[2], source, what)};
-}
 
 CartesianGoal yaml_pose(const YAML::Node& n, const std::string& source, const std::string& what, bool need_xyz) {
   if (!n.IsMap()) throw Error(yaml_where(source, n) + ": " + what + " must be a map {xyz, rpy} or {xyz, quat_wxyz}");
@@ -198,75 +186,6 @@ MotionSpec read_motion_spec(const YAML::Node& entry, int index, const std::strin
 
 }  // namespace detail
 
-JointScope whole_model_scope(const Model& model) {
-  JointScope scope;
-  for (int ji : model.independent)
-    if (model.joints[ji].nq == 1) scope.joints.push_back(ji);
-  return scope;
-}
-
-namespace {
-
-std::string scope_name(const Model& model, const JointScope& scope, size_t k) {
-  return scope.names.empty() ? model.joints[scope.joints[k]].name : scope.names[k];
-}
-
-// The independent coordinate a name addresses within the scope.
-int resolve_joint(const Model& model, const JointScope& scope, const std::string& name, const std::string& where) {
-  const std::string owner = scope.owner.empty() ? "" : scope.owner + ": ";
-  for (size_t k = 0; k < scope.joints.size(); ++k)
-    if (scope_name(model, scope, k) == name) return model.joints[scope.joints[k]].iq;
-  if (scope.names.empty()) {
-    // The whole model: joints also by the name of their link, and a precise reason otherwise.
-    const int j = model.joint_index(name);
-    if (j < 0) throw Error(where + ": " + owner + "no joint named '" + name + "'");
-    if (model.joints[j].iq < 0) throw Error(where + ": " + owner + "joint '" + name + "' depends on others; command the joints it follows");
-    if (model.joints[j].nq != 1) throw Error(where + ": " + owner + "joint '" + name + "' is floating; it cannot be commanded here");
-    return model.joints[j].iq;
-  }
-  std::string known;
-  for (size_t k = 0; k < scope.joints.size(); ++k) known += (known.empty() ? "" : ", ") + scope_name(model, scope, k);
-  throw Error(where + ": " + owner + "no independent joint named '" + name + "' (independent joints: " +
-              (known.empty() ? "none" : known) + ")");
-}
-
-}  // namespace
-
-Motion resolve_motion(const MotionSpec& spec, const Model& model, const JointScope& scope) {
-  Motion m = spec.motion;
-  m.joints.clear();
-  const std::string owner = scope.owner.empty() ? "" : scope.owner + ": ";
-  if (m.kind == Motion::Kind::Ptp && !m.goal) {
-    if (spec.in_order) {
-      if (spec.joints.size() != scope.joints.size())
-        throw Error(spec.joints_where + ": " + owner + "a joint target needs " + std::to_string(scope.joints.size()) +
-                    " values (the independent joints in order) or a map by name");
-      for (size_t k = 0; k < spec.joints.size(); ++k) m.joints.emplace_back(model.joints[scope.joints[k]].iq, spec.joints[k].value);
-    } else {
-      for (const auto& jv : spec.joints) m.joints.emplace_back(resolve_joint(model, scope, jv.name, jv.where), jv.value);
-    }
-  }
-  if (m.kind == Motion::Kind::Grip) {
-    int iq = -1;
-    if (!spec.grip_joint.empty()) {
-      iq = resolve_joint(model, scope, spec.grip_joint, spec.grip_joint_where);
-    } else {
-      if (scope.joints.size() != 1)
-        throw Error(spec.grip_joint_where + ": " + owner + "grip needs 'joint' (" +
-                    (scope.owner.empty() ? std::string("the model") : scope.owner) + " has " +
-                    std::to_string(scope.joints.size()) + " independent joints)");
-      iq = model.joints[scope.joints[0]].iq;
-    }
-    double value = spec.grip_value;
-    if (spec.grip == MotionSpec::Grip::Open) {
-      // Open is the joint's initial value in the robot file (j_value).
-      for (int ji : model.independent)
-        if (model.joints[ji].iq == iq) value = model.joints[ji].initial;
-    }
-    m.joints.emplace_back(iq, value);
-  }
-  return m;
-}
 
 std::vector<Motion> read_program(const std::string& text, const std::string& source, const Model& model) {
   const YAML::Node root = detail::load_yaml(text, source);

@@ -18,10 +18,6 @@ namespace klimt::detail {
 MotionSpec read_motion_spec(const YAML::Node& entry, int index, const std::string& source,
                             const std::vector<std::string>& extra = {}, const std::string& noun = "motion");
 
-/// A finite number; "SOURCE:LINE: WHAT is 'X' (expected a finite number)" otherwise.
-double yaml_number(const YAML::Node& n, const std::string& source, const std::string& what);
-/// A list of three finite numbers.
-Eigen::Vector3d yaml_vec3(const YAML::Node& n, const std::string& source, const std::string& what);
 /// A pose {xyz, rpy | quat_wxyz}; `need_xyz`: xyz must be given. Unknown keys are errors.
 CartesianGoal yaml_pose(const YAML::Node& n, const std::string& source, const std::string& what,
                         bool need_xyz = true);

@@ -1,0 +1,24 @@
+// The last stage of a run: trajectory.csv, the plots and report.json in the output folder.
+#include "klimt/io.hpp"
+#include "run/stages.hpp"
+
+namespace klimt::run {
+
+std::string write_outputs(RunData& data, const Settings& settings, const std::filesystem::path& dir,
+                          Clock::time_point wall0) {
+  if (settings.video) data.files.push_back("video.mp4");
+  if (settings.gif) data.files.push_back("video.gif");
+  if (settings.frames) data.files.push_back("frames/");
+  planned_at_samples(data);
+  write_file_atomically((dir / "trajectory.csv").string(), trajectory_csv(data));
+  data.files.push_back("trajectory.csv");
+  if (settings.plots)
+    for (const std::string& f : write_plots(data, dir.string(), 1200, 800)) data.files.push_back(f);
+  data.files.push_back("report.json");
+  data.wall_time = seconds_since(wall0);
+  const std::string report = report_json(data);
+  write_file_atomically((dir / "report.json").string(), report);
+  return report;
+}
+
+}  // namespace klimt::run
