@@ -421,47 +421,47 @@ void check_mimics(const Where& where, const std::vector<Mimic>& mimics,
   }
 }
 
-}  // namespace
-
-Chain read_urdf(const std::string& text, const std::string& source, const LoadOptions& options) {
-  const Where where{source.empty() ? std::string("<string>") : source};
-  check_text(text, where);
-  TiXmlDocument doc;
-  parse_xml(doc, text, where);
-  const TiXmlElement* robot = doc.FirstChildElement("robot");
-  if (robot == nullptr) throw Error(where.label + ": invalid URDF: no <robot> element");
-  const urdf::ModelInterfaceSharedPtr model = parse_with_urdfdom(text, where);
-
+// What reading one URDF shares: the XML (file order, lines), urdfdom's model, the chain built.
+struct UrdfReading {
+  Where where;
+  const TiXmlElement* robot = nullptr;
+  urdf::ModelInterfaceSharedPtr model;
   Chain chain;
-  chain.name = model->getName();
-  chain.source = source;
-
-  // Links in file order.
+  std::vector<const TiXmlElement*> link_xml;
   std::map<std::string, std::size_t> link_index;
-  std::vector<const TiXmlElement*> link_xml = children(robot, "link");
-  for (const TiXmlElement* e : link_xml) {
+  std::map<std::string, JointRecord> joints;
+  std::vector<Mimic> mimics;
+
+  Link& link(const std::string& name) { return chain.links.at(link_index.at(name)); }
+};
+
+// Links in file order, each fixed until a joint names it as its child.
+void read_links(UrdfReading& r) {
+  r.link_xml = children(r.robot, "link");
+  for (const TiXmlElement* e : r.link_xml) {
     Link link;
     link.name = attribute(e, "name");
     link.joint.type = JointType::Fixed;
     link.line = e->Row();
-    link_index[link.name] = chain.links.size();
-    chain.links.push_back(std::move(link));
+    r.link_index[link.name] = r.chain.links.size();
+    r.chain.links.push_back(std::move(link));
   }
+}
 
-  // Joints in file order: the child's joint, the parent's successor.
-  std::map<std::string, JointRecord> joints;
-  std::vector<Mimic> mimics;
-  for (const TiXmlElement* e : children(robot, "joint")) {
+// Joints in file order: the child's joint, the parent's successor; mimics are collected.
+void read_joints(UrdfReading& r) {
+  const Where& where = r.where;
+  for (const TiXmlElement* e : children(r.robot, "joint")) {
     const std::string name = attribute(e, "name");
-    const urdf::JointConstSharedPtr joint = model->getJoint(name);
+    const urdf::JointConstSharedPtr joint = r.model->getJoint(name);
     if (!joint) where.fail(e, "joint " + quoted(name) + ": not read by urdfdom");
     const std::optional<JointType> type = joint_type(*joint);
     if (!type) {
       where.fail(e, "joint " + quoted(name) + ": type '" + attribute(e, "type") +
                         "' is not supported (revolute, continuous, prismatic, fixed, floating)");
     }
-    Link& child = chain.links.at(link_index.at(joint->child_link_name));
-    Link& parent = chain.links.at(link_index.at(joint->parent_link_name));
+    Link& child = r.link(joint->child_link_name);
+    Link& parent = r.link(joint->parent_link_name);
 
     child.joint.type = *type;
     child.joint.name = name == child.name ? std::string() : name;
@@ -487,10 +487,10 @@ Chain read_urdf(const std::string& text, const std::string& source, const LoadOp
         Attribute::from_origin(parse_origin(where, e->FirstChildElement("origin")));
     parent.successors.push_back(std::move(successor));
 
-    joints[name] = JointRecord{child.name, *type};
+    r.joints[name] = JointRecord{child.name, *type};
     if (const TiXmlElement* m = e->FirstChildElement("mimic"); m != nullptr && joint->mimic) {
       if (is_scalar(*type)) {
-        mimics.push_back(Mimic{name, joint->mimic->joint_name, joint->mimic->multiplier,
+        r.mimics.push_back(Mimic{name, joint->mimic->joint_name, joint->mimic->multiplier,
                                joint->mimic->offset, m});
       } else {
         warn(where.at(m) + ": joint " + quoted(name) + ": <mimic> on a " + to_string(*type) +
@@ -498,27 +498,27 @@ Chain read_urdf(const std::string& text, const std::string& source, const LoadOp
       }
     }
   }
-  check_mimics(where, mimics, joints);
-  for (const Mimic& m : mimics) {
-    Link& link = chain.links.at(link_index.at(joints.at(m.joint).child_link));
-    link.depends.on = {joints.at(m.target).child_link};
+}
+
+// Mimics become dependencies of the child links: q = multiplier * x + offset.
+void apply_mimics(UrdfReading& r) {
+  check_mimics(r.where, r.mimics, r.joints);
+  for (const Mimic& m : r.mimics) {
+    Link& link = r.link(r.joints.at(m.joint).child_link);
+    link.depends.on = {r.joints.at(m.target).child_link};
     link.depends.fn.clear();
     link.depends.multiplier = m.multiplier;
     link.depends.offset = m.offset;
   }
+}
 
-  // The root: the one link urdfdom found without a parent.
-  const std::string root = model->getRoot()->name;
-  Base base;
-  base.name = root;  // identity attribute: the root link sits in the global frame
-  base.line = chain.links.at(link_index.at(root)).line;
-  chain.bases.push_back(std::move(base));
-
-  // Mass properties and geometry, link by link.
-  Materials materials(where, robot);
-  for (const TiXmlElement* e : link_xml) {
-    Link& link = chain.links.at(link_index.at(attribute(e, "name")));
-    const urdf::LinkConstSharedPtr ulink = model->getLink(link.name);
+// Mass properties and geometry, link by link; `root` may go without an inertial.
+void read_link_extensions(UrdfReading& r, const std::string& root, const std::string& source, const LoadOptions& options) {
+  const Where& where = r.where;
+  Materials materials(where, r.robot);
+  for (const TiXmlElement* e : r.link_xml) {
+    Link& link = r.link(attribute(e, "name"));
+    const urdf::LinkConstSharedPtr ulink = r.model->getLink(link.name);
     if (!ulink) where.fail(e, "link " + quoted(link.name) + ": not read by urdfdom");
 
     if (ulink->inertial) {
@@ -556,7 +556,33 @@ Chain read_urdf(const std::string& text, const std::string& source, const LoadOp
           read_geometry(where, link.name, *c.geometry, c.name, collision_xml[i], source, options));
     }
   }
-  return chain;
+}
+
+}  // namespace
+
+Chain read_urdf(const std::string& text, const std::string& source, const LoadOptions& options) {
+  UrdfReading r;
+  r.where.label = source.empty() ? std::string("<string>") : source;
+  check_text(text, r.where);
+  TiXmlDocument doc;
+  parse_xml(doc, text, r.where);
+  r.robot = doc.FirstChildElement("robot");
+  if (r.robot == nullptr) throw Error(r.where.label + ": invalid URDF: no <robot> element");
+  r.model = parse_with_urdfdom(text, r.where);
+  r.chain.name = r.model->getName();
+  r.chain.source = source;
+
+  read_links(r);
+  read_joints(r);
+  apply_mimics(r);
+  // The root: the one link urdfdom found without a parent, in the global frame (identity attribute).
+  const std::string root = r.model->getRoot()->name;
+  Base base;
+  base.name = root;
+  base.line = r.link(root).line;
+  r.chain.bases.push_back(std::move(base));
+  read_link_extensions(r, root, source, options);
+  return std::move(r.chain);
 }
 
 }  // namespace klimt

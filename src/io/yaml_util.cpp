@@ -16,6 +16,8 @@ std::optional<double> parse_number(const std::string& text) {
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
   if (end && *end == '\0') return v;
+  // muparser evaluates "1,2" as a list of two results: a number is one.
+  if (text.find(',') != std::string::npos) return std::nullopt;
   try {
     mu::Parser p;
     p.DefineConst("pi", M_PI);

@@ -148,20 +148,14 @@ class WarningOnce {
   std::set<std::string> seen_;
 };
 
-}  // namespace
-
-Assembly assemble(const Scene& scene, const LoadOptions& options) {
-  const WarningOnce once;
-  std::vector<Loaded> loaded;
-  for (const SceneRobot& r : scene.robots) loaded.push_back(load(r, options));
+// The root robot placed by its base, then every robot whose host is in, until all are; the
+// result compiled.
+void mount_all(const Scene& scene, std::vector<Loaded>& loaded, Assembly& a) {
   auto index_of = [&](const std::string& name) {
     for (size_t i = 0; i < loaded.size(); ++i)
       if (loaded[i].scene->name == name) return static_cast<int>(i);
     return -1;
   };
-
-  // The root, placed by its base; then every robot whose host is in, until all are.
-  Assembly a;
   int root = -1;
   for (size_t i = 0; i < loaded.size(); ++i)
     if (loaded[i].scene->mount_on.empty()) root = static_cast<int>(i);
@@ -196,59 +190,55 @@ Assembly assemble(const Scene& scene, const LoadOptions& options) {
   } catch (const Error& e) {
     throw Error(scene.source + ": the assembly of the scene's robots: " + e.what());
   }
+}
+
+// Each robot's joints in the assembly, in its own order and by its own names.
+AssembledRobot robot_in_assembly(const Loaded& l, const Model& m) {
+  AssembledRobot r;
+  r.name = l.scene->name;
+  r.where = l.scene->where;
+  r.host = l.scene->mount_on;
+  r.scope.owner = "robot '" + r.name + "'";
+  for (int ji : l.own.independent) {
+    const JointInfo& j = l.own.joints[ji];
+    if (j.nq != 1) continue;
+    const int aj = m.joint_index(l.name(j.name));
+    if (aj < 0 || m.joints[aj].iq < 0)
+      throw Error(r.where + ": joint '" + j.name + "' is not an independent joint of the assembly");
+    r.scope.joints.push_back(aj);
+    r.scope.names.push_back(j.name);
+  }
+  for (const JointInfo& j : l.own.joints) {
+    const int aj = m.joint_index(l.name(j.name));
+    if (aj >= 0) r.joints.push_back(aj);
+  }
+  return r;
+}
+
+// The TCP of robot i in the assembly: given, or the frame of what the robot carries, or its own
+// RTCP.
+std::string tcp_of(const std::vector<Loaded>& loaded, size_t i) {
+  const Loaded& l = loaded[i];
+  if (!l.scene->tcp.empty()) return l.name(l.scene->tcp);
+  for (size_t g = 0; g < loaded.size(); ++g) {
+    if (loaded[g].scene->mount_on != l.scene->name) continue;
+    // A gripper's frame that moves with its mount (grasp_center on the palm), else the mount.
+    const Loaded& guest = loaded[g];
+    if (!guest.scene->tcp.empty()) return guest.name(guest.scene->tcp);
+    for (size_t f = 0; f < guest.own.frames.size(); ++f)
+      if (rigid_to_base(guest.own, FrameId{-1, static_cast<int>(f)})) return guest.name(guest.own.frames[f].name);
+    if (!guest.chain.bases.empty()) return guest.name(guest.chain.bases.front().name);
+  }
+  for (const FrameInfo& f : l.own.frames)
+    if (f.kind == EndEffectorKind::RTCP) return l.name(f.name);
+  if (!l.own.frames.empty()) return l.name(l.own.frames.front().name);
+  return l.own.bodies.empty() ? "" : l.name(l.own.bodies.back().name);
+}
+
+// The start configuration: the robot files' values, replaced by each robot's `initial:`.
+Eigen::VectorXd start_configuration(const std::vector<Loaded>& loaded, const Assembly& a) {
   const Model& m = a.model;
-
-  // Each robot's joints in the assembly, in its own order and by its own names.
-  for (const Loaded& l : loaded) {
-    AssembledRobot r;
-    r.name = l.scene->name;
-    r.where = l.scene->where;
-    r.host = l.scene->mount_on;
-    r.scope.owner = "robot '" + r.name + "'";
-    for (int ji : l.own.independent) {
-      const JointInfo& j = l.own.joints[ji];
-      if (j.nq != 1) continue;
-      const int aj = m.joint_index(l.name(j.name));
-      if (aj < 0 || m.joints[aj].iq < 0)
-        throw Error(r.where + ": joint '" + j.name + "' is not an independent joint of the assembly");
-      r.scope.joints.push_back(aj);
-      r.scope.names.push_back(j.name);
-    }
-    for (const JointInfo& j : l.own.joints) {
-      const int aj = m.joint_index(l.name(j.name));
-      if (aj >= 0) r.joints.push_back(aj);
-    }
-    a.robots.push_back(std::move(r));
-  }
-
-  // TCPs: given, or the frame of what the robot carries, or its own RTCP.
-  std::function<std::string(size_t)> auto_tcp = [&](size_t i) -> std::string {
-    const Loaded& l = loaded[i];
-    if (!l.scene->tcp.empty()) return l.name(l.scene->tcp);
-    for (size_t g = 0; g < loaded.size(); ++g) {
-      if (loaded[g].scene->mount_on != l.scene->name) continue;
-      // A gripper's frame that moves with its mount (grasp_center on the palm), else the mount.
-      const Loaded& guest = loaded[g];
-      if (!guest.scene->tcp.empty()) return guest.name(guest.scene->tcp);
-      for (size_t f = 0; f < guest.own.frames.size(); ++f)
-        if (rigid_to_base(guest.own, FrameId{-1, static_cast<int>(f)})) return guest.name(guest.own.frames[f].name);
-      if (!guest.chain.bases.empty()) return guest.name(guest.chain.bases.front().name);
-    }
-    for (const FrameInfo& f : l.own.frames)
-      if (f.kind == EndEffectorKind::RTCP) return l.name(f.name);
-    if (!l.own.frames.empty()) return l.name(l.own.frames.front().name);
-    return l.own.bodies.empty() ? "" : l.name(l.own.bodies.back().name);
-  };
-  for (size_t i = 0; i < loaded.size(); ++i) {
-    AssembledRobot& r = a.robots[i];
-    r.tcp_name = auto_tcp(i);
-    r.tcp = find_frame(m, r.tcp_name);
-    if (!loaded[i].scene->tcp.empty() && !r.tcp.valid())
-      throw Error(r.where + ": tcp '" + loaded[i].scene->tcp + "': no such frame in the assembly (an RTCP that carries a robot is gone)");
-  }
-
-  // The start configuration.
-  a.q_start = m.q_initial;
+  Eigen::VectorXd q = m.q_initial;
   for (size_t i = 0; i < loaded.size(); ++i) {
     const SceneRobot& sr = *loaded[i].scene;
     if (sr.initial.empty()) continue;
@@ -259,9 +249,29 @@ Assembly assemble(const Scene& scene, const LoadOptions& options) {
           throw Error(sr.where + ": initial: joint '" + j.name + "' at " + format_number(v) + " is outside its limits [" +
                       format_number(j.lower) + ", " + format_number(j.upper) + "]");
       }
-      a.q_start[iq] = v;
+      q[iq] = v;
     }
   }
+  return q;
+}
+
+}  // namespace
+
+Assembly assemble(const Scene& scene, const LoadOptions& options) {
+  const WarningOnce once;
+  std::vector<Loaded> loaded;
+  for (const SceneRobot& r : scene.robots) loaded.push_back(load(r, options));
+  Assembly a;
+  mount_all(scene, loaded, a);
+  for (const Loaded& l : loaded) a.robots.push_back(robot_in_assembly(l, a.model));
+  for (size_t i = 0; i < loaded.size(); ++i) {
+    AssembledRobot& r = a.robots[i];
+    r.tcp_name = tcp_of(loaded, i);
+    r.tcp = find_frame(a.model, r.tcp_name);
+    if (!loaded[i].scene->tcp.empty() && !r.tcp.valid())
+      throw Error(r.where + ": tcp '" + loaded[i].scene->tcp + "': no such frame in the assembly (an RTCP that carries a robot is gone)");
+  }
+  a.q_start = start_configuration(loaded, a);
   return a;
 }
 

@@ -7,6 +7,7 @@
 
 #include "klimt/io.hpp"
 #include "klimt/kinematics.hpp"
+#include "io/number.hpp"
 #include "klimt/model.hpp"
 #include "test_support.hpp"
 
@@ -99,6 +100,35 @@ TEST_F(YamlTest, RelativeMeshPathsAreRewrittenForTheOutputFolder) {
     load_robot(robot);
   }, {"r.yaml", "link 'a'", "meshes/gone.stl", "searched"});
   std::filesystem::remove_all(dir);
+}
+
+// klimt's one number grammar (src/io/number.hpp), shared by robot, scene and program files.
+TEST(NumberGrammar, DecimalsYamlSpecialsAndExpressions) {
+  using detail::parse_number;
+  EXPECT_EQ(parse_number("1.5"), 1.5);
+  EXPECT_EQ(parse_number("-2e-3"), -2e-3);
+  EXPECT_DOUBLE_EQ(*parse_number("pi/2"), M_PI / 2);
+  EXPECT_DOUBLE_EQ(*parse_number("-2*pi"), -2 * M_PI);
+  EXPECT_DOUBLE_EQ(*parse_number("0.5*sqrt(2)"), 0.5 * std::sqrt(2.0));
+  EXPECT_EQ(parse_number(".inf"), INFINITY);
+  EXPECT_EQ(parse_number("-.inf"), -INFINITY);
+  EXPECT_TRUE(std::isnan(*parse_number(".nan")));
+  for (const char* bad : {"", "abc", "pi/", "1,2", "2 3", "x"}) EXPECT_FALSE(parse_number(bad).has_value()) << bad;
+}
+
+TEST(NumberGrammar, ProgramsTakeExpressionsAsRobotFilesDo) {
+  const Model m = compile(read_yaml_robot(R"(
+name: r
+links:
+  - {name: a, joint: {type: revolute}, limits: {lower: -pi, upper: pi, velocity: 1, acceleration: 2}}
+bases: [{name: a}]
+)", "r.yaml"));
+  EXPECT_DOUBLE_EQ(m.joints[0].upper, M_PI);
+  const std::vector<Motion> p = read_program("- ptp: {to: [pi/3], speed: 1/4}\n", "p.yaml", m);
+  ASSERT_EQ(p.size(), 1u);
+  EXPECT_DOUBLE_EQ(p[0].joints[0].second, M_PI / 3);
+  EXPECT_DOUBLE_EQ(p[0].speed, 0.25);
+  test::expect_error([&] { read_program("- ptp: {to: [.inf]}\n", "p.yaml", m); }, {"p.yaml:1", "expected a finite number"});
 }
 
 }  // namespace
