@@ -42,6 +42,11 @@ add_library(klimt_render
   mesh.cpp
   primitives.cpp
   renderer.cpp
+  render_programs.cpp
+  items.cpp
+  shadows.cpp
+  background.cpp
+  overlays.cpp
   image.cpp
   font.cpp
   video.cpp
