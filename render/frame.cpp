@@ -334,11 +334,7 @@ Frame build_frame(const Model& model, const Data& data, const FrameOptions& opti
   const double axes_length = options.axes_length > 0 ? options.axes_length : 0.12 * reach;
   std::vector<FrameId> axes;
   if (options.tcp_axes) axes = tcp_frames(model);
-  for (const std::string& name : options.axes_frames) {
-    const FrameId id = find_frame(model, name);
-    if (!id.valid()) throw Error("axes: no link or end effector named '" + name + "'");
-    axes.push_back(id);
-  }
+  for (const std::string& name : options.axes_frames) axes.push_back(require_frame(model, name, "axes"));
   for (const FrameId& id : axes) {
     const std::string& name = id.frame >= 0 ? model.frames[id.frame].name : model.bodies[id.body].name;
     Axes& a = frame.add_axes(frame_pose(data, id), axes_length, name);

@@ -489,7 +489,8 @@ TEST_F(RenderFrame, OverlaysAndTcps) {
   EXPECT_EQ(frame.labels[3].text, "panda_joint4");
   EXPECT_LT((frame.labels[3].p_W - Vector3d(0.0825, 0, 0.649)).norm(), 1e-9);
   options.axes_frames = {"no_such_link"};
-  test::expect_error([&] { render::build_frame(panda, d, options); }, {"no_such_link"});
+  test::expect_error([&] { render::build_frame(panda, d, options); },
+                     {"no_such_link", "axes: no link or end effector named"});
 
   // Objects, trails and contacts added by a caller, and the frame's bounds.
   render::Frame scene;
