@@ -226,6 +226,8 @@ struct Renderer::Impl {
   void create_shadow_maps();
   void setup_sun(const Frame& frame, const Eigen::AlignedBox3d& box);
   void shadow_pass(const Frame& frame);
+  void make_shadow_key(const Frame& frame);
+  bool find_resting();
   void begin_shadow_map(GLuint fbo);
   void draw_caster(const Item& item);
 

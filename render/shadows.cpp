@@ -11,6 +11,9 @@ using Eigen::Vector3d;
 
 namespace {
 
+// The shadow key's lengths: the light's matrix, and each caster's (see make_shadow_key).
+constexpr std::size_t kLight = 16, kPerCaster = 19;
+
 // A square depth texture of `size` texels a side, bound.
 GLuint depth_texture(int size, GLint filter) {
   GLuint tex = 0;
@@ -104,39 +107,15 @@ void Renderer::Impl::shadow_pass(const Frame& frame) {
   glBindTexture(GL_TEXTURE_2D, 0);
   if (!shadows) return;
   // The map depends only on the casters and the light: when neither moved (an orbiting camera, a
-  // still scene), the last one is still right. Per caster: mesh, shape, proportions, pose.
-  constexpr std::size_t kLight = 16, kPerCaster = 19;
-  shadow_key.clear();
-  shadow_key.insert(shadow_key.end(), view.light_view_proj.data(), view.light_view_proj.data() + kLight);
-  for (const Item& item : frame.items) {
-    if (!item.cast_shadow) continue;
-    const Matrix4d M = model_matrix(item);
-    shadow_key.push_back(static_cast<double>(reinterpret_cast<std::uintptr_t>(item.mesh.get())));
-    shadow_key.push_back(static_cast<double>(item.shape));
-    shadow_key.push_back(item.size.z() / std::max(item.size.x(), 1e-12));
-    shadow_key.insert(shadow_key.end(), M.data(), M.data() + 16);
-  }
+  // still scene), the last one is still right.
+  make_shadow_key(frame);
   if (shadow_key == last_shadow_key) return;
 
   // Casters that rest (as in the last map: a robot's base, a table) are kept in a depth map of
   // their own, copied in, and only the others are drawn over it; depth testing makes that the
   // same map as drawing them all.
-  const bool comparable = last_shadow_key.size() == shadow_key.size() &&
-                          std::equal(shadow_key.begin(), shadow_key.begin() + kLight, last_shadow_key.begin());
-  resting.assign((shadow_key.size() - kLight) / kPerCaster, 0);
-  static_key.clear();
-  if (comparable) {
-    static_key.insert(static_key.end(), shadow_key.begin(), shadow_key.begin() + kLight);
-    for (std::size_t c = 0; c < resting.size(); ++c) {
-      const auto at = shadow_key.begin() + static_cast<std::ptrdiff_t>(kLight + c * kPerCaster);
-      resting[c] = std::equal(at, at + kPerCaster, last_shadow_key.begin() + (at - shadow_key.begin()));
-      if (!resting[c]) continue;
-      static_key.push_back(static_cast<double>(c));
-      static_key.insert(static_key.end(), at, at + kPerCaster);
-    }
-  }
+  const bool any_resting = find_resting();
   last_shadow_key.swap(shadow_key);
-  const bool any_resting = static_key.size() > kLight;
   if (any_resting && static_key != last_static_key) {
     begin_shadow_map(static_shadow_fbo);
     glClear(GL_DEPTH_BUFFER_BIT);
@@ -159,6 +138,42 @@ void Renderer::Impl::shadow_pass(const Frame& frame) {
     if (item.cast_shadow && !(any_resting && resting[c++])) draw_caster(item);
   glDisable(GL_POLYGON_OFFSET_FILL);
   glDisable(GL_CULL_FACE);
+}
+
+// What the shadow map is drawn from: the light's matrix, then per caster its mesh, shape,
+// proportions and pose.
+void Renderer::Impl::make_shadow_key(const Frame& frame) {
+  shadow_key.clear();
+  shadow_key.insert(shadow_key.end(), view.light_view_proj.data(), view.light_view_proj.data() + kLight);
+  for (const Item& item : frame.items) {
+    if (!item.cast_shadow) continue;
+    const Matrix4d M = model_matrix(item);
+    shadow_key.push_back(static_cast<double>(reinterpret_cast<std::uintptr_t>(item.mesh.get())));
+    shadow_key.push_back(static_cast<double>(item.shape));
+    shadow_key.push_back(item.size.z() / std::max(item.size.x(), 1e-12));
+    shadow_key.insert(shadow_key.end(), M.data(), M.data() + 16);
+  }
+}
+
+// Marks the casters whose part of shadow_key is that of the last map (under the same light and
+// with as many casters), and makes static_key, what the map of those is drawn from; true when
+// any rests.
+bool Renderer::Impl::find_resting() {
+  const bool comparable = last_shadow_key.size() == shadow_key.size() &&
+                          std::equal(shadow_key.begin(), shadow_key.begin() + kLight, last_shadow_key.begin());
+  resting.assign((shadow_key.size() - kLight) / kPerCaster, 0);
+  static_key.clear();
+  if (comparable) {
+    static_key.insert(static_key.end(), shadow_key.begin(), shadow_key.begin() + kLight);
+    for (std::size_t c = 0; c < resting.size(); ++c) {
+      const auto at = shadow_key.begin() + static_cast<std::ptrdiff_t>(kLight + c * kPerCaster);
+      resting[c] = std::equal(at, at + kPerCaster, last_shadow_key.begin() + (at - shadow_key.begin()));
+      if (!resting[c]) continue;
+      static_key.push_back(static_cast<double>(c));
+      static_key.insert(static_key.end(), at, at + kPerCaster);
+    }
+  }
+  return static_key.size() > kLight;
 }
 
 void Renderer::Impl::begin_shadow_map(GLuint fbo) {
