@@ -44,6 +44,7 @@ add_library(klimt_core
   src/chain/mount.cpp
   src/model/compile.cpp
   src/model/coupling.cpp
+  src/model/checks.cpp
   src/kinematics/fk.cpp
   src/kinematics/jacobian.cpp
   src/kinematics/ik.cpp

@@ -7,6 +7,11 @@
 // velocities v_all = G v with G = d q_all / d q, forces tau = G' tau_all (exact for linear
 // couplings; for expressions the curvature term dG/dt v is left out).
 // Floating joints are not supported here yet (klimt::Error).
+//
+// Every function checks its arguments against the model first (integer compares, no
+// allocation): a vector or matrix of the wrong size, or a Data made for another model, throws
+// klimt::Error naming the function, the argument and both sizes, e.g.
+// `rnea: a has 6 entries, the model 'panda' has nv = 7`.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,4 +1,10 @@
 // Forward kinematics over Model/Data.
+//
+// Every function checks its arguments against the model first (integer compares, no
+// allocation): a vector or matrix of the wrong size, a FrameId that names no link or end
+// effector of the model, an index out of range or a Data made for another model throws
+// klimt::Error naming the function, the argument and both sizes, e.g.
+// `fk: q has 6 entries, the model 'panda' has nq = 8`.
 #pragma once
 
 #include <Eigen/Core>
@@ -40,7 +46,8 @@ FrameId find_frame(const Model& model, const std::string& name);
 /// when there is none; CONTEXT defaults to the model's source file (or its name).
 FrameId require_frame(const Model& model, const std::string& name, const std::string& context = {});
 
-/// World pose of a frame after fk().
+/// World pose of a frame after fk(). Throws klimt::Error for an invalid FrameId (or one out of
+/// the range of `data`).
 const Eigen::Isometry3d& frame_pose(const Data& data, FrameId frame);
 
 enum class Expressed {

@@ -157,7 +157,8 @@ struct Data {
   std::unique_ptr<detail::CouplingEvaluators, detail::CouplingEvaluatorsDeleter> evaluators;
 };
 
-/// Evaluates the coupling function of `coupling` at the current q_all of `data`.
+/// Evaluates the coupling function of `coupling` (an index into model.couplings; klimt::Error
+/// when out of range) at the current q_all of `data`.
 double evaluate_coupling(const Model& model, Data& data, int coupling);
 
 }  // namespace klimt

@@ -6,6 +6,7 @@
 #include "klimt/dynamics.hpp"
 #include "klimt/error.hpp"
 #include "klimt/kinematics.hpp"
+#include "model/checks.hpp"
 
 namespace klimt {
 namespace {
@@ -104,6 +105,12 @@ void to_all(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>
 
 void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
           const Eigen::Ref<const Eigen::VectorXd>& a, Eigen::Ref<Eigen::VectorXd> tau, const Eigen::Vector3d& gravity) {
+  using detail::Dim;
+  detail::check_size("rnea", "q", q.size(), model, Dim::nq);
+  detail::check_size("rnea", "v", v.size(), model, Dim::nv);
+  detail::check_size("rnea", "a", a.size(), model, Dim::nv);
+  detail::check_size("rnea", "tau", tau.size(), model, Dim::nv);
+  detail::check_data("rnea", model, d);
   check_supported(model);
   fk(model, d, q);
   if (!model.couplings.empty()) coupling_jacobian(model, d);
@@ -139,13 +146,12 @@ void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
 }
 
 void add_payload(Model& model, const std::string& frame, const Payload& p) {
-  int body = model.body_index(frame);
+  const FrameId f = require_frame(model, frame, model.name + ": payload");
+  int body = f.body;
   Eigen::Isometry3d X_BF = Eigen::Isometry3d::Identity();
   if (body < 0) {
-    const int f = model.frame_index(frame);
-    if (f < 0) throw Error(model.name + ": payload: no link or end effector '" + frame + "'");
-    body = model.frames[f].body;
-    X_BF = model.frames[f].X_BF;
+    body = model.frames[f.frame].body;
+    X_BF = model.frames[f.frame].X_BF;
     if (body < 0) throw Error(model.name + ": payload: frame '" + frame + "' is fixed in the world");
   }
   if (!std::isfinite(p.mass) || !p.com.allFinite() || !p.inertia.allFinite())
@@ -174,11 +180,19 @@ void add_payload(Model& model, const std::string& frame, const Payload& p) {
 void nonlinear_effects(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
                        const Eigen::Ref<const Eigen::VectorXd>& v, Eigen::Ref<Eigen::VectorXd> h,
                        const Eigen::Vector3d& gravity) {
+  using detail::Dim;
+  detail::check_size("nonlinear_effects", "q", q.size(), model, Dim::nq);
+  detail::check_size("nonlinear_effects", "v", v.size(), model, Dim::nv);
+  detail::check_size("nonlinear_effects", "h", h.size(), model, Dim::nv);
+  detail::check_data("nonlinear_effects", model, d);
   d.rhs.setZero();
   rnea(model, d, q, v, d.rhs, h, gravity);
 }
 
 void crba(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q, Eigen::Ref<Eigen::MatrixXd> M) {
+  detail::check_size("crba", "q", q.size(), model, detail::Dim::nq);
+  detail::check_square("crba", "M", M.rows(), M.cols(), model, detail::Dim::nv);
+  detail::check_data("crba", model, d);
   check_supported(model);
   fk(model, d, q);
   if (!model.couplings.empty()) coupling_jacobian(model, d);
@@ -214,6 +228,12 @@ void crba(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
 void forward_dynamics(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& tau,
                       Eigen::Ref<Eigen::VectorXd> a, const Eigen::Vector3d& gravity) {
+  using detail::Dim;
+  detail::check_size("forward_dynamics", "q", q.size(), model, Dim::nq);
+  detail::check_size("forward_dynamics", "v", v.size(), model, Dim::nv);
+  detail::check_size("forward_dynamics", "tau", tau.size(), model, Dim::nv);
+  detail::check_size("forward_dynamics", "a", a.size(), model, Dim::nv);
+  detail::check_data("forward_dynamics", model, d);
   nonlinear_effects(model, d, q, v, d.h, gravity);
   crba(model, d, q, d.M);
   d.llt.compute(d.M);

@@ -1,6 +1,7 @@
 // Forward kinematics: body and end-effector poses from joint coordinates.
 #include "klimt/kinematics.hpp"
 #include "kinematics/sincos.hpp"
+#include "model/checks.hpp"
 
 namespace klimt {
 
@@ -83,6 +84,7 @@ KLIMT_INLINE void rotate_about_axis(const double* A, int k, double s, double c, 
 __attribute__((target_clones("arch=x86-64-v3", "default")))
 #endif
 void fk_from_all(const Model& model, Data& data) {
+  detail::check_data("fk_from_all", model, data);
   const int n = static_cast<int>(model.bodies.size());
   // All sines and cosines in one vectorized pass (for every coordinate; cheaper than sorting
   // out which are angles).
@@ -169,11 +171,16 @@ void fk_from_all(const Model& model, Data& data) {
 }
 
 void fk(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q) {
+  detail::check_size("fk", "q", q.size(), model, detail::Dim::nq);
+  detail::check_data("fk", model, data);
   expand_dependent(model, data, q);
   fk_from_all(model, data);
 }
 
 double loop_closure_residual(const Model& model, const Data& data, int closure) {
+  detail::check_index("loop_closure_residual", "closure", "closures", closure, static_cast<long>(model.closures.size()),
+                      &model);
+  detail::check_data("loop_closure_residual", model, data);
   const LoopClosure& c = model.closures[closure];
   const Eigen::Isometry3d X_WA = c.body_a < 0 ? c.X_AF : data.X_WB[c.body_a] * c.X_AF;
   // The joint frame of body b: where its own joint sits.

@@ -2,6 +2,7 @@
 #include "klimt/kinematics.hpp"
 
 #include "klimt/error.hpp"
+#include "model/checks.hpp"
 
 namespace klimt {
 
@@ -23,11 +24,20 @@ FrameId require_frame(const Model& model, const std::string& name, const std::st
 }
 
 const Eigen::Isometry3d& frame_pose(const Data& data, FrameId frame) {
-  return frame.body >= 0 ? data.X_WB[frame.body] : data.X_WF[frame.frame];
+  if (frame.body >= 0) {
+    if (frame.body < static_cast<int>(data.X_WB.size())) [[likely]]
+      return data.X_WB[frame.body];
+  } else if (frame.frame >= 0 && frame.frame < static_cast<int>(data.X_WF.size())) [[likely]] {
+    return data.X_WF[frame.frame];
+  }
+  detail::throw_frame("frame_pose", data, frame);
 }
 
 void jacobian_all(const Model& model, const Data& data, FrameId frame, Expressed expressed,
                   Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J) {
+  detail::check_data("jacobian_all", model, data);
+  detail::check_frame("jacobian_all", model, frame);
+  detail::check_size("jacobian_all", "J", J.cols(), model, detail::Dim::nv_all, "columns");
   J.setZero();
   const int body = frame.body >= 0 ? frame.body : model.frames[frame.frame].body;
   const Eigen::Isometry3d& X_WF = frame_pose(data, frame);
@@ -79,6 +89,9 @@ void jacobian_all(const Model& model, const Data& data, FrameId frame, Expressed
 
 void jacobian(const Model& model, Data& data, FrameId frame, Expressed expressed,
               Eigen::Ref<Eigen::Matrix<double, 6, Eigen::Dynamic>> J) {
+  detail::check_data("jacobian", model, data);
+  detail::check_frame("jacobian", model, frame);
+  detail::check_size("jacobian", "J", J.cols(), model, detail::Dim::nv, "columns");
   jacobian_all(model, data, frame, expressed, data.J_all);
   if (model.couplings.empty()) {
     // Independent coordinates are all coordinates, in the same order.
@@ -107,6 +120,9 @@ void jacobian(const Model& model, Data& data, FrameId frame, Expressed expressed
 
 Eigen::Matrix<double, 6, 1> frame_velocity(const Model& model, Data& data, FrameId frame, Expressed expressed,
                                            const Eigen::Ref<const Eigen::VectorXd>& v) {
+  detail::check_data("frame_velocity", model, data);
+  detail::check_frame("frame_velocity", model, frame);
+  detail::check_size("frame_velocity", "v", v.size(), model, detail::Dim::nv);
   jacobian_all(model, data, frame, expressed, data.J_all);
   coupling_jacobian(model, data);
   Eigen::Matrix<double, 6, 1> out = Eigen::Matrix<double, 6, 1>::Zero();

@@ -8,6 +8,7 @@
 #include "klimt/error.hpp"
 #include "klimt/kinematics.hpp"
 #include "klimt/model.hpp"
+#include "model/checks.hpp"
 
 namespace klimt::detail {
 
@@ -118,7 +119,10 @@ Data::Data(const Model& model)
     if (j.type == JointType::Floating) q_all[j.iq_all + 3] = 1;  // identity quaternion
 }
 
-double evaluate_coupling(const Model& model, Data& data, int index) {
+namespace {
+
+// evaluate_coupling() without the checks, for the loops below.
+double evaluate(const Model& model, Data& data, int index) {
   const Coupling& c = model.couplings[index];
   if (c.linear) return c.multiplier * data.q_all[model.joints[c.inputs[0]].iq_all] + c.offset;
   detail::Expression& e = *data.evaluators->expr[index];
@@ -127,7 +131,18 @@ double evaluate_coupling(const Model& model, Data& data, int index) {
   return e.eval();
 }
 
+}  // namespace
+
+double evaluate_coupling(const Model& model, Data& data, int index) {
+  detail::check_index("evaluate_coupling", "coupling", "couplings", index, static_cast<long>(model.couplings.size()),
+                      &model);
+  detail::check_data("evaluate_coupling", model, data);
+  return evaluate(model, data, index);
+}
+
 void expand_dependent(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q) {
+  detail::check_size("expand_dependent", "q", q.size(), model, detail::Dim::nq);
+  detail::check_data("expand_dependent", model, data);
   if (model.couplings.empty()) {  // then every coordinate is independent, in the same order
     data.q_all = q;
     return;
@@ -137,10 +152,11 @@ void expand_dependent(const Model& model, Data& data, const Eigen::Ref<const Eig
     for (int k = 0; k < ji.nq; ++k) data.q_all[ji.iq_all + k] = q[ji.iq + k];
   }
   for (int c = 0; c < static_cast<int>(model.couplings.size()); ++c)
-    data.q_all[model.joints[model.couplings[c].joint].iq_all] = evaluate_coupling(model, data, c);
+    data.q_all[model.joints[model.couplings[c].joint].iq_all] = evaluate(model, data, c);
 }
 
 void coupling_jacobian(const Model& model, Data& data) {
+  detail::check_data("coupling_jacobian", model, data);
   data.dqall_dq.setZero();
   for (int j : model.independent) {
     const JointInfo& ji = model.joints[j];
