@@ -76,7 +76,8 @@ class MotionPlan {
 class Trajectory {
  public:
   double duration() const { return duration_; }
-  /// Independent coordinates, velocities, accelerations at time t. No allocation.
+  /// Independent coordinates, velocities, accelerations at time t, each of the size of start()
+  /// (the model's nq; klimt::Error otherwise). No allocation.
   void sample(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v, Eigen::Ref<Eigen::VectorXd> a) const;
   const Eigen::VectorXd& start() const { return q0_; }
   /// Start time and duration of each motion (waits included).

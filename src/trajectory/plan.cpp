@@ -156,6 +156,7 @@ CartesianPath make_path(const Motion& m, const Eigen::Isometry3d& X0) {
 
 struct Planner {
   Planner(const Model& m, const PlanOptions& o) : model(m), options(o), limits(independent_limits(m)), ik(m), data(m) {}
+  Planner(Model&&, const PlanOptions&) = delete;
   const Model& model;
   const PlanOptions& options;
   Limits limits;
@@ -305,13 +306,12 @@ struct Planner {
 Trajectory plan(const Model& model, const std::vector<Motion>& motions, const Eigen::VectorXd& q_start,
                 const PlanOptions& options) {
   if (q_start.size() != model.nq)
-    throw Error("plan: start configuration has " + std::to_string(q_start.size()) + " values, the model " +
-                std::to_string(model.nq));
+    throw Error("plan: start configuration has " + std::to_string(q_start.size()) + " values, the model '" +
+                model.name + "' has nq = " + std::to_string(model.nq));
   if (!(options.rate > 0) || !std::isfinite(options.rate)) throw Error("plan: rate must be a positive number");
   Planner planner(model, options);
   if (!options.frame.empty()) {
-    planner.tcp = find_frame(model, options.frame);
-    if (!planner.tcp.valid()) throw Error("plan: no link or end effector named '" + options.frame + "'");
+    planner.tcp = require_frame(model, options.frame, "plan");
   } else {
     for (int f = 0; f < static_cast<int>(model.frames.size()) && !planner.tcp.valid(); ++f)
       if (model.frames[f].kind == EndEffectorKind::RTCP) planner.tcp.frame = f;
@@ -376,8 +376,24 @@ Trajectory plan(const Model& model, const std::vector<Motion>& motions, const Ei
   return tr;
 }
 
+namespace {
+
+[[noreturn, gnu::cold]] void throw_sample_size(const char* argument, Eigen::Index size, Eigen::Index expected) {
+  throw Error(std::string("Trajectory::sample: ") + argument + " has " + std::to_string(size) +
+              " entries, the trajectory has " + std::to_string(expected) + " coordinates");
+}
+
+}  // namespace
+
 void Trajectory::sample(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v,
                         Eigen::Ref<Eigen::VectorXd> a) const {
+  const Eigen::Index n = q0_.size();
+  if (q.size() != n) [[unlikely]]
+    throw_sample_size("q", q.size(), n);
+  if (v.size() != n) [[unlikely]]
+    throw_sample_size("v", v.size(), n);
+  if (a.size() != n) [[unlikely]]
+    throw_sample_size("a", a.size(), n);
   q = q0_;
   v.setZero();
   a.setZero();
