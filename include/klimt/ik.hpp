@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -41,26 +42,44 @@ struct IkOptions {
   double null_space_gain = 0.1;
 };
 
+/// How a solve ended.
+enum class IkStatus {
+  Solved,          ///< every target within its tolerances, every dependent joint within its limits
+  OutOfTime,       ///< the time budget was spent first
+  IterationLimit,  ///< the seeded attempt and every restart ended short of the tolerances (iteration
+                   ///< limit, too slow progress or a stuck step), with time left
+};
+
+/// "solved", "out_of_time", "iteration_limit".
+const char* to_string(IkStatus status);
+
 struct IkResult {
   Eigen::VectorXd q;        ///< independent coordinates; always inside the limits
-  bool success = false;
+  bool success = false;     ///< status == IkStatus::Solved
   double pos_error = 0;     ///< m, worst target
   double rot_error = 0;     ///< rad, worst target (0 for position-only targets)
   int iterations = 0;       ///< over all attempts
   int restarts = 0;
   double time_us = 0;
-  std::string reason;       ///< why not, when !success
+  IkStatus status = IkStatus::IterationLimit;  ///< set by solve()
+  std::string reason;       ///< why not, in words, when !success
 };
 
 /// A reusable solver for one model: owns every buffer, so solve() does not allocate (apart
 /// from the result's q and reason). One per thread.
 class IkSolver {
  public:
+  /// Keeps a reference to `model`, which must outlive the solver.
   explicit IkSolver(const Model& model);
+  /// A temporary Model would be gone before the first solve().
+  explicit IkSolver(Model&&) = delete;
+  explicit IkSolver(const Model&&) = delete;
 
-  /// Solves for `targets` from `seed` (independent coordinates; clamped into the limits).
-  /// Never throws for an unreachable target: the best approximation comes back with
-  /// success == false and a reason.
+  /// Solves for `targets` from `seed` (independent coordinates, size model.nq; clamped into the
+  /// limits). Throws klimt::Error for a seed of another size (start from model.q_initial or
+  /// mid_range() when there is no better one) and for a target whose frame is not one of the
+  /// model's. Never throws for an unreachable target: the best approximation comes back with
+  /// success == false, a status and a reason.
   IkResult solve(const std::vector<IkTarget>& targets, const Eigen::VectorXd& seed, const IkOptions& options = {});
 
   /// Limits on the independent coordinates that also keep every dependent joint inside its
@@ -72,6 +91,18 @@ class IkSolver {
   const Eigen::VectorXd& mid_range() const { return mid_; }
 
  private:
+  using Clock = std::chrono::steady_clock;
+  // The steps of solve() and what they share (defined in ik.cpp).
+  struct Task;
+  struct Best;
+  struct Iterate;
+  enum class AttemptEnd { Solved, OutOfTime, GaveUp };
+  int prepare(const std::vector<IkTarget>& targets, const Eigen::VectorXd& seed, const IkOptions& options);
+  AttemptEnd run_attempt(const Task& task, Best& best, int& iterations);
+  void task_jacobian(const std::vector<IkTarget>& targets);
+  bool lm_iteration(const Task& task, Iterate& state);
+  void finish(const std::vector<IkTarget>& targets, AttemptEnd end, const Best& best, IkResult& result) const;
+
   double error(const std::vector<IkTarget>& targets, double& pos, double& rot);
   bool dependents_within_limits();
   void random_configuration(Eigen::VectorXd& q);

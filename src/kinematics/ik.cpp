@@ -8,10 +8,10 @@
 #include <chrono>
 #include <cmath>
 
+#include "model/checks.hpp"
+
 namespace klimt {
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 // An attempt must cut its error by this factor every window of iterations, or it is abandoned.
 constexpr int kProgressWindow = 6;
@@ -23,6 +23,15 @@ double wrap_angle(double a) {
 }
 
 }  // namespace
+
+const char* to_string(IkStatus status) {
+  switch (status) {
+    case IkStatus::Solved: return "solved";
+    case IkStatus::OutOfTime: return "out_of_time";
+    case IkStatus::IterationLimit: return "iteration_limit";
+  }
+  return "?";
+}
 
 IkSolver::IkSolver(const Model& model) : model_(model), data_(model) {
   for (int ji : model.independent) {
@@ -118,14 +127,61 @@ double IkSolver::error(const std::vector<IkTarget>& targets, double& pos, double
   return 0.5 * e_try_.head(row).squaredNorm();
 }
 
+// ---- The steps of solve() ---------------------------------------------------------------
+
+// What one solve() works towards, the same for every attempt.
+struct IkSolver::Task {
+  const std::vector<IkTarget>& targets;
+  const IkOptions& options;
+  const Eigen::VectorXd& reference;  ///< of the null-space objective
+  bool use_null;
+  Clock::time_point deadline;
+};
+
+// The configuration with the lowest error so far (in q_best_) and its errors.
+struct IkSolver::Best {
+  double E = kInf, pos = kInf, rot = kInf;
+};
+
+// The state of one attempt: the error at q_ and the damping.
+struct IkSolver::Iterate {
+  double E = 0, pos = 0, rot = 0;
+  double mu = 1.0;  // grows while steps are rejected
+  bool need_jacobian = true;
+};
+
 IkResult IkSolver::solve(const std::vector<IkTarget>& targets, const Eigen::VectorXd& seed, const IkOptions& options) {
+  detail::check_size("IkSolver::solve", "seed", seed.size(), model_, detail::Dim::nq);
+  for (const IkTarget& t : targets) detail::check_frame("IkSolver::solve", model_, t.frame);
   const auto start = Clock::now();
   const auto deadline = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.time_budget));
+  const int m = prepare(targets, seed, options);
+  const Eigen::VectorXd& reference = options.null_space == NullSpace::MidRange ? mid_ : seed;
+  const Task task{targets, options, reference,
+                  options.null_space != NullSpace::None && static_cast<int>(vars_.size()) > m, deadline};
   IkResult result;
+  Best best;
+  q_best_ = q_;
+  AttemptEnd end = AttemptEnd::GaveUp;
+  for (int attempt = 0; attempt <= options.max_restarts && end == AttemptEnd::GaveUp; ++attempt) {
+    if (attempt > 0) {
+      random_configuration(q_);
+      ++result.restarts;
+    }
+    end = run_attempt(task, best, result.iterations);
+  }
+  finish(targets, end, best, result);
+  result.time_us = std::chrono::duration<double, std::micro>(Clock::now() - start).count();
+  return result;
+}
+
+// Sizes the workspace for the layout of `targets` (once per layout, not per call) and puts the
+// seed, clamped into the limits, in q_. Returns the number of task rows.
+int IkSolver::prepare(const std::vector<IkTarget>& targets, const Eigen::VectorXd& seed, const IkOptions& options) {
   const int n = static_cast<int>(vars_.size());
   int m = 0;
   for (const IkTarget& t : targets) m += t.position_only ? 3 : 6;
-  if (e_.size() != m) {  // sized once per target layout, not per iteration
+  if (e_.size() != m) {
     e_ = e_try_ = Eigen::VectorXd::Zero(m);
     J_ = Eigen::MatrixXd::Zero(m, n);
     B_ = Eigen::MatrixXd::Zero(m, m);
@@ -133,135 +189,140 @@ IkResult IkSolver::solve(const std::vector<IkTarget>& targets, const Eigen::Vect
     llt_null_.compute(Eigen::MatrixXd::Identity(m, m));
   }
   rng_state_ = 0x9E3779B97F4A7C15ULL ^ (options.seed + 1);
-
-  // The seed, clamped into the limits.
-  q_ = seed.size() == model_.nq ? seed : model_.q_initial;
+  q_ = seed;
   for (const auto& [iq, iv] : vars_) {
     (void)iv;
     if (wraps_[iq]) q_[iq] = wrap_angle(q_[iq]);
     q_[iq] = std::min(std::max(q_[iq], lower_[iq]), upper_[iq]);
   }
-  const Eigen::VectorXd& reference = options.null_space == NullSpace::MidRange ? mid_ : seed;
-  const bool use_null = options.null_space != NullSpace::None && n > m && reference.size() == model_.nq;
+  return m;
+}
 
-  double best_E = kInf, best_pos = kInf, best_rot = kInf;
-  q_best_ = q_;
-  bool out_of_time = false;
-  for (int attempt = 0; attempt <= options.max_restarts && !out_of_time; ++attempt) {
-    if (attempt > 0) {
-      random_configuration(q_);
-      ++result.restarts;
+// One attempt from q_: Levenberg-Marquardt iterations until the tolerance is reached, the
+// iteration limit, too slow progress, a stuck step or the deadline. Keeps the best
+// configuration that respects the dependent joints' limits in q_best_.
+IkSolver::AttemptEnd IkSolver::run_attempt(const Task& task, Best& best, int& iterations) {
+  const IkOptions& options = task.options;
+  fk(model_, data_, q_);
+  Iterate s;
+  s.E = error(task.targets, s.pos, s.rot);
+  e_ = e_try_;
+  double E_checkpoint = s.E;
+  for (int it = 0; it < options.max_iterations; ++it) {
+    // Slow progress means a local minimum or a joint limit in the way: restarting elsewhere
+    // is cheaper than crawling.
+    if (it > 0 && it % kProgressWindow == 0) {
+      if (s.E > kProgressFactor * E_checkpoint) break;
+      E_checkpoint = s.E;
     }
-    fk(model_, data_, q_);
-    double pos, rot;
-    double E = error(targets, pos, rot);
-    e_ = e_try_;
-    double mu = 1.0;  // grows while steps are rejected
-    bool need_jacobian = true;
-    double E_checkpoint = E;
-    for (int it = 0; it < options.max_iterations; ++it) {
-      // Slow progress means a local minimum or a joint limit in the way: restarting elsewhere
-      // is cheaper than crawling.
-      if (it > 0 && it % kProgressWindow == 0) {
-        if (E > kProgressFactor * E_checkpoint) break;
-        E_checkpoint = E;
-      }
-      const bool within = pos <= options.tolerance_position && rot <= options.tolerance_orientation;
-      if (E < best_E && dependents_within_limits()) {
-        best_E = E;
-        best_pos = pos;
-        best_rot = rot;
-        q_best_ = q_;
-      }
-      if (within && dependents_within_limits()) {
-        result.success = true;
-        break;
-      }
-      if ((it & 7) == 7 && Clock::now() > deadline) {
-        out_of_time = true;
-        break;
-      }
-      if (need_jacobian) {
-        int row = 0;
-        for (const IkTarget& t : targets) {
-          jacobian(model_, data_, t.frame, Expressed::World, Jf_);
-          const double wp = std::sqrt(t.weight_position), wr = std::sqrt(t.weight_orientation);
-          for (int k = 0; k < n; ++k) J_.block<3, 1>(row, k) = wp * Jf_.block<3, 1>(0, vars_[k].second);
-          row += 3;
-          if (!t.position_only) {
-            for (int k = 0; k < n; ++k) J_.block<3, 1>(row, k) = wr * Jf_.block<3, 1>(3, vars_[k].second);
-            row += 3;
-          }
-        }
-        g_.noalias() = J_.transpose() * e_;
-        need_jacobian = false;
-      }
-      ++result.iterations;
-      // (J'J + lambda I) dq = J'e with lambda = mu (E + bias).
-      const double lambda = mu * (E + 1e-9);
-      A_.noalias() = J_.transpose() * J_;
-      A_.diagonal().array() += lambda;
-      llt_.compute(A_);
-      dq_ = llt_.solve(g_);
-      if (use_null) {
-        // Move towards the reference in the null space of the task: z - J+ J z.
-        for (int k = 0; k < n; ++k) z_[k] = options.null_space_gain * (reference[vars_[k].first] - q_[vars_[k].first]);
-        y_.noalias() = J_ * z_;
-        B_.noalias() = J_ * J_.transpose();
-        B_.diagonal().array() += 1e-9 + lambda;
-        llt_null_.compute(B_);
-        u_ = llt_null_.solve(y_);
-        z_.noalias() -= J_.transpose() * u_;
-        dq_ += z_;
-      }
-      q_try_ = q_;
-      double step = 0;
-      for (int k = 0; k < n; ++k) {
-        const int iq = vars_[k].first;
-        double v = q_[iq] + dq_[k];
-        if (wraps_[iq]) v = wrap_angle(v);
-        v = std::min(std::max(v, lower_[iq]), upper_[iq]);
-        step = std::max(step, std::abs(v - q_[iq]));
-        q_try_[iq] = v;
-      }
-      fk(model_, data_, q_try_);
-      double pos_try, rot_try;
-      const double E_try = error(targets, pos_try, rot_try);
-      if (E_try < E && dependents_within_limits()) {
-        q_.swap(q_try_);
-        e_ = e_try_;
-        E = E_try;
-        pos = pos_try;
-        rot = rot_try;
-        mu = std::max(mu * 0.5, 1e-3);
-        need_jacobian = true;
-      } else {
-        mu *= 8;
-        fk(model_, data_, q_);  // back to the accepted configuration
-        if (mu > 1e10 || step < 1e-15) break;  // stuck: a local minimum or a limit
-      }
-    }
-    if (result.success) {
+    const bool within = s.pos <= options.tolerance_position && s.rot <= options.tolerance_orientation;
+    if (s.E < best.E && dependents_within_limits()) {
+      best.E = s.E;
+      best.pos = s.pos;
+      best.rot = s.rot;
       q_best_ = q_;
-      best_pos = pos;
-      best_rot = rot;
-      break;
     }
-    if (Clock::now() > deadline) out_of_time = true;
+    if (within && dependents_within_limits()) {
+      q_best_ = q_;
+      best.pos = s.pos;
+      best.rot = s.rot;
+      return AttemptEnd::Solved;
+    }
+    if ((it & 7) == 7 && Clock::now() > task.deadline) return AttemptEnd::OutOfTime;
+    if (s.need_jacobian) {
+      task_jacobian(task.targets);
+      s.need_jacobian = false;
+    }
+    ++iterations;
+    if (!lm_iteration(task, s)) break;
   }
+  return Clock::now() > task.deadline ? AttemptEnd::OutOfTime : AttemptEnd::GaveUp;
+}
+
+// The weighted task Jacobian J_ (rows as in error()) at the current fk, and the gradient g_ = J'e.
+void IkSolver::task_jacobian(const std::vector<IkTarget>& targets) {
+  const int n = static_cast<int>(vars_.size());
+  int row = 0;
+  for (const IkTarget& t : targets) {
+    jacobian(model_, data_, t.frame, Expressed::World, Jf_);
+    const double wp = std::sqrt(t.weight_position), wr = std::sqrt(t.weight_orientation);
+    for (int k = 0; k < n; ++k) J_.block<3, 1>(row, k) = wp * Jf_.block<3, 1>(0, vars_[k].second);
+    row += 3;
+    if (!t.position_only) {
+      for (int k = 0; k < n; ++k) J_.block<3, 1>(row, k) = wr * Jf_.block<3, 1>(3, vars_[k].second);
+      row += 3;
+    }
+  }
+  g_.noalias() = J_.transpose() * e_;
+}
+
+// One damped step from q_, kept when it lowers the error (and the damping then shrinks), undone
+// otherwise (and the damping grows). False when the attempt is stuck: a local minimum or a limit.
+bool IkSolver::lm_iteration(const Task& task, Iterate& s) {
+  const int n = static_cast<int>(vars_.size());
+  // (J'J + lambda I) dq = J'e with lambda = mu (E + bias).
+  const double lambda = s.mu * (s.E + 1e-9);
+  A_.noalias() = J_.transpose() * J_;
+  A_.diagonal().array() += lambda;
+  llt_.compute(A_);
+  dq_ = llt_.solve(g_);
+  if (task.use_null) {
+    // Move towards the reference in the null space of the task: z - J+ J z.
+    for (int k = 0; k < n; ++k)
+      z_[k] = task.options.null_space_gain * (task.reference[vars_[k].first] - q_[vars_[k].first]);
+    y_.noalias() = J_ * z_;
+    B_.noalias() = J_ * J_.transpose();
+    B_.diagonal().array() += 1e-9 + lambda;
+    llt_null_.compute(B_);
+    u_ = llt_null_.solve(y_);
+    z_.noalias() -= J_.transpose() * u_;
+    dq_ += z_;
+  }
+  q_try_ = q_;
+  double step = 0;
+  for (int k = 0; k < n; ++k) {
+    const int iq = vars_[k].first;
+    double v = q_[iq] + dq_[k];
+    if (wraps_[iq]) v = wrap_angle(v);
+    v = std::min(std::max(v, lower_[iq]), upper_[iq]);
+    step = std::max(step, std::abs(v - q_[iq]));
+    q_try_[iq] = v;
+  }
+  fk(model_, data_, q_try_);
+  double pos_try, rot_try;
+  const double E_try = error(task.targets, pos_try, rot_try);
+  if (E_try < s.E && dependents_within_limits()) {
+    q_.swap(q_try_);
+    e_ = e_try_;
+    s.E = E_try;
+    s.pos = pos_try;
+    s.rot = rot_try;
+    s.mu = std::max(s.mu * 0.5, 1e-3);
+    s.need_jacobian = true;
+    return true;
+  }
+  s.mu *= 8;
+  fk(model_, data_, q_);  // back to the accepted configuration
+  return !(s.mu > 1e10 || step < 1e-15);
+}
+
+// The result: the best configuration, its errors, and why not when no attempt solved it.
+void IkSolver::finish(const std::vector<IkTarget>& targets, AttemptEnd end, const Best& best, IkResult& result) const {
   result.q = q_best_;
-  result.pos_error = best_pos;
-  result.rot_error = best_rot;
+  result.pos_error = best.pos;
+  result.rot_error = best.rot;
   bool has_orientation = false;
   for (const IkTarget& t : targets) has_orientation = has_orientation || !t.position_only;
   if (!has_orientation) result.rot_error = 0;
+  result.success = end == AttemptEnd::Solved;
+  result.status = end == AttemptEnd::Solved      ? IkStatus::Solved
+                  : end == AttemptEnd::OutOfTime ? IkStatus::OutOfTime
+                                                 : IkStatus::IterationLimit;
   if (!result.success) {
-    result.reason = out_of_time ? "time budget spent without reaching the tolerance"
-                                : "no solution within the iteration and restart limits";
-    if (best_pos > 1e-3 || best_rot > 1e-2) result.reason += " (the target may be out of reach)";
+    result.reason = end == AttemptEnd::OutOfTime ? "time budget spent without reaching the tolerance"
+                                                 : "no solution within the iteration and restart limits";
+    if (best.pos > 1e-3 || best.rot > 1e-2) result.reason += " (the target may be out of reach)";
   }
-  result.time_us = std::chrono::duration<double, std::micro>(Clock::now() - start).count();
-  return result;
 }
 
 }  // namespace klimt
