@@ -167,26 +167,29 @@ Eigen::Matrix3d inertia_matrix(const Inertial& in) {
   return R * M * R.transpose();
 }
 
-}  // namespace
+// ---- The steps of compile(), in order ----------------------------------------------------
 
-Model compile(const Chain& chain) {
-  const Context ctx{chain};
+// Every element on its own: names, numbers, limits, inertias, geometry.
+void check_elements(const Context& ctx, const Chain& chain) {
   if (chain.bases.empty()) ctx.fail(0, "chain '" + chain.name + "' has no base");
   check_names(ctx, chain);
   for (const Link& l : chain.links) check_link(ctx, l);
+}
 
-  const detail::AttachmentGraph graph = detail::build_graph(chain);
-  const detail::ShortestPaths sp = detail::shortest_paths(graph);
+// The spanning tree: shortest paths from the bases (the paper's Theorem 4), which must reach
+// every link.
+detail::ShortestPaths spanning_tree(const Context& ctx, const Chain& chain, const detail::AttachmentGraph& graph) {
+  detail::ShortestPaths sp = detail::shortest_paths(graph);
   for (int i = 0; i < graph.nlinks; ++i)
     if (sp.depth[graph.link_node(i)] < 0)
       ctx.fail(chain.links[i].line, "link '" + chain.links[i].name + "' has no path to a base");
+  return sp;
+}
 
-  Model m;
-  m.name = chain.name;
-  m.source = chain.source;
-
-  // Bodies: depth-first preorder over the spanning tree of shortest paths, so that every
-  // subtree is a contiguous range of bodies.
+// Bodies: depth-first preorder over the spanning tree of shortest paths, so that every
+// subtree is a contiguous range of bodies. Returns the body of each link.
+std::vector<int> add_bodies(const Chain& chain, const detail::AttachmentGraph& graph, const detail::ShortestPaths& sp,
+                            Model& m) {
   std::vector<std::vector<int>> children(graph.nbases + graph.nlinks);
   for (int node = 0; node < graph.nbases + graph.nlinks; ++node)
     for (const auto& e : graph.out[node])
@@ -218,8 +221,11 @@ Model compile(const Chain& chain) {
   };
   for (int b = 0; b < graph.nbases; ++b)
     for (int c : children[b]) visit(c, -1);
+  return body_of_link;
+}
 
-  // Joints with coordinates, in body order.
+// Joints with coordinates, in body order.
+void add_joints(const Context& ctx, const Chain& chain, Model& m) {
   for (int bi = 0; bi < static_cast<int>(m.bodies.size()); ++bi) {
     const Link& l = chain.links[m.bodies[bi].source_link];
     if (l.joint.type == JointType::Fixed) continue;
@@ -257,8 +263,11 @@ Model compile(const Chain& chain) {
     m.bodies[bi].joint = static_cast<int>(m.joints.size());
     m.joints.push_back(j);
   }
+}
 
-  // Dependencies: check inputs, then order them so that inputs are evaluated first.
+// Dependencies: the joints each dependent joint reads, checked (by joint index, per joint).
+std::vector<std::vector<int>> dependency_inputs(const Context& ctx, const Chain& chain,
+                                                const detail::AttachmentGraph& graph, const Model& m) {
   std::vector<int> link_joint(chain.links.size(), -1);
   for (int ji = 0; ji < static_cast<int>(m.joints.size()); ++ji)
     link_joint[m.bodies[m.joints[ji].body].source_link] = ji;
@@ -282,7 +291,13 @@ Model compile(const Chain& chain) {
       ctx.fail(l.line, el + ": a dependency without 'fn' needs exactly one input, has " +
                            std::to_string(l.depends.on.size()));
   }
-  // Topological order of dependent joints (depth first, cycle detection).
+  return deps;
+}
+
+// Topological order of dependent joints (depth first, cycle detection), so that inputs are
+// evaluated first.
+std::vector<int> evaluation_order(const Context& ctx, const Chain& chain, const Model& m,
+                                  const std::vector<std::vector<int>>& deps) {
   std::vector<int> state(m.joints.size(), 0);  // 0 new, 1 on stack, 2 done
   std::vector<int> order, stack;
   std::function<void(int)> dfs = [&](int ji) {
@@ -303,7 +318,12 @@ Model compile(const Chain& chain) {
     if (!deps[ji].empty()) order.push_back(ji);
   };
   for (int ji = 0; ji < static_cast<int>(m.joints.size()); ++ji) dfs(ji);
+  return order;
+}
 
+// One coupling per dependent joint, in evaluation order.
+void add_couplings(const Context& ctx, const Chain& chain, const std::vector<std::vector<int>>& deps,
+                   const std::vector<int>& order, Model& m) {
   for (int ji : order) {
     const Link& l = chain.links[m.bodies[m.joints[ji].body].source_link];
     Coupling c;
@@ -326,9 +346,12 @@ Model compile(const Chain& chain) {
     m.joints[ji].coupling = static_cast<int>(m.couplings.size());
     m.couplings.push_back(c);
   }
-  // Limits of a dependent joint that its coupling can never satisfy (real URDFs have them: the
-  // Robotiq 2F-85's inner finger joints mimic with multiplier -1 but are limited to [0, 0.88])
-  // would freeze the chain; URDF tools ignore them, and so do we, with a warning.
+}
+
+// Limits of a dependent joint that its coupling can never satisfy (real URDFs have them: the
+// Robotiq 2F-85's inner finger joints mimic with multiplier -1 but are limited to [0, 0.88])
+// would freeze the chain; URDF tools ignore them, and so do we, with a warning.
+void drop_unsatisfiable_limits(const Context& ctx, const Chain& chain, Model& m) {
   for (const Coupling& c : m.couplings) {
     if (!c.linear) continue;
     JointInfo& d = m.joints[c.joint];
@@ -346,6 +369,10 @@ Model compile(const Chain& chain) {
     d.lower = -kInf;
     d.upper = kInf;
   }
+}
+
+// The independent coordinates (the joints without a coupling) and their initial values.
+void number_coordinates(Model& m) {
   for (int ji = 0; ji < static_cast<int>(m.joints.size()); ++ji) {
     JointInfo& j = m.joints[ji];
     if (j.coupling >= 0) continue;
@@ -364,8 +391,11 @@ Model compile(const Chain& chain) {
       m.q_initial[j.iq] = j.initial;
     }
   }
+}
 
-  // Loop closures: every attachment that the spanning tree did not use.
+// Loop closures: every attachment that the spanning tree did not use.
+void add_closures(const Chain& chain, const detail::AttachmentGraph& graph, const detail::ShortestPaths& sp,
+                  const std::vector<int>& body_of_link, Model& m) {
   for (int node = 0; node < graph.nbases + graph.nlinks; ++node)
     for (const auto& e : graph.out[node]) {
       if (sp.parent[e.to] == node && sp.successor[e.to] == e.successor) continue;
@@ -382,8 +412,11 @@ Model compile(const Chain& chain) {
       }
       m.closures.push_back(lc);
     }
+}
 
-  // End effectors: frames fixed to the body (or base) that carries them.
+// End effectors: frames fixed to the body (or base) that carries them.
+void add_frames(const Chain& chain, const detail::AttachmentGraph& graph, const std::vector<int>& body_of_link,
+                Model& m) {
   for (const EndEffector& e : chain.end_effectors) {
     FrameInfo f;
     f.name = e.name;
@@ -398,11 +431,10 @@ Model compile(const Chain& chain) {
         }
     m.frames.push_back(f);
   }
+}
 
-  m.classification = classify(chain);
-  m.open_chains = decompose(chain);
-
-  // Expressions must evaluate to finite values at the initial configuration.
+// Expressions must evaluate to finite values at the initial configuration.
+void check_initial_couplings(const Context& ctx, const Chain& chain, const Model& m) {
   Data data(m);
   expand_dependent(m, data, m.q_initial);
   for (const Coupling& c : m.couplings) {
@@ -413,6 +445,30 @@ Model compile(const Chain& chain) {
                            " at the initial configuration");
     }
   }
+}
+
+}  // namespace
+
+Model compile(const Chain& chain) {
+  const Context ctx{chain};
+  check_elements(ctx, chain);
+  const detail::AttachmentGraph graph = detail::build_graph(chain);
+  const detail::ShortestPaths sp = spanning_tree(ctx, chain, graph);
+
+  Model m;
+  m.name = chain.name;
+  m.source = chain.source;
+  const std::vector<int> body_of_link = add_bodies(chain, graph, sp, m);
+  add_joints(ctx, chain, m);
+  const std::vector<std::vector<int>> deps = dependency_inputs(ctx, chain, graph, m);
+  add_couplings(ctx, chain, deps, evaluation_order(ctx, chain, m, deps), m);
+  drop_unsatisfiable_limits(ctx, chain, m);
+  number_coordinates(m);
+  add_closures(chain, graph, sp, body_of_link, m);
+  add_frames(chain, graph, body_of_link, m);
+  m.classification = classify(chain);
+  m.open_chains = decompose(chain);
+  check_initial_couplings(ctx, chain, m);
   return m;
 }
 
