@@ -12,6 +12,12 @@
 // Commands live in independent coordinates (size model.nv): a torque on an independent joint is
 // applied to its Bullet joint, and the constraints carry it to the joints that depend on it,
 // which is exactly the projection tau = G' tau_all of dynamics.hpp.
+//
+// The entry points check what they are given against the model (integer compares, no
+// allocation): a vector of the wrong size, or an index of a body or object that does not exist,
+// throws klimt::Error naming the function, the argument and both sizes, e.g.
+// `World::set_torque: tau has 6 entries, the model 'panda' has nv = 8`. World, Controller and
+// Simulation keep references to the Model (World) they are built on, which must outlive them.
 #pragma once
 
 #include <Eigen/Core>
@@ -101,6 +107,9 @@ class World {
   /// Builds the multibody. Throws klimt::Error for what cannot be simulated (a floating joint
   /// that is not the single root, a moving body of zero mass without a default).
   explicit World(const Model& model, const WorldOptions& options = {});
+  /// A temporary Model would be gone before the first step.
+  explicit World(Model&&, const WorldOptions& = {}) = delete;
+  explicit World(const Model&&, const WorldOptions& = {}) = delete;
   ~World();
   World(const World&) = delete;
   World& operator=(const World&) = delete;
@@ -110,6 +119,7 @@ class World {
 
   /// Adds an object; returns its index. Throws klimt::Error for a bad shape, mass or name.
   int add_object(const ObjectSpec& object);
+  /// Objects by index (0 .. object_count() - 1; klimt::Error for any other).
   int object_count() const;
   const ObjectSpec& object(int index) const;
   int object_index(const std::string& name) const;  ///< -1 when there is none
@@ -117,7 +127,7 @@ class World {
   Eigen::Vector3d object_velocity(int index) const;  ///< linear, m/s
 
   /// Holds `object` rigidly at its present pose relative to `frame` (a suction tool) until
-  /// detach(). Throws klimt::Error when the frame is invalid.
+  /// detach(). Throws klimt::Error when the object or the frame is invalid.
   void attach(int object, FrameId frame);
   void detach(int object);
   bool attached(int object) const;
@@ -128,7 +138,7 @@ class World {
   int add_point_closure(int body_a, const Eigen::Vector3d& p_A, int body_b, const Eigen::Vector3d& p_B);
 
   /// Sets positions and velocities in independent coordinates; dependent joints are set from
-  /// their couplings, so that every constraint starts satisfied.
+  /// their couplings, so that every constraint starts satisfied. Sizes model.nq and model.nv.
   void set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v);
   /// Independent joint forces (size model.nv) for the following steps.
   void set_torque(const Eigen::Ref<const Eigen::VectorXd>& tau);
@@ -144,7 +154,8 @@ class World {
   const Eigen::VectorXd& v_all() const;
   Eigen::VectorXd q() const;
   Eigen::VectorXd v() const;
-  /// World pose of a body as Bullet has it (its Model body frame, not Bullet's inertia frame).
+  /// World pose of a body (an index into model.bodies) as Bullet has it (its Model body frame,
+  /// not Bullet's inertia frame).
   Eigen::Isometry3d body_pose(int body) const;
 
   /// Largest |q_dependent - f(inputs)| over the couplings (rad or m) at the present state.
@@ -200,11 +211,14 @@ struct ControllerOptions {
 class Controller {
  public:
   Controller(const Model& model, const ControllerOptions& options);
+  /// A temporary Model would be gone before the first compute().
+  Controller(Model&&, const ControllerOptions&) = delete;
+  Controller(const Model&&, const ControllerOptions&) = delete;
   ~Controller();
   Controller(Controller&&) noexcept;
   /// Writes tau (size nv) for reference (q_ref, v_ref, a_ref) at state (q, v); marks in
   /// `saturated` (size nv, 0 or 1) the joints whose torque was cut at the effort limit.
-  /// No allocation.
+  /// Positions have model.nq entries, the other vectors model.nv. No allocation.
   void compute(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
                const Eigen::Ref<const Eigen::VectorXd>& q_ref, const Eigen::Ref<const Eigen::VectorXd>& v_ref,
                const Eigen::Ref<const Eigen::VectorXd>& a_ref, Eigen::Ref<Eigen::VectorXd> tau,
@@ -277,10 +291,13 @@ JointInput read_joint_input(const std::string& text, const std::string& source, 
 /// Steps a world along a reference with a controller, and records.
 class Simulation {
  public:
+  /// Keeps a reference to `world` (and so to its Model), which must outlive the simulation.
   Simulation(World& world, const SimulationOptions& options);
   ~Simulation();
   /// The reference: a planned trajectory (held at its end once it is over), a joint input, or
-  /// none (hold the present pose; with ControllerKind::Passive nothing is applied).
+  /// none (hold the present pose; with ControllerKind::Passive nothing is applied). Both are
+  /// kept by pointer and must outlive the run. Throws klimt::Error for a trajectory or input of
+  /// another size than the model's.
   void follow(const Trajectory* trajectory);
   void follow(const JointInput* input);
   /// One control step and one world step. Throws DivergenceError.

@@ -27,6 +27,7 @@ class CouplingConstraint : public JointSpaceConstraint {
  public:
   /// `data` is a workspace of `model` that the constraint may overwrite while it builds its row.
   CouplingConstraint(btMultiBody* body, const Model& model, Data& data, int coupling, double erp);
+  CouplingConstraint(btMultiBody* body, Model&& model, Data& data, int coupling, double erp) = delete;
 
   void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
                             const btContactSolverInfo& info) override;

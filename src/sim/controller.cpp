@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "klimt/sim.hpp"
+#include "model/checks.hpp"
 
 namespace klimt::sim {
 
@@ -74,6 +75,15 @@ void Controller::compute(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen
                          const Eigen::Ref<const Eigen::VectorXd>& a_ref, Eigen::Ref<Eigen::VectorXd> tau,
                          Eigen::Ref<Eigen::VectorXi> saturated) {
   Impl& s = *impl_;
+  using detail::Dim;
+  const char* fn = "Controller::compute";
+  detail::check_size(fn, "q", q.size(), s.model, Dim::nq);
+  detail::check_size(fn, "v", v.size(), s.model, Dim::nv);
+  detail::check_size(fn, "q_ref", q_ref.size(), s.model, Dim::nq);
+  detail::check_size(fn, "v_ref", v_ref.size(), s.model, Dim::nv);
+  detail::check_size(fn, "a_ref", a_ref.size(), s.model, Dim::nv);
+  detail::check_size(fn, "tau", tau.size(), s.model, Dim::nv);
+  detail::check_size(fn, "saturated", saturated.size(), s.model, Dim::nv);
   switch (s.options.kind) {
     case ControllerKind::Passive:
       tau.setZero();

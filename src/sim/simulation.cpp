@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "klimt/sim.hpp"
+#include "model/checks.hpp"
 
 namespace klimt::sim {
 
@@ -90,11 +91,24 @@ Simulation::Simulation(World& world, const SimulationOptions& options)
 Simulation::~Simulation() = default;
 
 void Simulation::follow(const Trajectory* trajectory) {
+  if (trajectory)
+    detail::check_size("Simulation::follow", "the trajectory", trajectory->start().size(), impl_->model,
+                       detail::Dim::nq, "coordinates");
   impl_->trajectory = trajectory;
   impl_->input = nullptr;
   impl_->reference(impl_->world.time());
 }
 void Simulation::follow(const JointInput* input) {
+  if (input) {
+    const bool torque = input->kind == JointInput::Kind::Torque;
+    if (input->values.size() != input->t.size())
+      throw Error("Simulation::follow: the input has " + std::to_string(input->t.size()) + " times and " +
+                  std::to_string(input->values.size()) + " rows of values");
+    if (torque && input->t.empty()) throw Error("Simulation::follow: a torque input without rows");
+    for (const Eigen::VectorXd& values : input->values)
+      detail::check_size("Simulation::follow", torque ? "a row of torques" : "a row of positions", values.size(),
+                         impl_->model, torque ? detail::Dim::nv : detail::Dim::nq);
+  }
   impl_->input = input;
   impl_->trajectory = nullptr;
   impl_->reference(impl_->world.time());

@@ -16,6 +16,7 @@
 #include <cmath>
 
 #include "klimt/sim.hpp"
+#include "model/checks.hpp"
 #include "sim/constraints.hpp"
 #include "sim/shapes.hpp"
 
@@ -112,6 +113,12 @@ struct World::Impl {
     c->finalizeMultiDof();
     world->addMultiBodyConstraint(c.get());
     constraints.push_back(std::move(c));
+  }
+
+  // The object at a caller's index; klimt::Error naming `function` when there is none.
+  Object& object(const char* function, int index) const {
+    detail::check_index(function, "object", "objects", index, static_cast<long>(objects.size()), nullptr);
+    return *objects[index];
   }
 
   void build_multibody();
@@ -378,23 +385,24 @@ int World::add_object(const ObjectSpec& spec) {
 }
 
 int World::object_count() const { return static_cast<int>(impl_->objects.size()); }
-const ObjectSpec& World::object(int index) const { return impl_->objects.at(index)->spec; }
+const ObjectSpec& World::object(int index) const { return impl_->object("World::object", index).spec; }
 int World::object_index(const std::string& name) const {
   for (size_t i = 0; i < impl_->objects.size(); ++i)
     if (impl_->objects[i]->spec.name == name) return static_cast<int>(i);
   return -1;
 }
 Eigen::Isometry3d World::object_pose(int index) const {
-  return to_eigen(impl_->objects.at(index)->body->getWorldTransform());
+  return to_eigen(impl_->object("World::object_pose", index).body->getWorldTransform());
 }
 Eigen::Vector3d World::object_velocity(int index) const {
-  return to_eigen(impl_->objects.at(index)->body->getLinearVelocity());
+  return to_eigen(impl_->object("World::object_velocity", index).body->getLinearVelocity());
 }
 
 void World::attach(int index, FrameId frame) {
   Impl& s = *impl_;
-  Impl::Object& o = *s.objects.at(index);
+  Impl::Object& o = s.object("World::attach", index);
   if (!frame.valid()) throw Error("attach: object '" + o.spec.name + "': no such frame");
+  detail::check_frame("World::attach", s.model, frame);
   if (o.attachment) return;
   const int body = frame.body >= 0 ? frame.body : s.model.frames[frame.frame].body;
   if (body < 0) throw Error("attach: object '" + o.spec.name + "': the frame is fixed in the world");
@@ -412,20 +420,21 @@ void World::attach(int index, FrameId frame) {
 
 void World::detach(int index) {
   Impl& s = *impl_;
-  Impl::Object& o = *s.objects.at(index);
+  Impl::Object& o = s.object("World::detach", index);
   if (!o.attachment) return;
   s.world->removeMultiBodyConstraint(o.attachment.get());
   o.attachment.reset();
 }
 
-bool World::attached(int index) const { return impl_->objects.at(index)->attachment != nullptr; }
+bool World::attached(int index) const { return impl_->object("World::attached", index).attachment != nullptr; }
 
 int World::add_point_closure(int body_a, const Eigen::Vector3d& p_A, int body_b, const Eigen::Vector3d& p_B) {
   Impl& s = *impl_;
   const int n = static_cast<int>(s.model.bodies.size());
   if (body_a < 0 || body_a >= n || body_b < 0 || body_b >= n || body_a == body_b)
     throw Error("loop closure: needs two different bodies of the model, got " + std::to_string(body_a) + " and " +
-                std::to_string(body_b));
+                std::to_string(body_b) + " (the model '" + s.model.name + "' has " + std::to_string(n) +
+                (n == 1 ? " body)" : " bodies)"));
   if (!p_A.allFinite() || !p_B.allFinite()) throw Error("loop closure: the pivots must be finite");
   auto con = std::make_unique<btMultiBodyPoint2Point>(s.mb.get(), body_a, s.mb.get(), body_b,
                                                       to_bt(Eigen::Vector3d(s.X_BC[body_a].inverse() * p_A)),
@@ -439,9 +448,8 @@ int World::add_point_closure(int body_a, const Eigen::Vector3d& p_A, int body_b,
 void World::set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v) {
   Impl& s = *impl_;
   const Model& m = s.model;
-  if (q.size() != m.nq || v.size() != m.nv)
-    throw Error("simulation: the state needs " + std::to_string(m.nq) + " positions and " + std::to_string(m.nv) +
-                " velocities, got " + std::to_string(q.size()) + " and " + std::to_string(v.size()));
+  detail::check_size("World::set_state", "q", q.size(), m, detail::Dim::nq);
+  detail::check_size("World::set_state", "v", v.size(), m, detail::Dim::nv);
   if (!q.allFinite() || !v.allFinite()) throw Error("simulation: the state is not finite");
   expand_dependent(m, s.data, q);
   coupling_jacobian(m, s.data);
@@ -457,8 +465,7 @@ void World::set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
 
 void World::set_torque(const Eigen::Ref<const Eigen::VectorXd>& tau) {
   Impl& s = *impl_;
-  if (tau.size() != s.model.nv)
-    throw Error("simulation: torques need " + std::to_string(s.model.nv) + " values, got " + std::to_string(tau.size()));
+  detail::check_size("World::set_torque", "tau", tau.size(), s.model, detail::Dim::nv);
   s.tau = tau;
 }
 
@@ -556,6 +563,7 @@ Eigen::VectorXd World::v() const {
 
 Eigen::Isometry3d World::body_pose(int body) const {
   const Impl& s = *impl_;
+  detail::check_index("World::body_pose", "body", "bodies", body, static_cast<long>(s.model.bodies.size()), &s.model);
   return to_eigen(s.mb->getLink(body).m_cachedWorldTransform) * s.X_BC[body].inverse();
 }
 

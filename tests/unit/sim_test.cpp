@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <type_traits>
 
 #include "klimt/io.hpp"
 #include "klimt/sim.hpp"
@@ -421,6 +422,100 @@ TEST_F(Sim, MinitaurFiveBarLegsStayClosedWhileTheMotorsMove) {
   }
   EXPECT_GT(moved, 0.2);
   EXPECT_LT(worst, 1e-4);
+}
+
+// World, Controller and Simulation keep references to what they are built on: a temporary
+// Model (or World) would dangle, so it does not compile.
+static_assert(std::is_constructible_v<World, const Model&>);
+static_assert(std::is_constructible_v<World, const Model&, const sim::WorldOptions&>);
+static_assert(!std::is_constructible_v<World, Model&&>);
+static_assert(!std::is_constructible_v<World, Model>);
+static_assert(!std::is_constructible_v<World, Model&&, const sim::WorldOptions&>);
+static_assert(!std::is_constructible_v<World, const Model&&>);
+static_assert(std::is_constructible_v<sim::Controller, const Model&, const sim::ControllerOptions&>);
+static_assert(!std::is_constructible_v<sim::Controller, Model&&, const sim::ControllerOptions&>);
+static_assert(!std::is_constructible_v<sim::Controller, Model, const sim::ControllerOptions&>);
+static_assert(!std::is_constructible_v<sim::Controller, const Model&&, const sim::ControllerOptions&>);
+static_assert(std::is_constructible_v<sim::Simulation, World&, const sim::SimulationOptions&>);
+static_assert(!std::is_constructible_v<sim::Simulation, World&&, const sim::SimulationOptions&>);
+
+TEST_F(Sim, WorldEntryPointsNameTheArgumentAndBothSizes) {
+  const Model m = compile(read_yaml_robot(kPendulum, "pendulum.yaml"));  // nq = nv = 1
+  World w(m, no_ground());
+  const Eigen::VectorXd one = Eigen::VectorXd::Zero(1), two = Eigen::VectorXd::Zero(2);
+  test::expect_error([&] { w.set_state(two, one); },
+                     {"World::set_state: q has 2 entries, the model 'pendulum' has nq = 1"});
+  test::expect_error([&] { w.set_state(one, two); }, {"World::set_state: v has 2 entries", "nv = 1"});
+  test::expect_error([&] { w.set_torque(two); },
+                     {"World::set_torque: tau has 2 entries, the model 'pendulum' has nv = 1"});
+  test::expect_error([&] { w.body_pose(1); },
+                     {"World::body_pose: body 1 does not exist (the model 'pendulum' has 1 body)"});
+  test::expect_error([&] { w.body_pose(-1); }, {"body -1 does not exist"});
+  const Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  test::expect_error([&] { w.add_point_closure(0, p, 3, p); }, {"loop closure", "got 0 and 3", "has 1 body)"});
+  // Objects by index.
+  const FrameId arm = require_frame(m, "arm");
+  test::expect_error([&] { w.attach(0, arm); }, {"World::attach: object 0 does not exist (the world has 0 objects)"});
+  test::expect_error([&] { w.object_pose(0); }, {"World::object_pose: object 0 does not exist"});
+  test::expect_error([&] { w.object_velocity(0); }, {"World::object_velocity: object 0 does not exist"});
+  test::expect_error([&] { w.object(0); }, {"World::object: object 0 does not exist"});
+  test::expect_error([&] { w.detach(0); }, {"World::detach: object 0 does not exist"});
+  test::expect_error([&] { w.attached(-1); }, {"World::attached: object -1 does not exist"});
+  const int box = w.add_object(cube(0.5));
+  test::expect_error([&] { w.object_pose(box + 1); }, {"object 1 does not exist (the world has 1 object)"});
+  test::expect_error([&] { w.attach(box, FrameId{}); }, {"attach: object 'cube': no such frame"});
+  test::expect_error([&] { w.attach(box, FrameId{5, -1}); },
+                     {"World::attach: frame names body 5, the model 'pendulum' has 1 body"});
+  test::expect_error([&] { w.attach(box, FrameId{-1, 0}); }, {"World::attach: frame names end effector 0"});
+  // The right sizes and indices still work.
+  w.set_state(one, one);
+  w.set_torque(one);
+  w.attach(box, arm);
+  EXPECT_TRUE(w.attached(box));
+}
+
+TEST_F(Sim, ControllerAndSimulationNameTheArgumentAndBothSizes) {
+  const Model m = compile(read_yaml_robot(kPendulum, "pendulum.yaml"));  // nq = nv = 1
+  World w(m, no_ground());
+  const Eigen::VectorXd one = Eigen::VectorXd::Zero(1), two = Eigen::VectorXd::Zero(2);
+  sim::Controller c(m, {});
+  Eigen::VectorXd tau(1), tau2(2);
+  Eigen::VectorXi saturated(1), saturated2(2);
+  const std::string nv = "the model 'pendulum' has nv = 1";
+  test::expect_error([&] { c.compute(two, one, one, one, one, tau, saturated); },
+                     {"Controller::compute: q has 2 entries, the model 'pendulum' has nq = 1"});
+  test::expect_error([&] { c.compute(one, two, one, one, one, tau, saturated); },
+                     {"Controller::compute: v has 2 entries, " + nv});
+  test::expect_error([&] { c.compute(one, one, two, one, one, tau, saturated); },
+                     {"Controller::compute: q_ref has 2 entries"});
+  test::expect_error([&] { c.compute(one, one, one, two, one, tau, saturated); },
+                     {"Controller::compute: v_ref has 2 entries"});
+  test::expect_error([&] { c.compute(one, one, one, one, two, tau, saturated); },
+                     {"Controller::compute: a_ref has 2 entries"});
+  test::expect_error([&] { c.compute(one, one, one, one, one, tau2, saturated); },
+                     {"Controller::compute: tau has 2 entries"});
+  test::expect_error([&] { c.compute(one, one, one, one, one, tau, saturated2); },
+                     {"Controller::compute: saturated has 2 entries, " + nv});
+  c.compute(one, one, one, one, one, tau, saturated);
+
+  sim::Simulation s(w, {});
+  const Model other = compile(read_yaml_robot(kLiftGripper, "lift_gripper.yaml"));  // nq = 2
+  const Trajectory t = plan(other, {}, other.q_initial);
+  test::expect_error([&] { s.follow(&t); },
+                     {"Simulation::follow: the trajectory has 2 coordinates, the model 'pendulum' has nq = 1"});
+  sim::JointInput input;
+  input.kind = sim::JointInput::Kind::Torque;
+  test::expect_error([&] { s.follow(&input); }, {"Simulation::follow: a torque input without rows"});
+  input.t = {0.0, 1.0};
+  input.values = {one};
+  test::expect_error([&] { s.follow(&input); }, {"Simulation::follow: the input has 2 times and 1 rows of values"});
+  input.values = {one, two};
+  test::expect_error([&] { s.follow(&input); }, {"Simulation::follow: a row of torques has 2 entries, " + nv});
+  input.kind = sim::JointInput::Kind::Position;
+  test::expect_error([&] { s.follow(&input); }, {"a row of positions has 2 entries", "nq = 1"});
+  input.values = {one, one};
+  s.follow(&input);
+  s.step();
 }
 
 }  // namespace
