@@ -26,6 +26,7 @@ klimt_test(unit_tests
   unit/profiles_test.cpp
   unit/trajectory_test.cpp
   unit/dynamics_test.cpp
+  unit/checks_test.cpp
 )
 # The Bullet simulation against closed-form answers (physical validation).
 klimt_test(sim_tests unit/sim_test.cpp)
