@@ -13,24 +13,6 @@
 namespace klimt::cli {
 namespace {
 
-std::vector<double> parse_list(const std::string& text, const std::string& what) {
-  std::vector<double> out;
-  std::string cur;
-  for (size_t i = 0; i <= text.size(); ++i) {
-    if (i == text.size() || text[i] == ',') {
-      char* end = nullptr;
-      const double v = std::strtod(cur.c_str(), &end);
-      if (cur.empty() || *end != '\0' || !std::isfinite(v))
-        throw Error(what + ": '" + cur + "' is not a finite number");
-      out.push_back(v);
-      cur.clear();
-    } else if (text[i] != ' ') {
-      cur += text[i];
-    }
-  }
-  return out;
-}
-
 Eigen::Isometry3d pose_from(const std::vector<double>& xyz, const std::vector<double>& quat, const std::string& what) {
   const Eigen::Quaterniond q(quat[0], quat[1], quat[2], quat[3]);
   if (std::abs(q.norm() - 1) > 1e-6)
@@ -103,7 +85,7 @@ void add_ik(CLI::App& app, Globals& globals, Action& action) {
         IkSolver solver(m);
         std::vector<std::pair<Eigen::Isometry3d, Eigen::VectorXd>> jobs;
         if (!target->empty()) {
-          const std::vector<double> v = parse_list(*target, "--target");
+          const std::vector<double> v = parse_numbers(*target, "--target");
           if (v.size() != 7) throw Error("--target: expected 7 numbers X,Y,Z,QW,QX,QY,QZ, got " + std::to_string(v.size()));
           jobs.emplace_back(pose_from({v[0], v[1], v[2]}, {v[3], v[4], v[5], v[6]}, "--target"), default_seed);
         } else {

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
-#include <sstream>
 
 #include "cli/common.hpp"
 #include "klimt/error.hpp"
@@ -24,29 +23,10 @@ struct RenderArgs {
   double fps = 30;
 };
 
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  std::istringstream in(s);
-  while (std::getline(in, cur, sep)) {
-    const auto b = cur.find_first_not_of(" \t"), e = cur.find_last_not_of(" \t");
-    out.push_back(b == std::string::npos ? "" : cur.substr(b, e - b + 1));
-  }
-  return out;
-}
-
-double number(const std::string& text, const std::string& what) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || !end || *end != '\0' || !std::isfinite(v))
-    throw Error(what + ": '" + text + "' is not a finite number");
-  return v;
-}
-
 Eigen::Vector3d vec3(const std::string& text, const std::string& what) {
-  const std::vector<std::string> parts = split(text, ',');
-  if (parts.size() != 3) throw Error(what + ": '" + text + "' is not X,Y,Z");
-  return {number(parts[0], what), number(parts[1], what), number(parts[2], what)};
+  const std::vector<double> v = parse_numbers(text, what);
+  if (v.size() != 3) throw Error(what + ": '" + text + "' is not X,Y,Z");
+  return {v[0], v[1], v[2]};
 }
 
 void parse_size(const std::string& s, int& w, int& h) {
@@ -81,10 +61,10 @@ render::Camera make_camera(const std::string& spec, double fov, const render::Fr
     if (key == "position") position = vec3(value, what);
     else if (key == "target") target = vec3(value, what);
     else if (key == "up") up = vec3(value, what);
-    else if (key == "azimuth") azimuth = number(value, what);
-    else if (key == "elevation") elevation = number(value, what);
-    else if (key == "distance") distance = number(value, what);
-    else if (key == "fov") spec_fov = number(value, what);
+    else if (key == "azimuth") azimuth = parse_finite(value, what);
+    else if (key == "elevation") elevation = parse_finite(value, what);
+    else if (key == "distance") distance = parse_finite(value, what);
+    else if (key == "fov") spec_fov = parse_finite(value, what);
     else if (key == "follow") follow = value;
     else
       throw Error("--camera: unknown key '" + key +

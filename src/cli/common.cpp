@@ -1,11 +1,12 @@
 #include "cli/common.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
 #include <cmath>
-#include <cstdlib>
 
+#include "io/number.hpp"
 #include "klimt/error.hpp"
 
 namespace klimt::cli {
@@ -29,32 +30,34 @@ Chain load_chain(const std::string& path, const Globals& globals) {
   return load_robot(path, options);
 }
 
-namespace {
-
-double parse_number(const std::string& text, const std::string& what) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || !end || *end != '\0' || !std::isfinite(v))
-    throw Error("--q: " + what + " '" + text + "' is not a finite number");
-  return v;
+std::vector<std::string> split(const std::string& text, char sep) {
+  std::vector<std::string> out;
+  std::size_t begin = 0;
+  while (true) {
+    const std::size_t end = std::min(text.find(sep, begin), text.size());
+    const std::string item = text.substr(begin, end - begin);
+    const auto b = item.find_first_not_of(" \t"), e = item.find_last_not_of(" \t");
+    out.push_back(b == std::string::npos ? "" : item.substr(b, e - b + 1));
+    if (end == text.size()) return out;
+    begin = end + 1;
+  }
 }
 
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : s) {
-    if (c == sep) {
-      out.push_back(cur);
-      cur.clear();
-    } else if (c != ' ') {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
+double parse_finite(const std::string& text, const std::string& what) {
+  // The files' grammar, so that `--q 0,pi/2` reads as a program's `q: [0, pi/2]` does; but a
+  // value given on the command line is always a finite one (no .inf or .nan).
+  const std::optional<double> v = detail::parse_number(text);
+  if (!v || !std::isfinite(*v)) throw Error(what + ": '" + text + "' is not a finite number");
+  return *v;
+}
+
+std::vector<double> parse_numbers(const std::string& text, const std::string& what) {
+  const std::vector<std::string> items = split(text, ',');
+  std::vector<double> out;
+  for (std::size_t i = 0; i < items.size(); ++i)
+    out.push_back(parse_finite(items[i], items.size() > 1 ? what + " value " + std::to_string(i + 1) : what));
   return out;
 }
-
-}  // namespace
 
 Eigen::VectorXd parse_q(const Model& model, const std::string& spec) {
   Eigen::VectorXd q = model.q_initial;
@@ -67,7 +70,8 @@ Eigen::VectorXd parse_q(const Model& model, const std::string& spec) {
       throw Error("--q: " + std::to_string(items.size()) + " values given, the model has " +
                   std::to_string(model.nq) + " independent coordinates (" + names + ")");
     }
-    for (int i = 0; i < model.nq; ++i) q[i] = parse_number(items[i], "value " + std::to_string(i + 1));
+    const std::vector<double> values = parse_numbers(spec, "--q");
+    for (int i = 0; i < model.nq; ++i) q[i] = values[static_cast<std::size_t>(i)];
     return q;
   }
   for (const std::string& item : items) {
@@ -79,7 +83,7 @@ Eigen::VectorXd parse_q(const Model& model, const std::string& spec) {
     const JointInfo& ji = model.joints[j];
     if (ji.iq < 0) throw Error("--q: joint '" + name + "' is dependent; give the joints it depends on");
     if (ji.nq != 1) throw Error("--q: joint '" + name + "' is floating; give all values in order instead");
-    q[ji.iq] = parse_number(item.substr(eq + 1), "value of '" + name + "'");
+    q[ji.iq] = parse_finite(item.substr(eq + 1), "--q " + name);
   }
   return q;
 }
