@@ -25,12 +25,11 @@ void add_fk(CLI::App& app, Globals& globals, Action& action) {
       Data d(m);
       fk(m, d, parse_q(m, *q));
       std::vector<std::pair<std::string, Eigen::Isometry3d>> out;
-      for (size_t i = 0; i < m.bodies.size(); ++i) out.emplace_back(m.bodies[i].name, d.X_WB[i]);
-      for (size_t i = 0; i < m.frames.size(); ++i) out.emplace_back(m.frames[i].name, d.X_WF[i]);
       if (!frame->empty()) {
-        auto it = std::find_if(out.begin(), out.end(), [&](const auto& p) { return p.first == *frame; });
-        if (it == out.end()) throw Error(*model + ": no link or end effector named '" + *frame + "'");
-        out = {*it};
+        out.emplace_back(*frame, frame_pose(d, require_frame(m, *frame, *model)));
+      } else {
+        for (size_t i = 0; i < m.bodies.size(); ++i) out.emplace_back(m.bodies[i].name, d.X_WB[i]);
+        for (size_t i = 0; i < m.frames.size(); ++i) out.emplace_back(m.frames[i].name, d.X_WF[i]);
       }
       if (*json) {
         nlohmann::json j = nlohmann::json::array();

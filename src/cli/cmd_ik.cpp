@@ -36,12 +36,6 @@ nlohmann::json result_json(const Model& m, const IkResult& r) {
   return out;
 }
 
-FrameId frame_or_fail(const Model& m, const std::string& model, const std::string& name) {
-  const FrameId f = find_frame(m, name);
-  if (!f.valid()) throw Error(model + ": no link or end effector named '" + name + "'");
-  return f;
-}
-
 }  // namespace
 
 void add_ik(CLI::App& app, Globals& globals, Action& action) {
@@ -75,7 +69,7 @@ void add_ik(CLI::App& app, Globals& globals, Action& action) {
       action = [=, &globals] {
         if (target->empty() && targets->empty()) throw Error("ik: give --target or --targets");
         const Model m = compile(load_chain(*model, globals));
-        const FrameId f = frame_or_fail(m, *model, *frame);
+        const FrameId f = require_frame(m, *frame, *model);
         IkOptions opt;
         opt.tolerance_position = *tol_pos;
         opt.tolerance_orientation = *tol_rot;
@@ -164,7 +158,7 @@ void add_ik(CLI::App& app, Globals& globals, Action& action) {
     sub->callback([=, &globals, &action] {
       action = [=, &globals] {
         const Model m = compile(load_chain(*model, globals));
-        const FrameId f = frame_or_fail(m, *model, *frame);
+        const FrameId f = require_frame(m, *frame, *model);
         IkSolver solver(m);
         Data d(m);
         // TRAC-IK's protocol: random configurations inside the limits, their FK poses as targets,

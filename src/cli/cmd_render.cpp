@@ -77,9 +77,7 @@ render::Camera make_camera(const std::string& spec, double fov, const render::Fr
   const double fov_deg = fov > 0 ? fov : spec_fov.value_or(40.0);
   if (!(fov_deg > 1 && fov_deg < 170)) throw Error("--fov: " + format_number(fov_deg) + " is not between 1 and 170 degrees");
   if (!follow.empty()) {
-    const FrameId id = find_frame(model, follow);
-    if (!id.valid()) throw Error("--camera follow: no link or end effector named '" + follow + "'");
-    target = frame_pose(data, id).translation();
+    target = frame_pose(data, require_frame(model, follow, "--camera follow")).translation();
   }
   if (position) {
     const Eigen::AlignedBox3d box = frame.bounds();

@@ -78,9 +78,8 @@ Eigen::VectorXd parse_q(const Model& model, const std::string& spec) {
     const auto eq = item.find('=');
     if (eq == std::string::npos) throw Error("--q: '" + item + "' is not NAME=VALUE (do not mix both forms)");
     const std::string name = item.substr(0, eq);
-    const int j = model.joint_index(name);
-    if (j < 0) throw Error("--q: no joint named '" + name + "'");
-    const JointInfo& ji = model.joints[j];
+    // require_joint, not require_coordinate: the command line says what to give instead.
+    const JointInfo& ji = model.joints[require_joint(model, name, "--q")];
     if (ji.iq < 0) throw Error("--q: joint '" + name + "' is dependent; give the joints it depends on");
     if (ji.nq != 1) throw Error("--q: joint '" + name + "' is floating; give all values in order instead");
     q[ji.iq] = parse_finite(item.substr(eq + 1), "--q " + name);
