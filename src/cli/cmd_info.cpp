@@ -64,25 +64,29 @@ void print_text(const nlohmann::json& j) {
   }
 }
 
+struct InfoArgs {
+  Globals globals;
+  std::string model;
+  bool json = false;
+};
+
+int run_info(const InfoArgs& a) {
+  const Chain chain = load_chain(a.model, a.globals);
+  const Model m = compile(chain);
+  const nlohmann::json j = info_json(chain, m);
+  if (a.json) std::cout << j.dump(2) << "\n";
+  else print_text(j);
+  return 0;
+}
+
 }  // namespace
 
-void add_info(CLI::App& app, Globals& globals, Action& action) {
+void add_info(CLI::App& app, Action& action) {
   auto* sub = app.add_subcommand("info", "Describe a robot: joints, bases, end effectors, chain class");
-  auto model = std::make_shared<std::string>();
-  auto json = std::make_shared<bool>(false);
-  sub->add_option("MODEL", *model, "Robot file (.urdf or .yaml)")->required();
-  sub->add_flag("--json", *json, "Print JSON");
-  add_package_path(sub, globals);
-  sub->callback([&globals, &action, model, json] {
-    action = [&globals, model, json] {
-      const Chain chain = load_chain(*model, globals);
-      const Model m = compile(chain);
-      const nlohmann::json j = info_json(chain, m);
-      if (*json) std::cout << j.dump(2) << "\n";
-      else print_text(j);
-      return 0;
-    };
-  });
+  auto a = std::make_shared<InfoArgs>();
+  sub->add_option("MODEL", a->model, "Robot file (.urdf or .yaml)")->required();
+  sub->add_flag("--json", a->json, "Print JSON");
+  bind_run(sub, action, a, run_info);
 }
 
 }  // namespace klimt::cli

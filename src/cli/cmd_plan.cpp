@@ -41,60 +41,61 @@ std::string to_csv(const JointTrajectory& jt) {
   return out.str();
 }
 
+struct PlanArgs {
+  Globals globals;
+  std::string model, program, frame, profile = "trapezoidal", output;
+  double rate = 100;
+  bool json = false, csv = false;
+};
+
+int run_plan(const PlanArgs& a) {
+  const Model m = compile(load_chain(a.model, a.globals));
+  const std::vector<Motion> motions = read_program(read_text_file(a.program), a.program, m);
+  PlanOptions opt;
+  opt.frame = a.frame;
+  opt.rate = std::max(a.rate, 250.0);  // IK of Cartesian motions at least at 250 Hz
+  opt.profile = a.profile == "double-s"  ? ProfileKind::DoubleS
+                : a.profile == "quintic" ? ProfileKind::Quintic
+                                         : ProfileKind::Trapezoidal;
+  const Trajectory tr = plan(m, motions, m.q_initial, opt);
+  const JointTrajectory jt = sample_joint_trajectory(m, tr, a.rate);
+  std::string text;
+  if (a.json) {
+    text = to_json(jt).dump(1) + "\n";
+  } else if (a.csv) {
+    text = to_csv(jt);
+  } else {
+    std::ostringstream s;
+    s << "planned " << motions.size() << " motions, " << tr.duration() << " s, " << jt.points.size() << " samples at "
+      << a.rate << " Hz\n";
+    for (const auto& span : tr.spans())
+      s << "  " << span.label << ": start " << span.start << " s, duration " << span.duration << " s\n";
+    text = s.str();
+  }
+  if (a.output.empty()) {
+    std::cout << text;
+  } else {
+    write_file_atomically(a.output, text);
+  }
+  return 0;
+}
+
 }  // namespace
 
-void add_plan(CLI::App& app, Globals& globals, Action& action) {
+void add_plan(CLI::App& app, Action& action) {
   auto* sub = app.add_subcommand("plan", "Plan a program of motions into a joint trajectory");
-  auto model = std::make_shared<std::string>();
-  auto program = std::make_shared<std::string>();
-  auto frame = std::make_shared<std::string>();
-  auto rate = std::make_shared<double>(100);
-  auto profile = std::make_shared<std::string>("trapezoidal");
-  auto json = std::make_shared<bool>(false);
-  auto csv = std::make_shared<bool>(false);
-  auto output = std::make_shared<std::string>();
-  sub->add_option("MODEL", *model, "Robot file (.urdf or .yaml)")->required();
-  sub->add_option("PROGRAM", *program, "Program: a YAML list of ptp, lin, circ, grip and wait motions")->required();
-  sub->add_option("--frame", *frame, "TCP of Cartesian motions (default: the first RTCP)");
-  sub->add_option("--rate", *rate, "Samples per second of the output (default 100)")->check(CLI::PositiveNumber);
-  sub->add_option("--profile", *profile, "trapezoidal, double-s or quintic")->check(CLI::IsMember({"trapezoidal", "double-s", "quintic"}));
-  auto* j = sub->add_flag("--json", *json, "Write the trajectory as JointTrajectory JSON");
-  auto* c = sub->add_flag("--csv", *csv, "Write the trajectory as CSV");
+  auto a = std::make_shared<PlanArgs>();
+  sub->add_option("MODEL", a->model, "Robot file (.urdf or .yaml)")->required();
+  sub->add_option("PROGRAM", a->program, "Program: a YAML list of ptp, lin, circ, grip and wait motions")->required();
+  sub->add_option("--frame", a->frame, "TCP of Cartesian motions (default: the first RTCP)");
+  sub->add_option("--rate", a->rate, "Samples per second of the output (default 100)")->check(CLI::PositiveNumber);
+  sub->add_option("--profile", a->profile, "trapezoidal, double-s or quintic")
+      ->check(CLI::IsMember({"trapezoidal", "double-s", "quintic"}));
+  auto* j = sub->add_flag("--json", a->json, "Write the trajectory as JointTrajectory JSON");
+  auto* c = sub->add_flag("--csv", a->csv, "Write the trajectory as CSV");
   j->excludes(c);
-  sub->add_option("-o,--output", *output, "Write to FILE instead of standard output");
-  add_package_path(sub, globals);
-  sub->callback([=, &globals, &action] {
-    action = [=, &globals] {
-      const Model m = compile(load_chain(*model, globals));
-      const std::vector<Motion> motions = read_program(read_text_file(*program), *program, m);
-      PlanOptions opt;
-      opt.frame = *frame;
-      opt.rate = std::max(*rate, 250.0);  // IK of Cartesian motions at least at 250 Hz
-      opt.profile = *profile == "double-s" ? ProfileKind::DoubleS : *profile == "quintic" ? ProfileKind::Quintic
-                                                                                         : ProfileKind::Trapezoidal;
-      const Trajectory tr = plan(m, motions, m.q_initial, opt);
-      const JointTrajectory jt = sample_joint_trajectory(m, tr, *rate);
-      std::string text;
-      if (*json) {
-        text = to_json(jt).dump(1) + "\n";
-      } else if (*csv) {
-        text = to_csv(jt);
-      } else {
-        std::ostringstream s;
-        s << "planned " << motions.size() << " motions, " << tr.duration() << " s, " << jt.points.size() << " samples at "
-          << *rate << " Hz\n";
-        for (const auto& span : tr.spans())
-          s << "  " << span.label << ": start " << span.start << " s, duration " << span.duration << " s\n";
-        text = s.str();
-      }
-      if (output->empty()) {
-        std::cout << text;
-      } else {
-        write_file_atomically(*output, text);
-      }
-      return 0;
-    };
-  });
+  sub->add_option("-o,--output", a->output, "Write to FILE instead of standard output");
+  bind_run(sub, action, a, run_plan);
 }
 
 }  // namespace klimt::cli

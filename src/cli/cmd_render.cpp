@@ -16,6 +16,7 @@ namespace klimt::cli {
 namespace {
 
 struct RenderArgs {
+  Globals globals;
   std::string model, q, camera, size = "1280x720", overlay, frames, geometry = "auto", out;
   double fov = 0;  // 0: the camera spec's or 40
   int samples = 0;  // 0: MSAA 4 for stills, FXAA for videos
@@ -115,7 +116,7 @@ void add_trails(render::Frame& frame, const Model& m, const Eigen::VectorXd& q) 
   for (auto& path : paths) frame.add_trail(std::move(path));
 }
 
-int run_render(const RenderArgs& a, const Globals& globals) {
+int run_render(const RenderArgs& a) {
   int width = 0, height = 0;
   parse_size(a.size, width, height);
   render::FrameOptions options;
@@ -147,7 +148,7 @@ int run_render(const RenderArgs& a, const Globals& globals) {
   if (!still && a.orbit < 0) throw Error("--orbit: " + format_number(a.orbit) + " is not a duration in seconds");
   if (!(a.fps > 0 && a.fps <= 240)) throw Error("--fps: " + format_number(a.fps) + " is not between 0 and 240");
 
-  const Model m = compile(load_chain(a.model, globals));
+  const Model m = compile(load_chain(a.model, a.globals));
   Data d(m);
   const Eigen::VectorXd q = parse_q(m, a.q);
   fk(m, d, q);
@@ -188,27 +189,30 @@ int run_render(const RenderArgs& a, const Globals& globals) {
 
 }  // namespace
 
-void add_render(CLI::App& app, Globals& globals, Action& action) {
-  auto* sub = app.add_subcommand("render", "Render the robot offscreen: a PNG, or an orbit video (MP4, GIF, PNG sequence)");
-  auto args = std::make_shared<RenderArgs>();
-  sub->add_option("MODEL", args->model, "Robot file (.urdf or .yaml)")->required();
-  sub->add_option("--q", args->q, "Independent joint values V1,V2,... in `info` order, or NAME=V,... (others keep their initial values)");
-  sub->add_option("--camera", args->camera,
+void add_render(CLI::App& app, Action& action) {
+  auto* sub = app.add_subcommand("render",
+                                 "Render the robot offscreen: a PNG, or an orbit video (MP4, GIF, PNG sequence)");
+  auto a = std::make_shared<RenderArgs>();
+  sub->add_option("MODEL", a->model, "Robot file (.urdf or .yaml)")->required();
+  sub->add_option("--q", a->q,
+                  "Independent joint values V1,V2,... in `info` order, or NAME=V,... "
+                  "(others keep their initial values)");
+  sub->add_option("--camera", a->camera,
                   "KEY=VALUE;... with position=X,Y,Z target=X,Y,Z up=X,Y,Z | azimuth=DEG elevation=DEG "
                   "distance=M | follow=FRAME | fov=DEG (default: fitted to the robot)");
-  sub->add_option("--fov", args->fov, "Vertical field of view, degrees (default 40)");
-  sub->add_option("--size", args->size, "Image size WIDTHxHEIGHT (default 1280x720)");
-  sub->add_option("--overlay", args->overlay,
-                  "Comma-separated: frames (axes at the TCPs), trail (TCP path from the initial pose to --q), labels (joint names)");
-  sub->add_option("--frames", args->frames, "Axes at these links or end effectors too (comma-separated)");
-  sub->add_option("--geometry", args->geometry, "auto (default), visual, collision or generated");
-  sub->add_option("--samples", args->samples, "MSAA samples (default 4 for a PNG, 1 with FXAA for videos)");
-  sub->add_option("--orbit", args->orbit, "Video length in seconds for .mp4/.gif/%d.png output (default 6)");
-  sub->add_option("--fps", args->fps, "Video frame rate (default 30)");
-  sub->add_option("-o,--output", args->out, "Output: .png, .mp4, .gif, or a PNG sequence pattern such as f_%04d.png")
+  sub->add_option("--fov", a->fov, "Vertical field of view, degrees (default 40)");
+  sub->add_option("--size", a->size, "Image size WIDTHxHEIGHT (default 1280x720)");
+  sub->add_option("--overlay", a->overlay,
+                  "Comma-separated: frames (axes at the TCPs), trail (TCP path from the initial pose to --q), "
+                  "labels (joint names)");
+  sub->add_option("--frames", a->frames, "Axes at these links or end effectors too (comma-separated)");
+  sub->add_option("--geometry", a->geometry, "auto (default), visual, collision or generated");
+  sub->add_option("--samples", a->samples, "MSAA samples (default 4 for a PNG, 1 with FXAA for videos)");
+  sub->add_option("--orbit", a->orbit, "Video length in seconds for .mp4/.gif/%d.png output (default 6)");
+  sub->add_option("--fps", a->fps, "Video frame rate (default 30)");
+  sub->add_option("-o,--output", a->out, "Output: .png, .mp4, .gif, or a PNG sequence pattern such as f_%04d.png")
       ->required();
-  add_package_path(sub, globals);
-  sub->callback([&globals, &action, args] { action = [&globals, args] { return run_render(*args, globals); }; });
+  bind_run(sub, action, a, run_render);
 }
 
 }  // namespace klimt::cli

@@ -45,96 +45,104 @@ std::string default_scene() {
   return "scenes/demo.yaml";
 }
 
+struct RunArgs {
+  Globals globals;
+  std::string scene, output, size;
+  double fps = 0;
+  bool no_video = false, no_plots = false, gif = false, frames = false, quiet = false, json = false, check = false;
+};
+
+// --check: read, assemble and plan; print one line.
+int check_scene(const Scene& s, const RunArgs& a) {
+  LoadOptions load;
+  load.package_path = a.globals.package_path;
+  const Assembly assembly = assemble(s, load);
+  const ScenePlan p = plan_scene(s, assembly);
+  if (!a.quiet)
+    std::printf("%s: %zu robots, %d independent joints, %zu objects, %zu program entries, %.2f s planned\n",
+                s.name.c_str(), s.robots.size(), assembly.model.nv, s.objects.size(), s.program.size(), p.duration);
+  return 0;
+}
+
+RunOptions run_options(const RunArgs& a) {
+  RunOptions o;
+  o.output_dir = a.output;
+  o.load.package_path = a.globals.package_path;
+  if (a.no_video) o.video = false;
+  if (a.no_plots) o.plots = false;
+  if (a.gif) o.gif = true;
+  if (a.frames) o.frames = true;
+  if (a.fps > 0) o.fps = a.fps;
+  if (!a.size.empty()) {
+    int w = 0, h = 0;
+    char tail = 0;
+    if (std::sscanf(a.size.c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 16 || h < 16 || w > 7680 || h > 4320)
+      throw Error("--size '" + a.size + "': expected WIDTHxHEIGHT, e.g. 1280x720 (16x16 to 7680x4320)");
+    o.width = w;
+    o.height = h;
+  }
+  return o;
+}
+
+void print_summary(const Scene& s, const RunResult& r) {
+  const nlohmann::json report = nlohmann::json::parse(r.report_json);
+  std::printf("%s: %.2f s simulated in %.2f s wall (real-time factor %.2f)\n", s.name.c_str(), r.duration, r.wall_time,
+              r.real_time_factor);
+  const auto& g = report["grasp_success"];
+  if (!g.is_null()) std::printf("grasp success: %s\n", g.get<bool>() ? "yes" : "NO");
+  std::printf("max tracking error %.3g, torques %s their limits, %zu saturation events\n",
+              report["overall"]["max_tracking_error"].get<double>(),
+              report["overall"]["torque_within_limits"].get<bool>() ? "within" : "BEYOND",
+              report["overall"]["saturation_events"].size());
+  std::string files;
+  for (const std::string& f : r.files) files += (files.empty() ? "" : ", ") + f;
+  std::printf("%s/: %s", r.output_dir.c_str(), files.c_str());
+  if (r.video_frames > 0) std::printf(" (%d frames)", r.video_frames);
+  std::printf("\n");
+}
+
+int run_run(const RunArgs& a) {
+  const std::string path = a.scene.empty() ? default_scene() : a.scene;
+  const Scene s = read_scene(path);
+  if (a.check) return check_scene(s, a);
+  RunOptions o = run_options(a);
+  const bool bar = !a.quiet && isatty(STDERR_FILENO);
+  if (bar) o.progress = progress_bar;
+  keep_freed_memory();
+  RunResult r;
+  try {
+    r = run_scene(s, o);
+  } catch (...) {
+    if (bar) std::fprintf(stderr, "\n");  // end the progress bar's line before the error
+    throw;
+  }
+  if (bar) std::fprintf(stderr, "\n");
+  if (a.json) std::cout << r.report_json;
+  else if (!a.quiet) print_summary(s, r);
+  return 0;
+}
+
 }  // namespace
 
-void add_run(CLI::App& app, Globals& globals, Action& action) {
-  auto* sub = app.add_subcommand("run", "Run a scene: assemble, plan, simulate, render; write a video, plots, a CSV and a report");
-  auto scene = std::make_shared<std::string>();
-  auto output = std::make_shared<std::string>();
-  auto size = std::make_shared<std::string>();
-  auto fps = std::make_shared<double>(0);
-  auto no_video = std::make_shared<bool>(false);
-  auto no_plots = std::make_shared<bool>(false);
-  auto gif = std::make_shared<bool>(false);
-  auto frames = std::make_shared<bool>(false);
-  auto quiet = std::make_shared<bool>(false);
-  auto json = std::make_shared<bool>(false);
-  auto check = std::make_shared<bool>(false);
-  sub->add_option("SCENE", *scene, "Scene file (default: scenes/demo.yaml)");
-  sub->add_option("-o,--output", *output, "Output folder (default: out/SCENE_NAME)");
-  sub->add_option("--size", *size, "Video size WIDTHxHEIGHT (default: the scene's, else 1280x720)");
-  sub->add_option("--fps", *fps, "Video frames per second (default: the scene's, else 30)")->check(CLI::Range(0.1, 240.0));
-  sub->add_flag("--no-video", *no_video, "Render no video");
-  sub->add_flag("--no-plots", *no_plots, "Write no plots");
-  sub->add_flag("--gif", *gif, "Write video.gif as well");
-  sub->add_flag("--frames", *frames, "Write every frame as frames/frame_NNNNN.png as well");
-  auto* q = sub->add_flag("--quiet", *quiet, "Print nothing but errors and warnings");
-  auto* j = sub->add_flag("--json", *json, "Print report.json to standard output");
+void add_run(CLI::App& app, Action& action) {
+  auto* sub = app.add_subcommand(
+      "run", "Run a scene: assemble, plan, simulate, render; write a video, plots, a CSV and a report");
+  auto a = std::make_shared<RunArgs>();
+  sub->add_option("SCENE", a->scene, "Scene file (default: scenes/demo.yaml)");
+  sub->add_option("-o,--output", a->output, "Output folder (default: out/SCENE_NAME)");
+  sub->add_option("--size", a->size, "Video size WIDTHxHEIGHT (default: the scene's, else 1280x720)");
+  sub->add_option("--fps", a->fps, "Video frames per second (default: the scene's, else 30)")
+      ->check(CLI::Range(0.1, 240.0));
+  sub->add_flag("--no-video", a->no_video, "Render no video");
+  sub->add_flag("--no-plots", a->no_plots, "Write no plots");
+  sub->add_flag("--gif", a->gif, "Write video.gif as well");
+  sub->add_flag("--frames", a->frames, "Write every frame as frames/frame_NNNNN.png as well");
+  auto* q = sub->add_flag("--quiet", a->quiet, "Print nothing but errors and warnings");
+  auto* j = sub->add_flag("--json", a->json, "Print report.json to standard output");
   q->excludes(j);
-  sub->add_flag("--check", *check, "Only read, assemble and plan the scene (with its collision check); write nothing");
-  add_package_path(sub, globals);
-  sub->callback([=, &globals, &action] {
-    action = [=, &globals] {
-      const std::string path = scene->empty() ? default_scene() : *scene;
-      const Scene s = read_scene(path);
-      if (*check) {
-        LoadOptions load;
-        load.package_path = globals.package_path;
-        const Assembly a = assemble(s, load);
-        const ScenePlan p = plan_scene(s, a);
-        if (!*quiet)
-          std::printf("%s: %zu robots, %d independent joints, %zu objects, %zu program entries, %.2f s planned\n", s.name.c_str(),
-                      s.robots.size(), a.model.nv, s.objects.size(), s.program.size(), p.duration);
-        return 0;
-      }
-      RunOptions o;
-      o.output_dir = *output;
-      o.load.package_path = globals.package_path;
-      if (*no_video) o.video = false;
-      if (*no_plots) o.plots = false;
-      if (*gif) o.gif = true;
-      if (*frames) o.frames = true;
-      if (*fps > 0) o.fps = *fps;
-      if (!size->empty()) {
-        int w = 0, h = 0;
-        char tail = 0;
-        if (std::sscanf(size->c_str(), "%dx%d%c", &w, &h, &tail) != 2 || w < 16 || h < 16 || w > 7680 || h > 4320)
-          throw Error("--size '" + *size + "': expected WIDTHxHEIGHT, e.g. 1280x720 (16x16 to 7680x4320)");
-        o.width = w;
-        o.height = h;
-      }
-      const bool bar = !*quiet && isatty(STDERR_FILENO);
-      if (bar) o.progress = progress_bar;
-      keep_freed_memory();
-      RunResult r;
-      try {
-        r = run_scene(s, o);
-      } catch (...) {
-        if (bar) std::fprintf(stderr, "\n");
-        throw;
-      }
-      if (bar) std::fprintf(stderr, "\n");
-      if (*json) {
-        std::cout << r.report_json;
-      } else if (!*quiet) {
-        const nlohmann::json report = nlohmann::json::parse(r.report_json);
-        std::printf("%s: %.2f s simulated in %.2f s wall (real-time factor %.2f)\n", s.name.c_str(), r.duration, r.wall_time,
-                    r.real_time_factor);
-        const auto& g = report["grasp_success"];
-        if (!g.is_null()) std::printf("grasp success: %s\n", g.get<bool>() ? "yes" : "NO");
-        std::printf("max tracking error %.3g, torques %s their limits, %zu saturation events\n",
-                    report["overall"]["max_tracking_error"].get<double>(),
-                    report["overall"]["torque_within_limits"].get<bool>() ? "within" : "BEYOND",
-                    report["overall"]["saturation_events"].size());
-        std::string files;
-        for (const std::string& f : r.files) files += (files.empty() ? "" : ", ") + f;
-        std::printf("%s/: %s", r.output_dir.c_str(), files.c_str());
-        if (r.video_frames > 0) std::printf(" (%d frames)", r.video_frames);
-        std::printf("\n");
-      }
-      return 0;
-    };
-  });
+  sub->add_flag("--check", a->check,
+                "Only read, assemble and plan the scene (with its collision check); write nothing");
+  bind_run(sub, action, a, run_run);
 }
 
 }  // namespace klimt::cli

@@ -17,6 +17,7 @@ namespace klimt::cli {
 namespace {
 
 struct SimulateArgs {
+  Globals globals;
   std::string model, program, frame, q0, controller = "computed-torque", integrator, csv, torque_input, position_input;
   double duration = -1, dt = 1e-3, rate = 100;
   bool passive = false, json = false, ground = false;
@@ -53,8 +54,8 @@ nlohmann::json summary_json(const sim::Summary& s, const sim::World& world, cons
             {"limit_constraints", st.limit_constraints}}}};
 }
 
-int run_simulate(const SimulateArgs& a, const Globals& globals) {
-  const Model m = compile(load_chain(a.model, globals));
+int run_simulate(const SimulateArgs& a) {
+  const Model m = compile(load_chain(a.model, a.globals));
   if (!(a.dt > 0) || a.dt > 0.1) throw Error("--dt: expected a step in (0, 0.1] s, got " + format_number(a.dt));
   sim::WorldOptions wo;
   wo.dt = a.dt;
@@ -120,7 +121,7 @@ int run_simulate(const SimulateArgs& a, const Globals& globals) {
 
 }  // namespace
 
-void add_simulate(CLI::App& app, Globals& globals, Action& action) {
+void add_simulate(CLI::App& app, Action& action) {
   auto* sub = app.add_subcommand("simulate", "Simulate a robot physically (Bullet) along a program, or passively");
   auto a = std::make_shared<SimulateArgs>();
   sub->add_option("MODEL", a->model, "Robot file (.urdf or .yaml)")->required();
@@ -143,8 +144,7 @@ void add_simulate(CLI::App& app, Globals& globals, Action& action) {
   sub->add_flag("--ground", a->ground, "Add a ground plane at z = 0");
   sub->add_option("--csv", a->csv, "Write the recording as CSV");
   sub->add_flag("--json", a->json, "Print a JSON summary");
-  add_package_path(sub, globals);
-  sub->callback([a, &globals, &action] { action = [a, &globals] { return run_simulate(*a, globals); }; });
+  bind_run(sub, action, a, run_simulate);
 }
 
 }  // namespace klimt::cli

@@ -1,9 +1,16 @@
-// Shared pieces of the subcommands: loading, parsing lists and joint values, JSON of poses.
+// Shared pieces of the subcommands: the one way they are written, loading, parsing lists and
+// joint values, JSON of poses.
+//
+// Every subcommand is three things: an `XArgs` struct (its options and positional arguments as
+// plain fields, with their defaults), `int run_x(const XArgs&)` (the work; returns the exit code)
+// and `add_x(app, action)`, which only binds CLI11 options to the fields and, through bind_run(),
+// makes `run_x` the action when that subcommand is chosen.
 #pragma once
 
 #include <CLI/CLI.hpp>
 #include <Eigen/Geometry>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -14,7 +21,7 @@
 
 namespace klimt::cli {
 
-/// Options every subcommand shares.
+/// Options every subcommand shares; each XArgs holds one as `globals`.
 struct Globals {
   std::vector<std::string> package_path;
 };
@@ -24,6 +31,15 @@ using Action = std::function<int()>;
 
 /// Adds `--package-path` to a subcommand.
 void add_package_path(CLI::App* sub, Globals& globals);
+
+/// Finishes a subcommand's binding: adds `--package-path` (the last option in its help) and makes
+/// `run(*args)` the action once CLI11 chose this subcommand. The callback owns `args`, whose fields
+/// the options write into, so they live as long as the app.
+template <class Args>
+void bind_run(CLI::App* sub, Action& action, std::shared_ptr<Args> args, int (*run)(const Args&)) {
+  add_package_path(sub, args->globals);
+  sub->callback([&action, args, run] { action = [args, run] { return run(*args); }; });
+}
 
 Chain load_chain(const std::string& path, const Globals& globals);
 
@@ -49,15 +65,15 @@ Eigen::VectorXd parse_q(const Model& model, const std::string& spec);
 /// {"frame", "xyz", "quat_wxyz", "matrix"} of a pose.
 nlohmann::json pose_json(const std::string& name, const Eigen::Isometry3d& X);
 
-void add_info(CLI::App& app, Globals& globals, Action& action);
-void add_check(CLI::App& app, Globals& globals, Action& action);
-void add_fk(CLI::App& app, Globals& globals, Action& action);
-void add_convert(CLI::App& app, Globals& globals, Action& action);
-void add_mount(CLI::App& app, Globals& globals, Action& action);
-void add_ik(CLI::App& app, Globals& globals, Action& action);
-void add_plan(CLI::App& app, Globals& globals, Action& action);
-void add_simulate(CLI::App& app, Globals& globals, Action& action);
-void add_run(CLI::App& app, Globals& globals, Action& action);
-void add_render(CLI::App& app, Globals& globals, Action& action);
+void add_info(CLI::App& app, Action& action);
+void add_check(CLI::App& app, Action& action);
+void add_fk(CLI::App& app, Action& action);
+void add_convert(CLI::App& app, Action& action);
+void add_mount(CLI::App& app, Action& action);  // mount and separate
+void add_ik(CLI::App& app, Action& action);     // ik and ik-bench
+void add_plan(CLI::App& app, Action& action);
+void add_simulate(CLI::App& app, Action& action);
+void add_run(CLI::App& app, Action& action);
+void add_render(CLI::App& app, Action& action);
 
 }  // namespace klimt::cli

@@ -9,18 +9,17 @@ int main(int argc, char** argv) {
   CLI::App app{"klimt: model, compose and compute robot manipulators and grippers"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "klimt 0.1.0");
-  klimt::cli::Globals globals;
   klimt::cli::Action action;
-  klimt::cli::add_info(app, globals, action);
-  klimt::cli::add_check(app, globals, action);
-  klimt::cli::add_fk(app, globals, action);
-  klimt::cli::add_convert(app, globals, action);
-  klimt::cli::add_mount(app, globals, action);
-  klimt::cli::add_ik(app, globals, action);
-  klimt::cli::add_plan(app, globals, action);
-  klimt::cli::add_simulate(app, globals, action);
-  klimt::cli::add_run(app, globals, action);
-  klimt::cli::add_render(app, globals, action);
+  klimt::cli::add_info(app, action);
+  klimt::cli::add_check(app, action);
+  klimt::cli::add_fk(app, action);
+  klimt::cli::add_convert(app, action);
+  klimt::cli::add_mount(app, action);
+  klimt::cli::add_ik(app, action);
+  klimt::cli::add_plan(app, action);
+  klimt::cli::add_simulate(app, action);
+  klimt::cli::add_run(app, action);
+  klimt::cli::add_render(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
