@@ -120,6 +120,47 @@ TEST(Cli, FkByNameAndByOrder) {
   }
 }
 
+TEST(Cli, QReadsNumbersAsFilesDo) {
+  // --q takes the files' number grammar: expressions such as pi/2, but only finite values.
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  const CliRun a = klimt_cli("fk " + ur5 + " --q 0,pi/2,0,0,0,-pi/4 --frame tool0 --json");
+  const CliRun b =
+      klimt_cli("fk " + ur5 + " --q 0,1.5707963267948966,0,0,0,-0.78539816339744828 --frame tool0 --json");
+  const CliRun c =
+      klimt_cli("fk " + ur5 + " --q 'shoulder_lift_joint=pi/2, wrist_3_joint=-pi/4' --frame tool0 --json");
+  ASSERT_EQ(a.code, 0) << a.err;
+  ASSERT_EQ(b.code, 0) << b.err;
+  ASSERT_EQ(c.code, 0) << c.err;
+  const auto ja = nlohmann::json::parse(a.out), jb = nlohmann::json::parse(b.out), jc = nlohmann::json::parse(c.out);
+  for (int i = 0; i < 16; ++i) {
+    EXPECT_NEAR(ja["matrix"][i].get<double>(), jb["matrix"][i].get<double>(), 1e-12) << i;
+    EXPECT_NEAR(ja["matrix"][i].get<double>(), jc["matrix"][i].get<double>(), 1e-12) << i;
+  }
+  const std::string m2 = src("assets/paper/m2.yaml");
+  for (const char* bad : {"--q 1/0", "--q bottom=1/0", "--q bottom=pi/"}) {
+    SCOPED_TRACE(bad);
+    const CliRun r = klimt_cli("fk " + m2 + " " + bad);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find("is not a finite number"), std::string::npos) << r.err;
+  }
+}
+
+TEST(Cli, AnUnknownNameIsReportedWithTheNearestOnes) {
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  for (const std::string& cmd : {"fk " + ur5 + " --frame tool_0",  //
+                                 "ik " + ur5 + " --frame tool_0 --target 0.3,0,0.3,1,0,0,0",
+                                 "ik-bench " + ur5 + " --frame tool_0 --samples 1"}) {
+    SCOPED_TRACE(cmd);
+    const CliRun r = klimt_cli(cmd);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_EQ(r.err.rfind("error: " + ur5 + ": no link or end effector named 'tool_0' (nearest: tool0", 0), 0u)
+        << r.err;
+  }
+  const CliRun q = klimt_cli("fk " + ur5 + " --q elbow_jiont=1");
+  EXPECT_EQ(q.code, 1) << q.err;
+  EXPECT_EQ(q.err.rfind("error: --q: no joint named 'elbow_jiont' (nearest: elbow_joint", 0), 0u) << q.err;
+}
+
 TEST(Cli, UsageErrorsExitWith2) {
   EXPECT_EQ(klimt_cli("").code, 2);
   EXPECT_EQ(klimt_cli("frobnicate").code, 2);
