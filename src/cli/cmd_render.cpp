@@ -120,13 +120,14 @@ int run_render(const RenderArgs& a) {
   int width = 0, height = 0;
   parse_size(a.size, width, height);
   render::FrameOptions options;
+  bool trail = false;  // from the same items as the others, so that "frames, trail" draws one too
   for (const std::string& o : split(a.overlay, ',')) {
     if (o.empty()) continue;
     if (o == "frames") options.tcp_axes = true;
     else if (o == "labels") options.joint_labels = true;
-    else if (o != "trail") throw Error("--overlay: unknown overlay '" + o + "' (expected frames, trail, labels)");
+    else if (o == "trail") trail = true;
+    else throw Error("--overlay: unknown overlay '" + o + "' (expected frames, trail, labels)");
   }
-  const bool trail = ("," + a.overlay + ",").find(",trail,") != std::string::npos;
   for (const std::string& f : split(a.frames, ','))
     if (!f.empty()) options.axes_frames.push_back(f);
   if (a.geometry == "auto") options.geometry = render::GeometrySource::Auto;
