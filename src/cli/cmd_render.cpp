@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
-#include <sstream>
 
 #include "cli/common.hpp"
 #include "klimt/error.hpp"
@@ -17,6 +16,7 @@ namespace klimt::cli {
 namespace {
 
 struct RenderArgs {
+  Globals globals;
   std::string model, q, camera, size = "1280x720", overlay, frames, geometry = "auto", out;
   double fov = 0;  // 0: the camera spec's or 40
   int samples = 0;  // 0: MSAA 4 for stills, FXAA for videos
@@ -24,29 +24,10 @@ struct RenderArgs {
   double fps = 30;
 };
 
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  std::istringstream in(s);
-  while (std::getline(in, cur, sep)) {
-    const auto b = cur.find_first_not_of(" \t"), e = cur.find_last_not_of(" \t");
-    out.push_back(b == std::string::npos ? "" : cur.substr(b, e - b + 1));
-  }
-  return out;
-}
-
-double number(const std::string& text, const std::string& what) {
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || !end || *end != '\0' || !std::isfinite(v))
-    throw Error(what + ": '" + text + "' is not a finite number");
-  return v;
-}
-
 Eigen::Vector3d vec3(const std::string& text, const std::string& what) {
-  const std::vector<std::string> parts = split(text, ',');
-  if (parts.size() != 3) throw Error(what + ": '" + text + "' is not X,Y,Z");
-  return {number(parts[0], what), number(parts[1], what), number(parts[2], what)};
+  const std::vector<double> v = parse_numbers(text, what);
+  if (v.size() != 3) throw Error(what + ": '" + text + "' is not X,Y,Z");
+  return {v[0], v[1], v[2]};
 }
 
 void parse_size(const std::string& s, int& w, int& h) {
@@ -81,10 +62,10 @@ render::Camera make_camera(const std::string& spec, double fov, const render::Fr
     if (key == "position") position = vec3(value, what);
     else if (key == "target") target = vec3(value, what);
     else if (key == "up") up = vec3(value, what);
-    else if (key == "azimuth") azimuth = number(value, what);
-    else if (key == "elevation") elevation = number(value, what);
-    else if (key == "distance") distance = number(value, what);
-    else if (key == "fov") spec_fov = number(value, what);
+    else if (key == "azimuth") azimuth = parse_finite(value, what);
+    else if (key == "elevation") elevation = parse_finite(value, what);
+    else if (key == "distance") distance = parse_finite(value, what);
+    else if (key == "fov") spec_fov = parse_finite(value, what);
     else if (key == "follow") follow = value;
     else
       throw Error("--camera: unknown key '" + key +
@@ -97,9 +78,7 @@ render::Camera make_camera(const std::string& spec, double fov, const render::Fr
   const double fov_deg = fov > 0 ? fov : spec_fov.value_or(40.0);
   if (!(fov_deg > 1 && fov_deg < 170)) throw Error("--fov: " + format_number(fov_deg) + " is not between 1 and 170 degrees");
   if (!follow.empty()) {
-    const FrameId id = find_frame(model, follow);
-    if (!id.valid()) throw Error("--camera follow: no link or end effector named '" + follow + "'");
-    target = frame_pose(data, id).translation();
+    target = frame_pose(data, require_frame(model, follow, "--camera follow")).translation();
   }
   if (position) {
     const Eigen::AlignedBox3d box = frame.bounds();
@@ -137,17 +116,18 @@ void add_trails(render::Frame& frame, const Model& m, const Eigen::VectorXd& q) 
   for (auto& path : paths) frame.add_trail(std::move(path));
 }
 
-int run_render(const RenderArgs& a, const Globals& globals) {
+int run_render(const RenderArgs& a) {
   int width = 0, height = 0;
   parse_size(a.size, width, height);
   render::FrameOptions options;
+  bool trail = false;  // from the same items as the others, so that "frames, trail" draws one too
   for (const std::string& o : split(a.overlay, ',')) {
     if (o.empty()) continue;
     if (o == "frames") options.tcp_axes = true;
     else if (o == "labels") options.joint_labels = true;
-    else if (o != "trail") throw Error("--overlay: unknown overlay '" + o + "' (expected frames, trail, labels)");
+    else if (o == "trail") trail = true;
+    else throw Error("--overlay: unknown overlay '" + o + "' (expected frames, trail, labels)");
   }
-  const bool trail = ("," + a.overlay + ",").find(",trail,") != std::string::npos;
   for (const std::string& f : split(a.frames, ','))
     if (!f.empty()) options.axes_frames.push_back(f);
   if (a.geometry == "auto") options.geometry = render::GeometrySource::Auto;
@@ -169,7 +149,7 @@ int run_render(const RenderArgs& a, const Globals& globals) {
   if (!still && a.orbit < 0) throw Error("--orbit: " + format_number(a.orbit) + " is not a duration in seconds");
   if (!(a.fps > 0 && a.fps <= 240)) throw Error("--fps: " + format_number(a.fps) + " is not between 0 and 240");
 
-  const Model m = compile(load_chain(a.model, globals));
+  const Model m = compile(load_chain(a.model, a.globals));
   Data d(m);
   const Eigen::VectorXd q = parse_q(m, a.q);
   fk(m, d, q);
@@ -210,27 +190,30 @@ int run_render(const RenderArgs& a, const Globals& globals) {
 
 }  // namespace
 
-void add_render(CLI::App& app, Globals& globals, Action& action) {
-  auto* sub = app.add_subcommand("render", "Render the robot offscreen: a PNG, or an orbit video (MP4, GIF, PNG sequence)");
-  auto args = std::make_shared<RenderArgs>();
-  sub->add_option("MODEL", args->model, "Robot file (.urdf or .yaml)")->required();
-  sub->add_option("--q", args->q, "Independent joint values V1,V2,... in `info` order, or NAME=V,... (others keep their initial values)");
-  sub->add_option("--camera", args->camera,
+void add_render(CLI::App& app, Action& action) {
+  auto* sub = app.add_subcommand("render",
+                                 "Render the robot offscreen: a PNG, or an orbit video (MP4, GIF, PNG sequence)");
+  auto a = std::make_shared<RenderArgs>();
+  sub->add_option("MODEL", a->model, "Robot file (.urdf or .yaml)")->required();
+  sub->add_option("--q", a->q,
+                  "Independent joint values V1,V2,... in `info` order, or NAME=V,... "
+                  "(others keep their initial values)");
+  sub->add_option("--camera", a->camera,
                   "KEY=VALUE;... with position=X,Y,Z target=X,Y,Z up=X,Y,Z | azimuth=DEG elevation=DEG "
                   "distance=M | follow=FRAME | fov=DEG (default: fitted to the robot)");
-  sub->add_option("--fov", args->fov, "Vertical field of view, degrees (default 40)");
-  sub->add_option("--size", args->size, "Image size WIDTHxHEIGHT (default 1280x720)");
-  sub->add_option("--overlay", args->overlay,
-                  "Comma-separated: frames (axes at the TCPs), trail (TCP path from the initial pose to --q), labels (joint names)");
-  sub->add_option("--frames", args->frames, "Axes at these links or end effectors too (comma-separated)");
-  sub->add_option("--geometry", args->geometry, "auto (default), visual, collision or generated");
-  sub->add_option("--samples", args->samples, "MSAA samples (default 4 for a PNG, 1 with FXAA for videos)");
-  sub->add_option("--orbit", args->orbit, "Video length in seconds for .mp4/.gif/%d.png output (default 6)");
-  sub->add_option("--fps", args->fps, "Video frame rate (default 30)");
-  sub->add_option("-o,--output", args->out, "Output: .png, .mp4, .gif, or a PNG sequence pattern such as f_%04d.png")
+  sub->add_option("--fov", a->fov, "Vertical field of view, degrees (default 40)");
+  sub->add_option("--size", a->size, "Image size WIDTHxHEIGHT (default 1280x720)");
+  sub->add_option("--overlay", a->overlay,
+                  "Comma-separated: frames (axes at the TCPs), trail (TCP path from the initial pose to --q), "
+                  "labels (joint names)");
+  sub->add_option("--frames", a->frames, "Axes at these links or end effectors too (comma-separated)");
+  sub->add_option("--geometry", a->geometry, "auto (default), visual, collision or generated");
+  sub->add_option("--samples", a->samples, "MSAA samples (default 4 for a PNG, 1 with FXAA for videos)");
+  sub->add_option("--orbit", a->orbit, "Video length in seconds for .mp4/.gif/%d.png output (default 6)");
+  sub->add_option("--fps", a->fps, "Video frame rate (default 30)");
+  sub->add_option("-o,--output", a->out, "Output: .png, .mp4, .gif, or a PNG sequence pattern such as f_%04d.png")
       ->required();
-  add_package_path(sub, globals);
-  sub->callback([&globals, &action, args] { action = [&globals, args] { return run_render(*args, globals); }; });
+  bind_run(sub, action, a, run_render);
 }
 
 }  // namespace klimt::cli
