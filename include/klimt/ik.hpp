@@ -50,7 +50,7 @@ enum class IkStatus {
                    ///< limit, too slow progress or a stuck step), with time left
 };
 
-/// "solved", "out_of_time", "iteration_limit".
+/// "solved", "out-of-time", "iteration-limit" (the spelling of klimt ik --json).
 const char* to_string(IkStatus status);
 
 struct IkResult {

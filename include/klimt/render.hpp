@@ -335,10 +335,9 @@ void draw_text(Image& image, int x, int y, const std::string& text, int scale,
 // ---- The renderer -------------------------------------------------------------------------
 
 struct RenderOptions {
-  /// Anti-aliasing: FXAA, a post pass over the part of the picture the items cover (the default;
-  /// about 15 % of a frame on llvmpipe), or MSAA with `samples` > 1 (4: smoother edges, but
-  /// llvmpipe's cost per triangle triples: about twice the time for meshes like the Panda's).
-  /// MSAA takes precedence.
+  /// Anti-aliasing: FXAA, a post pass over the part of the picture the items cover (the default),
+  /// or MSAA with `samples` > 1 (4: smoother edges, at a higher cost per triangle on llvmpipe).
+  /// MSAA takes precedence. What each costs: bench/README.md (bench_render).
   bool fxaa = true;
   int samples = 1;          ///< MSAA samples per pixel (1: none; llvmpipe offers up to 4)
   /// Texels per side of the shadow map; 0: from the image size (1024 up to 1024 pixels, then
@@ -418,8 +417,8 @@ std::string sequence_path(const std::string& pattern, int index);
 struct VideoOptions {
   double fps = 30;
   int crf = 20;                     ///< H.264 quality (0 lossless .. 51; 18-23 look good)
-  /// x264 preset: veryfast encodes 1280x720 at about 3 times real time on two cores (superfast:
-  /// about 4 times, larger files).
+  /// x264 preset (veryfast, superfast, ultrafast, ...: faster presets give larger files); the
+  /// encoding speed of the default is measured in bench/README.md (bench_render encode/...).
   std::string preset = "veryfast";
 };
 

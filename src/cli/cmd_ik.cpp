@@ -32,7 +32,7 @@ nlohmann::json result_json(const Model& m, const IkResult& r) {
   }
   nlohmann::json out = {{"q", q},           {"success", r.success},       {"pos_error", r.pos_error},
                         {"rot_error", r.rot_error}, {"iterations", r.iterations}, {"restarts", r.restarts},
-                        {"time_us", r.time_us}};
+                        {"time_us", r.time_us}, {"status", to_string(r.status)}};
   if (!r.success) out["reason"] = r.reason;
   return out;
 }

@@ -27,8 +27,8 @@ double wrap_angle(double a) {
 const char* to_string(IkStatus status) {
   switch (status) {
     case IkStatus::Solved: return "solved";
-    case IkStatus::OutOfTime: return "out_of_time";
-    case IkStatus::IterationLimit: return "iteration_limit";
+    case IkStatus::OutOfTime: return "out-of-time";
+    case IkStatus::IterationLimit: return "iteration-limit";
   }
   return "?";
 }

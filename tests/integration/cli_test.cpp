@@ -215,6 +215,9 @@ TEST(Cli, IkSolvesABatchThatFkConfirms) {
   }
   EXPECT_FALSE(results[3]["success"].get<bool>());
   EXPECT_TRUE(results[3].contains("reason"));
+  // The status beside success and reason: solved, or why not.
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(results[i]["status"], "solved");
+  EXPECT_TRUE(results[3]["status"] == "out-of-time" || results[3]["status"] == "iteration-limit") << results[3].dump();
 
   std::ofstream(file) << "[{\"xyz\": [1, 2]}]";
   const CliRun bad = klimt_cli("ik " + ur5 + " --frame tool0 --targets " + file);

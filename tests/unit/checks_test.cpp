@@ -239,7 +239,7 @@ TEST_F(Checks, IkStatusSaysWhetherAndWhyNot) {
   opt.max_restarts = 1000;
   const IkResult hurried = solver.solve({t}, m.q_initial, opt);
   EXPECT_EQ(hurried.status, IkStatus::OutOfTime) << hurried.reason;
-  EXPECT_STREQ(to_string(hurried.status), "out_of_time");
+  EXPECT_STREQ(to_string(hurried.status), "out-of-time");
 }
 
 TEST_F(Checks, PlanNamesAnUnknownFrameAndAStartOfTheWrongSize) {
