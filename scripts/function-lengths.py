@@ -46,7 +46,8 @@ def strip(text):
 
 
 def functions(path):
-    text = strip(open(path, encoding='utf-8', errors='replace').read())
+    text = open(path, encoding='utf-8', errors='replace').read()
+    text = strip(re.sub(r'(?m)^[ \t]*#.*$', '', text))  # preprocessor lines are no headers
     stack, found, header_start, header = [], [], 0, ''
     line = 1
     for ch in text:
@@ -68,7 +69,8 @@ def functions(path):
             if stack:
                 kind, start, h = stack.pop()
                 if kind == 'function':
-                    name = re.sub(r'\s+', ' ', h.split('(')[0]).split(' ')[-1]
+                    h = re.sub(r'__attribute__\s*\(\(.*?\)\)|\[\[.*?\]\]', '', h)
+                    name = re.sub(r'\s+', ' ', h.split('(')[0]).strip().split(' ')[-1]
                     found.append((line - start + 1, name, path, start))
             header, header_start = '', line
         elif ch == ';':

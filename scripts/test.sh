@@ -10,6 +10,8 @@ cd "$(dirname "$0")/.."
 
 echo "== sanitizer stage (address, undefined): unit, simulation and rendering tests =="
 export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
+# Paths inside the checkout count as relative for ccache: a fresh clone anywhere reuses the cache.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"
 . scripts/shared-robots.sh
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DKLIMT_SANITIZE=ON -DKLIMT_BUILD_BENCH=OFF \
   "${ROBOTS_ARG[@]}" >/dev/null
