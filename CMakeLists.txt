@@ -25,8 +25,12 @@ find_package(yaml-cpp REQUIRED)
 find_package(urdfdom REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 find_package(nlohmann_json 3.10 REQUIRED CONFIG)
-pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
-pkg_check_modules(TINYXML REQUIRED IMPORTED_TARGET tinyxml)
+# The pkg-config prefixes are KLIMT_*: the installed package creates the same imported targets
+# again in its users' projects (cmake/klimtConfig.cmake.in), where a plain PkgConfig::BULLET could
+# meet the user's own (float) Bullet.
+pkg_check_modules(KLIMT_MUPARSER REQUIRED IMPORTED_TARGET muparser)
+pkg_check_modules(KLIMT_TINYXML REQUIRED IMPORTED_TARGET tinyxml)
+include(GNUInstallDirs)
 
 # Project code: warnings are errors. Applied per target so that third-party code is not affected.
 set(KLIMT_WARNINGS -Wall -Wextra -Werror)
@@ -69,15 +73,18 @@ if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
                               src/dynamics/dynamics.cpp
                               PROPERTIES COMPILE_OPTIONS "-O3")
 endif()
-target_include_directories(klimt_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+target_include_directories(klimt_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# The public headers are C++20: users of the package get the standard with the target.
+target_compile_features(klimt_core PUBLIC cxx_std_20)
 target_compile_options(klimt_core PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(klimt_core PUBLIC Eigen3::Eigen
-  PRIVATE yaml-cpp urdfdom::urdfdom_model PkgConfig::MUPARSER PkgConfig::TINYXML)
+  PRIVATE yaml-cpp urdfdom::urdfdom_model PkgConfig::KLIMT_MUPARSER PkgConfig::KLIMT_TINYXML)
 
 # klimt::sim — Bullet multibodies (double precision: bullet-float64.pc defines
 # BT_USE_DOUBLE_PRECISION; a plain find_package(Bullet) would silently pick the float build).
-pkg_check_modules(BULLET REQUIRED IMPORTED_TARGET bullet-float64)
+pkg_check_modules(KLIMT_BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 find_package(assimp 5.2 REQUIRED CONFIG)
 add_library(klimt_sim
   src/sim/shapes.cpp
@@ -89,7 +96,7 @@ add_library(klimt_sim
 add_library(klimt::sim ALIAS klimt_sim)
 target_include_directories(klimt_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt_sim PRIVATE ${KLIMT_WARNINGS})
-target_link_libraries(klimt_sim PUBLIC klimt::core PRIVATE PkgConfig::BULLET assimp::assimp)
+target_link_libraries(klimt_sim PUBLIC klimt::core PRIVATE PkgConfig::KLIMT_BULLET assimp::assimp)
 
 # klimt::render — offscreen rendering (OSMesa, assimp, libpng, libav*), see render/CMakeLists.txt
 add_subdirectory(render)
@@ -115,7 +122,7 @@ set_target_properties(klimt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_D
 
 # ---- klimt::run — scene runs (issue 7): scene files, assembly, planning, the simulated and
 # rendered run, report.json, trajectory.csv and plots (PLplot's pngcairo device). `klimt run`.
-pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+pkg_check_modules(KLIMT_PLPLOT REQUIRED IMPORTED_TARGET plplot)
 find_package(Threads REQUIRED)
 add_library(klimt_run
   src/io/scene_yaml.cpp
@@ -138,10 +145,16 @@ add_library(klimt::run ALIAS klimt_run)
 target_include_directories(klimt_run PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt_run PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(klimt_run PUBLIC klimt::core klimt::sim
-  PRIVATE klimt::render yaml-cpp nlohmann_json::nlohmann_json PkgConfig::PLPLOT Threads::Threads)
+  PRIVATE klimt::render yaml-cpp PkgConfig::KLIMT_PLPLOT Threads::Threads
+          # header-only: not needed to link the installed static library
+          $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 target_sources(klimt PRIVATE src/cli/cmd_run.cpp)
 target_link_libraries(klimt PRIVATE klimt::run)
 target_compile_definitions(klimt PRIVATE KLIMT_DEFAULT_SCENE="${CMAKE_SOURCE_DIR}/scenes/demo.yaml")
+# The installed CLI finds the installed scenes relative to its own executable (bin/../share/klimt),
+# so that an installed tree still works after it is moved. Only cmd_run.cpp reads it.
+file(RELATIVE_PATH KLIMT_INSTALLED_SCENES ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/klimt/scenes)
+set_property(SOURCE src/cli/cmd_run.cpp APPEND PROPERTY COMPILE_DEFINITIONS KLIMT_INSTALLED_SCENES="${KLIMT_INSTALLED_SCENES}")
 # ---- end of klimt::run
 
 # Orocos KDL, the peer of the benchmarks and of the dynamics cross-check (Debian:
@@ -163,6 +176,14 @@ endif()
 # The real robots (test data, never copied into the project) live beside the checkout.
 get_filename_component(_klimt_robots_default ${CMAKE_SOURCE_DIR}/../shared/robots ABSOLUTE)
 set(KLIMT_SHARED_ROBOTS ${_klimt_robots_default} CACHE PATH "Folder of the shared real robots (../shared/robots)")
+
+# klimt::klimt — everything (core, sim, render, run) for users of the package.
+add_library(klimt_all INTERFACE)
+add_library(klimt::klimt ALIAS klimt_all)
+target_link_libraries(klimt_all INTERFACE klimt::core klimt::sim klimt::render klimt::run)
+
+# cmake --install: libraries, public headers, the CLI, scenes and assets, CMake package, klimt.pc
+include(cmake/install.cmake)
 
 if(KLIMT_BUILD_TESTS)
   enable_testing()

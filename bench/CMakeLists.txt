@@ -16,7 +16,7 @@ if(KLIMT_HAVE_KDL)
   target_compile_options(klimt-compare PRIVATE ${KLIMT_WARNINGS})
   target_include_directories(klimt-compare SYSTEM PRIVATE ${KDL_PARSER_INCLUDE_DIR} ${KLIMT_TINYXML2_INCLUDE_DIR})
   target_include_directories(klimt-compare PRIVATE ${CMAKE_SOURCE_DIR}/src)
-  target_link_libraries(klimt-compare PRIVATE klimt::core klimt::sim PkgConfig::BULLET PkgConfig::OROCOS_KDL
+  target_link_libraries(klimt-compare PRIVATE klimt::core klimt::sim PkgConfig::KLIMT_BULLET PkgConfig::OROCOS_KDL
     ${KDL_PARSER_LIBRARY} urdfdom::urdfdom_model)
   # MuJoCo (Debian's libmujoco-dev), the peer of the simulation step; -lmujoco is all it needs.
   find_library(KLIMT_MUJOCO_LIBRARY mujoco)

@@ -4,9 +4,9 @@
 #
 # Link order matters: libOSMesa exports every gl* function, and a libGL linked before it makes
 # glGetString return NULL (nothing renders). Nothing here links libGL.
-pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(KLIMT_OSMESA REQUIRED IMPORTED_TARGET osmesa)
 # GLOBAL: the render tests read videos back with libav* too.
-pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET GLOBAL libavcodec libavformat libswscale libavutil)
+pkg_check_modules(KLIMT_LIBAV REQUIRED IMPORTED_TARGET GLOBAL libavcodec libavformat libswscale libavutil)
 find_package(assimp 5.2 REQUIRED CONFIG)
 find_package(PNG REQUIRED)
 find_package(meshoptimizer REQUIRED CONFIG)  # Debian: libmeshoptimizer-dev
@@ -54,10 +54,11 @@ add_library(klimt_render
   ${KLIMT_SHADERS_CPP}
 )
 add_library(klimt::render ALIAS klimt_render)
-target_include_directories(klimt_render PUBLIC ${PROJECT_SOURCE_DIR}/include
+target_include_directories(klimt_render PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(klimt_render PRIVATE ${KLIMT_WARNINGS})
 target_compile_definitions(klimt_render PRIVATE GL_GLEXT_PROTOTYPES=1)
 target_link_libraries(klimt_render
   PUBLIC klimt::core
-  PRIVATE PkgConfig::OSMESA assimp::assimp meshoptimizer::meshoptimizer PNG::PNG PkgConfig::LIBAV)
+  PRIVATE PkgConfig::KLIMT_OSMESA assimp::assimp meshoptimizer::meshoptimizer PNG::PNG PkgConfig::KLIMT_LIBAV)

@@ -61,7 +61,7 @@ endif()
 add_executable(render_tests unit/render_frame_test.cpp unit/render_image_test.cpp)
 target_compile_options(render_tests PRIVATE ${KLIMT_WARNINGS})
 target_include_directories(render_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(render_tests PRIVATE klimt::render PkgConfig::LIBAV GTest::gtest GTest::gtest_main)
+target_link_libraries(render_tests PRIVATE klimt::render PkgConfig::KLIMT_LIBAV GTest::gtest GTest::gtest_main)
 target_compile_definitions(render_tests PRIVATE
   KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")

@@ -37,8 +37,20 @@ void keep_freed_memory() {
   mallopt(M_TOP_PAD, 64 << 20);
 }
 
+// scenes/demo.yaml of the working directory (a checkout), else the installed one (found from the
+// executable's own path, PREFIX/bin/../share/klimt/scenes, so that a moved install still finds
+// it), else the source tree's the binary was built from.
 std::string default_scene() {
   if (std::filesystem::exists("scenes/demo.yaml")) return "scenes/demo.yaml";
+#ifdef KLIMT_INSTALLED_SCENES
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path installed =
+        (exe.parent_path() / KLIMT_INSTALLED_SCENES / "demo.yaml").lexically_normal();
+    if (std::filesystem::exists(installed, ec)) return installed.string();
+  }
+#endif
 #ifdef KLIMT_DEFAULT_SCENE
   if (std::filesystem::exists(KLIMT_DEFAULT_SCENE)) return KLIMT_DEFAULT_SCENE;
 #endif
