@@ -74,3 +74,10 @@ klimt_test(run_tests unit/scene_test.cpp unit/stages_test.cpp integration/run_te
 target_link_libraries(run_tests PRIVATE klimt::run PkgConfig::KLIMT_TEST_LIBAV)
 # The CLI test of `klimt render` reads the pictures back.
 target_link_libraries(integration_tests PRIVATE klimt::render)
+
+# The installed package (issue 15): cmake --install into a temporary prefix, examples/cpp built
+# against it with find_package(klimt) and run, the public headers only, pkg-config klimt.
+add_test(NAME package_install_consumer
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/package/install_consumer.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
+                 ${CMAKE_INSTALL_LIBDIR} ${CMAKE_SOURCE_DIR}/assets/robots/industrial6.yaml)
+set_tests_properties(package_install_consumer PROPERTIES TIMEOUT 300)
