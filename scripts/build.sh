@@ -4,5 +4,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
 . scripts/shared-robots.sh
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "${ROBOTS_ARG[@]}" "$@" >/dev/null
+# Debian's Python (numpy, pybind11): the shell's python3 may be a pyenv build without them.
+PYTHON_ARG=()
+[ -x /usr/bin/python3 ] && PYTHON_ARG=(-DPython3_EXECUTABLE=/usr/bin/python3)
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "${ROBOTS_ARG[@]}" "${PYTHON_ARG[@]}" "$@" >/dev/null
 ninja -C build -j"$(nproc)"

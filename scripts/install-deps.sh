@@ -23,6 +23,8 @@ PACKAGES=(
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev  # MP4 (H.264) and GIF
   libplplot-dev plplot-driver-cairo    # plots of scene runs (pngcairo)
   libmujoco-dev libmujoco-samples libqhull-dev  # peer simulator for benchmarks
+  python3-dev pybind11-dev python3-numpy        # the Python module (python/)
+  python3-pytest python3-matplotlib             # its tests (tests/python) and the README's plots
 )
 
 missing=()
