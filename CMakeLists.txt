@@ -164,6 +164,12 @@ endif()
 get_filename_component(_klimt_robots_default ${CMAKE_SOURCE_DIR}/../shared/robots ABSOLUTE)
 set(KLIMT_SHARED_ROBOTS ${_klimt_robots_default} CACHE PATH "Folder of the shared real robots (../shared/robots)")
 
+# The Python module (pybind11, numpy): python/CMakeLists.txt, tests in tests/python.
+option(KLIMT_BUILD_PYTHON "Build the Python module klimt (needs python3-dev, pybind11-dev, python3-numpy)" ON)
+if(KLIMT_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+
 if(KLIMT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

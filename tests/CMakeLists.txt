@@ -74,3 +74,10 @@ klimt_test(run_tests unit/scene_test.cpp unit/stages_test.cpp integration/run_te
 target_link_libraries(run_tests PRIVATE klimt::run PkgConfig::KLIMT_TEST_LIBAV)
 # The CLI test of `klimt render` reads the pictures back.
 target_link_libraries(integration_tests PRIVATE klimt::render)
+
+# The Python module (python/): pytest over tests/python, against the CLI and the shared robots.
+if(KLIMT_BUILD_PYTHON)
+  add_test(NAME python_tests COMMAND ${KLIMT_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/tests/python)
+  set_tests_properties(python_tests PROPERTIES TIMEOUT 900 ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;KLIMT_CLI=$<TARGET_FILE:klimt>;KLIMT_SHARED_ROBOTS=${KLIMT_SHARED_ROBOTS};PYTHONDONTWRITEBYTECODE=1")
+endif()

@@ -1,0 +1,49 @@
+# The Python module `klimt` (pybind11 + numpy): build/python/klimt/ is an importable package
+# (PYTHONPATH=build/python), holding the compiled extension _klimt, __init__.py and the stubs.
+# Debian's Python: configure with -DPython3_EXECUTABLE=/usr/bin/python3 (scripts/build.sh does).
+find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 2.10 REQUIRED CONFIG)
+# The interpreter of the tests (tests/CMakeLists.txt: python_tests).
+set(KLIMT_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} CACHE INTERNAL "")
+
+# The extension is a shared object: the static klimt libraries it links need position-independent code.
+set_target_properties(klimt_core klimt_sim klimt_render klimt_run PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# One file per area, so that a change rebuilds one (pybind11 code compiles slowly).
+pybind11_add_module(klimt_python MODULE
+  src/module.cpp
+  src/model.cpp
+  src/dynamics.cpp
+  src/sim.cpp
+  src/render.cpp
+)
+target_include_directories(klimt_python PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(klimt_python PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(klimt_python PRIVATE klimt::core klimt::sim klimt::render klimt::run yaml-cpp)
+set(KLIMT_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/klimt)
+set_target_properties(klimt_python PROPERTIES
+  OUTPUT_NAME _klimt
+  LIBRARY_OUTPUT_DIRECTORY ${KLIMT_PYTHON_PACKAGE_DIR})
+
+# The pure-Python part of the package, copied beside the extension on every build.
+set(KLIMT_PYTHON_FILES __init__.py __init__.pyi py.typed)
+foreach(f ${KLIMT_PYTHON_FILES})
+  add_custom_command(TARGET klimt_python POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/klimt/${f} ${KLIMT_PYTHON_PACKAGE_DIR}/${f})
+endforeach()
+
+# cmake --install: into the interpreter's platform site directory under the install prefix,
+# lib/python3.X/dist-packages on Debian (Debian's sysconfig writes its /usr/local scheme as
+# local/lib/...; the prefix already holds that part). pip (pyproject.toml, scikit-build-core)
+# sets KLIMT_PYTHON_INSTALL_DIR to its wheel's root instead.
+if(NOT DEFINED KLIMT_PYTHON_INSTALL_DIR)
+  execute_process(
+    COMMAND ${Python3_EXECUTABLE} -c
+      "import sysconfig; p = sysconfig.get_path('platlib', vars={'platbase': '', 'base': ''}).lstrip('/'); print(p[6:] if p.startswith('local/') else p)"
+    OUTPUT_VARIABLE _klimt_platlib OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(KLIMT_PYTHON_INSTALL_DIR ${_klimt_platlib} CACHE STRING "Where cmake --install puts the klimt package (relative to the prefix)")
+endif()
+install(TARGETS klimt_python LIBRARY DESTINATION ${KLIMT_PYTHON_INSTALL_DIR}/klimt COMPONENT python)
+foreach(f ${KLIMT_PYTHON_FILES})
+  install(FILES klimt/${f} DESTINATION ${KLIMT_PYTHON_INSTALL_DIR}/klimt COMPONENT python)
+endforeach()
