@@ -185,6 +185,12 @@ target_link_libraries(klimt_all INTERFACE klimt::core klimt::sim klimt::render k
 # cmake --install: libraries, public headers, the CLI, scenes and assets, CMake package, klimt.pc
 include(cmake/install.cmake)
 
+# The Python module (pybind11, numpy): python/CMakeLists.txt, tests in tests/python.
+option(KLIMT_BUILD_PYTHON "Build the Python module klimt (needs python3-dev, pybind11-dev, python3-numpy)" ON)
+if(KLIMT_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+
 if(KLIMT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

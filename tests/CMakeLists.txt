@@ -81,3 +81,10 @@ add_test(NAME package_install_consumer
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/package/install_consumer.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
                  ${CMAKE_INSTALL_LIBDIR} ${CMAKE_SOURCE_DIR}/assets/robots/industrial6.yaml)
 set_tests_properties(package_install_consumer PROPERTIES TIMEOUT 300)
+
+# The Python module (python/): pytest over tests/python, against the CLI and the shared robots.
+if(KLIMT_BUILD_PYTHON)
+  add_test(NAME python_tests COMMAND ${KLIMT_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_SOURCE_DIR}/tests/python)
+  set_tests_properties(python_tests PROPERTIES TIMEOUT 900 ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;KLIMT_CLI=$<TARGET_FILE:klimt>;KLIMT_SHARED_ROBOTS=${KLIMT_SHARED_ROBOTS};PYTHONDONTWRITEBYTECODE=1")
+endif()
