@@ -9,13 +9,13 @@
 namespace klimt::python {
 namespace {
 
-Array nv_arg(const Model& m, const py::handle& x, const char* fn, const char* name) {
+Array nv_arg(const Model& m, const py::object& x, const char* fn, const char* name) {
   return vector_arg(x, m.nv, fn, name, model_has(m, "nv", m.nv));
 }
-Array nq_arg(const Model& m, const py::handle& x, const char* fn, const char* name) {
+Array nq_arg(const Model& m, const py::object& x, const char* fn, const char* name) {
   return vector_arg(x, m.nq, fn, name, model_has(m, "nq", m.nq));
 }
-Eigen::Vector3d gravity_arg(const py::handle& g, const char* fn) {
+Eigen::Vector3d gravity_arg(const py::object& g, const char* fn) {
   if (g.is_none()) return kGravity;
   return as_vector(vector_arg(g, 3, fn, "gravity"));
 }
@@ -31,8 +31,8 @@ ProfileKind parse_profile(const std::string& s) {
 
 void bind_dynamics(py::module_& m) {
   m.def("rnea",
-        [](const ModelPtr& mo, PyData& d, const py::handle& q, const py::handle& v, const py::handle& a,
-           const py::handle& gravity) {
+        [](const ModelPtr& mo, PyData& d, const py::object& q, const py::object& v, const py::object& a,
+           const py::object& gravity) {
           check_data(mo, d, "rnea");
           const Array qa = nq_arg(*mo, q, "rnea", "q"), va = nv_arg(*mo, v, "rnea", "v"), aa = nv_arg(*mo, a, "rnea", "a");
           Eigen::VectorXd tau(mo->nv);
@@ -43,7 +43,7 @@ void bind_dynamics(py::module_& m) {
         "Inverse dynamics (RNEA): joint forces tau (nv,) for accelerations a at (q, v); gravity (3,) defaults to "
         "(0, 0, -9.80665). A new array.");
   m.def("crba",
-        [](const ModelPtr& mo, PyData& d, const py::handle& q) {
+        [](const ModelPtr& mo, PyData& d, const py::object& q) {
           check_data(mo, d, "crba");
           const Array qa = nq_arg(*mo, q, "crba", "q");
           Eigen::MatrixXd M(mo->nv, mo->nv);
@@ -52,7 +52,7 @@ void bind_dynamics(py::module_& m) {
         },
         py::arg("model"), py::arg("data"), py::arg("q"), "Joint-space mass matrix M(q) (nv, nv) by CRBA. A new array.");
   m.def("nonlinear_effects",
-        [](const ModelPtr& mo, PyData& d, const py::handle& q, const py::handle& v, const py::handle& gravity) {
+        [](const ModelPtr& mo, PyData& d, const py::object& q, const py::object& v, const py::object& gravity) {
           check_data(mo, d, "nonlinear_effects");
           const Array qa = nq_arg(*mo, q, "nonlinear_effects", "q"), va = nv_arg(*mo, v, "nonlinear_effects", "v");
           Eigen::VectorXd h(mo->nv);
@@ -61,8 +61,8 @@ void bind_dynamics(py::module_& m) {
         },
         py::arg("model"), py::arg("data"), py::arg("q"), py::arg("v"), py::arg("gravity") = py::none(),
         "h(q, v) = C(q, v) v + g(q) (nv,): RNEA with zero acceleration. A new array.");
-  const auto aba = [](const ModelPtr& mo, PyData& d, const py::handle& q, const py::handle& v, const py::handle& tau,
-                      const py::handle& gravity) {
+  const auto aba = [](const ModelPtr& mo, PyData& d, const py::object& q, const py::object& v, const py::object& tau,
+                      const py::object& gravity) {
     check_data(mo, d, "aba");
     const Array qa = nq_arg(*mo, q, "aba", "q"), va = nv_arg(*mo, v, "aba", "v"), ta = nv_arg(*mo, tau, "aba", "tau");
     Eigen::VectorXd a(mo->nv);
@@ -101,7 +101,7 @@ void bind_dynamics(py::module_& m) {
            },
            py::arg("t"), "(q, qd, qdd) at time t, each (nq,), new arrays; held at the ends outside [0, duration].")
       .def("sample_many",
-           [](PyTrajectory& t, const py::handle& ts) {
+           [](PyTrajectory& t, const py::object& ts) {
              const Array ta = array_arg(ts, {-1}, "Trajectory.sample_many", "ts");
              const py::ssize_t n = ta.shape(0), nq = t.model->nq;
              using Rows = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -152,7 +152,7 @@ void bind_dynamics(py::module_& m) {
                std::to_string(t.trajectory.spans().size()) + " motions>";
       });
   m.def("_plan",
-        [](const ModelPtr& mo, const std::string& text, const std::string& source, const py::handle& q_start,
+        [](const ModelPtr& mo, const std::string& text, const std::string& source, const py::object& q_start,
            const std::string& frame, double rate, const std::string& profile) {
           const Eigen::VectorXd q0 =
               q_start.is_none() ? mo->q_initial : Eigen::VectorXd(as_vector(nq_arg(*mo, q_start, "plan", "q_start")));

@@ -46,7 +46,7 @@ std::vector<std::string> independent_names(const Model& m) {
   return out;
 }
 
-Array q_arg(const Model& m, const py::handle& q, const char* fn, const char* name = "q") {
+Array q_arg(const Model& m, const py::object& q, const char* fn, const char* name = "q") {
   return vector_arg(q, m.nq, fn, name, model_has(m, "nq", m.nq));
 }
 
@@ -229,7 +229,7 @@ void bind_model(py::module_& m) {
            "World poses of every link after fk(), (nlinks, 4, 4) copy, in Model.link_names order.");
 
   m.def("fk",
-        [](const ModelPtr& mo, PyData& d, const py::handle& q) {
+        [](const ModelPtr& mo, PyData& d, const py::object& q) {
           check_data(mo, d, "fk");
           const Array qa = q_arg(*mo, q, "fk");
           fk(*mo, d.data, as_vector(qa));
@@ -238,7 +238,7 @@ void bind_model(py::module_& m) {
         "Forward kinematics into `data`: world poses of every link and end effector (read them with "
         "data.frame_pose(name)). q: (nq,).");
   m.def("jacobian",
-        [](const ModelPtr& mo, PyData& d, const py::handle& q, const std::string& frame, const std::string& expressed) {
+        [](const ModelPtr& mo, PyData& d, const py::object& q, const std::string& frame, const std::string& expressed) {
           check_data(mo, d, "jacobian");
           const Array qa = q_arg(*mo, q, "jacobian");
           const FrameId f = require_frame(*mo, frame);
@@ -252,7 +252,7 @@ void bind_model(py::module_& m) {
         "Geometric Jacobian (6, nv) of `frame` at q (runs fk): rows 0-2 linear velocity of its origin, rows 3-5 "
         "angular velocity, in 'world' or 'local' axes. A new array.");
   m.def("fk_many",
-        [](const ModelPtr& mo, const std::string& frame, const py::handle& Q) {
+        [](const ModelPtr& mo, const std::string& frame, const py::object& Q) {
           const Array qa = array_arg(Q, {-1, mo->nq}, "fk_many", "Q", model_has(*mo, "nq", mo->nq));
           const FrameId f = require_frame(*mo, frame);
           const py::ssize_t n = qa.shape(0);
@@ -270,7 +270,7 @@ void bind_model(py::module_& m) {
         py::arg("model"), py::arg("frame"), py::arg("Q"),
         "World poses of `frame` for each row of Q (N, nq): (N, 4, 4), computed in C++ without the GIL.");
   m.def("jacobian_many",
-        [](const ModelPtr& mo, const std::string& frame, const py::handle& Q, const std::string& expressed) {
+        [](const ModelPtr& mo, const std::string& frame, const py::object& Q, const std::string& expressed) {
           const Array qa = array_arg(Q, {-1, mo->nq}, "jacobian_many", "Q", model_has(*mo, "nq", mo->nq));
           const FrameId f = require_frame(*mo, frame);
           const Expressed e = parse_expressed(expressed);
@@ -309,7 +309,7 @@ void bind_model(py::module_& m) {
                ", rot_error " + format_number(r.rot_error) + ", " + std::to_string(r.iterations) + " iterations>";
       });
   m.def("ik",
-        [](const ModelPtr& mo, const std::string& frame, const py::handle& target, const py::handle& seed,
+        [](const ModelPtr& mo, const std::string& frame, const py::object& target, const py::object& seed,
            bool position_only, double tp, double to, int it, double tb, int rs, unsigned rseed, const std::string& ns,
            double nsg) {
           IkTarget t;
@@ -338,7 +338,7 @@ void bind_model(py::module_& m) {
       .def_readonly("reason", &IkBatch::reason, "list of N strings ('' when solved)")
       .def("__len__", [](const IkBatch& b) { return b.status.size(); });
   m.def("ik_many",
-        [](const ModelPtr& mo, const std::string& frame, const py::handle& targets, const py::handle& seeds,
+        [](const ModelPtr& mo, const std::string& frame, const py::object& targets, const py::object& seeds,
            bool warm_start, bool position_only, double tp, double to, int it, double tb, int rs, unsigned rseed,
            const std::string& ns, double nsg) {
           const Array ta = array_arg(targets, {-1, 4, 4}, "ik_many", "targets", "N homogeneous transforms");

@@ -44,7 +44,7 @@ struct CameraSpec {
   double fov = 40, azimuth = 35, elevation = 22;
 };
 
-CameraSpec camera_spec(const py::handle& camera) {
+CameraSpec camera_spec(const py::object& camera) {
   CameraSpec c;
   if (camera.is_none()) return c;
   if (!py::isinstance<py::dict>(camera))
@@ -92,7 +92,7 @@ py::array image_array(render::Image&& image) {
   return owning_bytes(std::move(image.pixels), shape);
 }
 
-py::array draw(PyRenderer& r, const ModelPtr& mo, const py::handle& q, const py::handle& camera,
+py::array draw(PyRenderer& r, const ModelPtr& mo, const py::object& q, const py::object& camera,
                const std::string& geometry, bool tcp_axes) {
   const Array qa = q.is_none() ? Array() : vector_arg(q, mo->nq, "render", "q", model_has(*mo, "nq", mo->nq));
   const Eigen::VectorXd qv = q.is_none() ? mo->q_initial : Eigen::VectorXd(as_vector(qa));
@@ -143,7 +143,7 @@ void bind_render(py::module_& m) {
            "The robot at q (default q_initial) as a new (height, width, 3) uint8 array (rows top-down). camera: None "
            "(fitted), or a dict of position, target, up, fov (degrees) or azimuth, elevation, fov. Without the GIL.");
   m.def("render",
-        [](const ModelPtr& mo, const py::handle& q, int width, int height, const py::handle& camera, int samples,
+        [](const ModelPtr& mo, const py::object& q, int width, int height, const py::object& camera, int samples,
            const std::string& geometry, bool tcp_axes) {
           std::unique_ptr<PyRenderer> r;
           {

@@ -22,7 +22,7 @@ struct PySimulation {
   std::unique_ptr<sim::Simulation> simulation;
 };
 
-int object_arg(const sim::World& w, const py::handle& obj) {
+int object_arg(const sim::World& w, const py::object& obj) {
   if (py::isinstance<py::str>(obj)) {
     const std::string name = obj.cast<std::string>();
     const int i = w.object_index(name);
@@ -68,7 +68,7 @@ alive. Commands are in independent coordinates (q: nq, v and tau: nv).)doc";
 void bind_sim(py::module_& m) {
   py::class_<PyWorld, std::shared_ptr<PyWorld>>(m, "World", kWorldDoc)
       .def(py::init([](const ModelPtr& mo, double dt, bool ground, const std::string& integrator,
-                       const py::handle& gravity, double joint_damping, bool self_collision, double ground_height,
+                       const py::object& gravity, double joint_damping, bool self_collision, double ground_height,
                        double ground_friction, int solver_iterations) {
              sim::WorldOptions o;
              o.dt = dt;
@@ -92,7 +92,7 @@ void bind_sim(py::module_& m) {
       .def_property_readonly("model", [](const PyWorld& w) { return w.model; })
       .def_property_readonly("dt", [](const PyWorld& w) { return w.world->options().dt; })
       .def("set_state",
-           [](PyWorld& w, const py::handle& q, const py::handle& v) {
+           [](PyWorld& w, const py::object& q, const py::object& v) {
              const Model& mo = *w.model;
              const Array qa = vector_arg(q, mo.nq, "World.set_state", "q", model_has(mo, "nq", mo.nq));
              const Eigen::VectorXd va = v.is_none() ? Eigen::VectorXd::Zero(mo.nv)
@@ -104,14 +104,14 @@ void bind_sim(py::module_& m) {
            py::arg("q"), py::arg("v") = py::none(),
            "Sets positions q (nq,) and velocities v (nv,; default zero); dependent joints follow their couplings.")
       .def("set_torque",
-           [](PyWorld& w, const py::handle& tau) {
+           [](PyWorld& w, const py::object& tau) {
              const Array ta = vector_arg(tau, w.model->nv, "World.set_torque", "tau", model_has(*w.model, "nv", w.model->nv));
              std::lock_guard<std::mutex> lock(w.mutex);
              w.world->set_torque(as_vector(ta));
            },
            py::arg("tau"), "Joint forces (nv,) applied in the following steps.")
       .def("step",
-           [](PyWorld& w, long n, const py::handle& tau) {
+           [](PyWorld& w, long n, const py::object& tau) {
              if (n < 0) throw py::value_error("World.step: n is " + std::to_string(n) + ", expected n >= 0");
              Array ta;
              if (!tau.is_none()) ta = vector_arg(tau, w.model->nv, "World.step", "tau", model_has(*w.model, "nv", w.model->nv));
@@ -146,8 +146,8 @@ void bind_sim(py::module_& m) {
            },
            py::arg("link"), "World pose (4x4 copy) of a link as Bullet has it.")
       .def("add_object",
-           [](PyWorld& w, const std::string& name, const std::string& shape, const py::handle& size, double radius,
-              double length, double mass, const py::handle& pose, const py::handle& xyz, double friction,
+           [](PyWorld& w, const std::string& name, const std::string& shape, const py::object& size, double radius,
+              double length, double mass, const py::object& pose, const py::object& xyz, double friction,
               double restitution) {
              sim::ObjectSpec o;
              o.name = name;
@@ -185,19 +185,19 @@ void bind_sim(py::module_& m) {
                                for (int i = 0; i < w.world->object_count(); ++i) n.push_back(w.world->object(i).name);
                                return n;
                              })
-      .def("object_pose", [](const PyWorld& w, const py::handle& o) { return pose_array(w.world->object_pose(object_arg(*w.world, o))); },
+      .def("object_pose", [](const PyWorld& w, const py::object& o) { return pose_array(w.world->object_pose(object_arg(*w.world, o))); },
            py::arg("object"), "World pose (4x4 copy) of an object, by index or name.")
       .def("object_velocity",
-           [](const PyWorld& w, const py::handle& o) { return w.world->object_velocity(object_arg(*w.world, o)); },
+           [](const PyWorld& w, const py::object& o) { return w.world->object_velocity(object_arg(*w.world, o)); },
            py::arg("object"), "Linear velocity (3,) of an object, m/s.")
       .def("attach",
-           [](PyWorld& w, const py::handle& o, const std::string& frame) {
+           [](PyWorld& w, const py::object& o, const std::string& frame) {
              std::lock_guard<std::mutex> lock(w.mutex);
              w.world->attach(object_arg(*w.world, o), require_frame(*w.model, frame));
            },
            py::arg("object"), py::arg("frame"), "Holds the object rigidly at `frame` (a suction tool) until detach().")
       .def("detach",
-           [](PyWorld& w, const py::handle& o) {
+           [](PyWorld& w, const py::object& o) {
              std::lock_guard<std::mutex> lock(w.mutex);
              w.world->detach(object_arg(*w.world, o));
            },
@@ -226,7 +226,7 @@ void bind_sim(py::module_& m) {
                            "kp=None, kd=None, record_contacts=True)\n\nSteps a World along a reference with a "
                            "controller ('computed-torque', 'pd', 'passive') and records. Keeps the World alive.")
       .def(py::init([](const std::shared_ptr<PyWorld>& w, const std::string& controller, double record_rate, double omega,
-                       double zeta, const py::handle& kp, const py::handle& kd, bool record_contacts) {
+                       double zeta, const py::object& kp, const py::object& kd, bool record_contacts) {
              sim::SimulationOptions o;
              o.record_rate = record_rate;
              o.record_contacts = record_contacts;
