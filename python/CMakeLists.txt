@@ -1,8 +1,13 @@
 # The Python module `klimt` (pybind11 + numpy): build/python/klimt/ is an importable package
 # (PYTHONPATH=build/python), holding the compiled extension _klimt, __init__.py and the stubs.
 # Debian's Python: configure with -DPython3_EXECUTABLE=/usr/bin/python3 (scripts/build.sh does).
-find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
-find_package(pybind11 2.10 REQUIRED CONFIG)
+find_package(Python3 3.9 COMPONENTS Interpreter Development.Module)
+find_package(pybind11 2.10 CONFIG)
+if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+  message(FATAL_ERROR "The Python module needs Python 3 with its headers and pybind11 (Debian: apt-get install "
+                      "python3-dev pybind11-dev python3-numpy; scripts/install-deps.sh does), found Python3: "
+                      "'${Python3_EXECUTABLE}', pybind11: '${pybind11_DIR}'. Or configure with -DKLIMT_BUILD_PYTHON=OFF.")
+endif()
 # The interpreter of the tests (tests/CMakeLists.txt: python_tests).
 set(KLIMT_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} CACHE INTERNAL "")
 

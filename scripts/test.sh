@@ -11,8 +11,9 @@ cd "$(dirname "$0")/.."
 echo "== sanitizer stage (address, undefined): unit, simulation and rendering tests =="
 export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
 . scripts/shared-robots.sh
+# No Python module there (the sanitizers would have to be preloaded into the interpreter).
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DKLIMT_SANITIZE=ON -DKLIMT_BUILD_BENCH=OFF \
-  "${ROBOTS_ARG[@]}" >/dev/null
+  -DKLIMT_BUILD_PYTHON=OFF "${ROBOTS_ARG[@]}" >/dev/null
 # Only the test programs: none of them runs the CLI, so the sanitized build skips it (and the
 # scene runner it links), which saves minutes on two cores.
 ninja -C build-asan -j"$(nproc)" unit_tests sim_tests render_tests
