@@ -30,12 +30,18 @@ set_target_properties(klimt_python PROPERTIES
   OUTPUT_NAME _klimt
   LIBRARY_OUTPUT_DIRECTORY ${KLIMT_PYTHON_PACKAGE_DIR})
 
-# The pure-Python part of the package, copied beside the extension on every build.
+# The pure-Python part of the package, copied beside the extension whenever it changes
+# (`ninja klimt_python` brings both up to date).
 set(KLIMT_PYTHON_FILES __init__.py __init__.pyi py.typed)
+set(_klimt_python_copies)
 foreach(f ${KLIMT_PYTHON_FILES})
-  add_custom_command(TARGET klimt_python POST_BUILD
-    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/klimt/${f} ${KLIMT_PYTHON_PACKAGE_DIR}/${f})
+  add_custom_command(OUTPUT ${KLIMT_PYTHON_PACKAGE_DIR}/${f}
+    COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/klimt/${f} ${KLIMT_PYTHON_PACKAGE_DIR}/${f}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/klimt/${f})
+  list(APPEND _klimt_python_copies ${KLIMT_PYTHON_PACKAGE_DIR}/${f})
 endforeach()
+add_custom_target(klimt_python_files ALL DEPENDS ${_klimt_python_copies})
+add_dependencies(klimt_python klimt_python_files)
 
 # cmake --install: into the interpreter's platform site directory under the install prefix,
 # lib/python3.X/dist-packages on Debian (Debian's sysconfig writes its /usr/local scheme as

@@ -46,6 +46,9 @@ from ._klimt import (  # noqa: F401
 )
 from . import _klimt
 
+DivergenceError.__doc__ = ("A simulation that went numerically wrong (NaN, a body far beyond any physical speed); "
+                           "the message names the step, the time and the body.")
+
 __all__ = [
     "Chain", "Data", "DivergenceError", "Error", "IkBatch", "IkResult", "Model", "Renderer", "Simulation",
     "Trajectory", "World", "aba", "crba", "fk", "fk_many", "forward_dynamics", "ik", "ik_many", "jacobian",
