@@ -96,10 +96,7 @@ damped least squares with joint limits and random restarts within `time_budget` 
 Never raises for an unreachable target: the best approximation comes back with success False,
 a status ('solved', 'out-of-time', 'iteration-limit') and a reason. Releases the GIL.)doc";
 
-}  // namespace
-
-void bind_model(py::module_& m) {
-  // ---- Chain ---------------------------------------------------------------------------------
+void bind_chain(py::module_& m) {
   py::class_<Chain>(m, "Chain", "A robot as the paper's chain: bases, links, end effectors; editable by name.")
       .def_readonly("name", &Chain::name)
       .def_readonly("source", &Chain::source)
@@ -153,7 +150,9 @@ void bind_model(py::module_& m) {
   m.def("mount", [](const Chain& host, const std::string& rtcp, const Chain& guest) { return mount(host, rtcp, guest); },
         py::arg("host"), py::arg("rtcp"), py::arg("guest"), "`guest` mounted on the RTCP `rtcp` of `host`.");
 
-  // ---- Model ---------------------------------------------------------------------------------
+}
+
+void bind_model_class(py::module_& m) {
   py::class_<Model, std::shared_ptr<Model>>(m, "Model",
                                             "A compiled robot: immutable, index-based. Make one with klimt.load_model.")
       .def_readonly("name", &Model::name)
@@ -201,7 +200,9 @@ void bind_model(py::module_& m) {
         "Loads and compiles a robot file (.urdf, .yaml) into a Model. Raises klimt.Error naming the file, line and "
         "element for bad input.");
 
-  // ---- Data, fk, jacobian ----------------------------------------------------------------------
+}
+
+void bind_kinematics(py::module_& m) {
   py::class_<PyData>(m, "Data", "The mutable buffers of one evaluation of a Model (one per thread); keeps its Model alive.")
       .def(py::init([](const ModelPtr& mo) { return new PyData(mo); }), py::arg("model"))
       .def_property_readonly("model", [](const PyData& d) { return d.model; })
@@ -291,7 +292,9 @@ void bind_model(py::module_& m) {
         py::arg("model"), py::arg("frame"), py::arg("Q"), py::arg("expressed") = "world",
         "Jacobians (N, 6, nv) of `frame` for each row of Q (N, nq), in C++ without the GIL.");
 
-  // ---- IK ------------------------------------------------------------------------------------
+}
+
+void bind_ik(py::module_& m) {
   py::class_<IkResult>(m, "IkResult", "The outcome of klimt.ik.")
       .def_readonly("q", &IkResult::q, "Independent coordinates (nq,), always inside the limits.")
       .def_readonly("success", &IkResult::success)
@@ -385,6 +388,15 @@ void bind_model(py::module_& m) {
         py::arg("tolerance_orientation") = 1e-5, py::arg("max_iterations") = 200, py::arg("time_budget") = 0.005,
         py::arg("max_restarts") = 1000, py::arg("random_seed") = 1u, py::arg("null_space") = "none",
         py::arg("null_space_gain") = 0.1);
+}
+
+}  // namespace
+
+void bind_model(py::module_& m) {
+  bind_chain(m);
+  bind_model_class(m);
+  bind_kinematics(m);
+  bind_ik(m);
 }
 
 }  // namespace klimt::python

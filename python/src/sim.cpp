@@ -63,9 +63,7 @@ const char* kWorldDoc = R"doc(World(model, dt=0.001, ground=True, *, integrator=
 A Bullet world holding the robot as one multibody, a ground plane and objects. Keeps its Model
 alive. Commands are in independent coordinates (q: nq, v and tau: nv).)doc";
 
-}  // namespace
-
-void bind_sim(py::module_& m) {
+void bind_world(py::module_& m) {
   py::class_<PyWorld, std::shared_ptr<PyWorld>>(m, "World", kWorldDoc)
       .def(py::init([](const ModelPtr& mo, double dt, bool ground, const std::string& integrator,
                        const py::object& gravity, double joint_damping, bool self_collision, double ground_height,
@@ -221,6 +219,9 @@ void bind_sim(py::module_& m) {
         return "<klimt.World '" + w.model->name + "' t=" + format_number(w.world->time()) + " s>";
       });
 
+}
+
+void bind_simulation(py::module_& m) {
   py::class_<PySimulation>(m, "Simulation",
                            "Simulation(world, controller='computed-torque', *, record_rate=100, omega=60, zeta=1, "
                            "kp=None, kd=None, record_contacts=True)\n\nSteps a World along a reference with a "
@@ -319,6 +320,13 @@ void bind_sim(py::module_& m) {
              return d;
            },
            "Figures of the run so far (as `klimt simulate --json`).");
+}
+
+}  // namespace
+
+void bind_sim(py::module_& m) {
+  bind_world(m);
+  bind_simulation(m);
 }
 
 }  // namespace klimt::python
