@@ -1,8 +1,13 @@
 # The Python module `klimt` (pybind11 + numpy): build/python/klimt/ is an importable package
 # (PYTHONPATH=build/python), holding the compiled extension _klimt, __init__.py and the stubs.
 # Debian's Python: configure with -DPython3_EXECUTABLE=/usr/bin/python3 (scripts/build.sh does).
-find_package(Python3 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
-find_package(pybind11 2.10 REQUIRED CONFIG)
+find_package(Python3 3.9 COMPONENTS Interpreter Development.Module)
+find_package(pybind11 2.10 CONFIG)
+if(NOT Python3_FOUND OR NOT pybind11_FOUND)
+  message(FATAL_ERROR "The Python module needs Python 3 with its headers and pybind11 (Debian: apt-get install "
+                      "python3-dev pybind11-dev python3-numpy; scripts/install-deps.sh does), found Python3: "
+                      "'${Python3_EXECUTABLE}', pybind11: '${pybind11_DIR}'. Or configure with -DKLIMT_BUILD_PYTHON=OFF.")
+endif()
 # The interpreter of the tests (tests/CMakeLists.txt: python_tests).
 set(KLIMT_PYTHON_EXECUTABLE ${Python3_EXECUTABLE} CACHE INTERNAL "")
 
@@ -25,12 +30,18 @@ set_target_properties(klimt_python PROPERTIES
   OUTPUT_NAME _klimt
   LIBRARY_OUTPUT_DIRECTORY ${KLIMT_PYTHON_PACKAGE_DIR})
 
-# The pure-Python part of the package, copied beside the extension on every build.
+# The pure-Python part of the package, copied beside the extension whenever it changes
+# (`ninja klimt_python` brings both up to date).
 set(KLIMT_PYTHON_FILES __init__.py __init__.pyi py.typed)
+set(_klimt_python_copies)
 foreach(f ${KLIMT_PYTHON_FILES})
-  add_custom_command(TARGET klimt_python POST_BUILD
-    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/klimt/${f} ${KLIMT_PYTHON_PACKAGE_DIR}/${f})
+  add_custom_command(OUTPUT ${KLIMT_PYTHON_PACKAGE_DIR}/${f}
+    COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/klimt/${f} ${KLIMT_PYTHON_PACKAGE_DIR}/${f}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/klimt/${f})
+  list(APPEND _klimt_python_copies ${KLIMT_PYTHON_PACKAGE_DIR}/${f})
 endforeach()
+add_custom_target(klimt_python_files ALL DEPENDS ${_klimt_python_copies})
+add_dependencies(klimt_python klimt_python_files)
 
 # cmake --install: into the interpreter's platform site directory under the install prefix,
 # lib/python3.X/dist-packages on Debian (Debian's sysconfig writes its /usr/local scheme as

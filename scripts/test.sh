@@ -14,8 +14,9 @@ export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
 # hash (-g would put it in): a fresh clone anywhere reuses the cache.
 export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
 . scripts/shared-robots.sh
+# No Python module there (the sanitizers would have to be preloaded into the interpreter).
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DKLIMT_SANITIZE=ON -DKLIMT_BUILD_BENCH=OFF \
-  "${ROBOTS_ARG[@]}" >/dev/null
+  -DKLIMT_BUILD_PYTHON=OFF "${ROBOTS_ARG[@]}" >/dev/null
 # Only the test programs: none of them runs the CLI, so the sanitized build skips it (and the
 # scene runner it links), which saves minutes on two cores.
 ninja -C build-asan -j"$(nproc)" unit_tests sim_tests render_tests
