@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
@@ -62,5 +64,29 @@ void expect_error(F&& fn, const std::vector<std::string>& parts) {
     for (const std::string& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
   }
 }
+
+/// A fresh folder of its own under the system's temporary folder (mkdtemp), removed with
+/// everything in it when the object goes: tests that write files stay safe under `ctest -j` and
+/// when two runs of the suite overlap.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag = "klimt") {
+    std::string pattern = (std::filesystem::temp_directory_path() / (tag + "_XXXXXX")).string();
+    if (!::mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed for " + pattern);
+    path_ = pattern;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  /// A path inside the folder.
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
 
 }  // namespace klimt::test

@@ -60,7 +60,8 @@ TEST(Cli, EveryMalformedFileGivesExit1AndOneMessageNamingTheFile) {
 }
 
 TEST(Cli, InfoOfTheM1OnM2Assembly) {
-  const fs::path dir = fs::temp_directory_path() / "klimt_cli_mount";
+  const klimt::test::TempDir tmp("klimt_cli_mount");
+  const fs::path dir = tmp.path();
   fs::create_directories(dir);
   const std::string k = (dir / "m1_on_m2.yaml").string();
   CliRun r = klimt_cli("mount " + src("assets/paper/m2.yaml") + " RTCP " + src("assets/paper/m1.yaml") + " -o " + k);
@@ -170,7 +171,8 @@ TEST(Cli, UsageErrorsExitWith2) {
 }
 
 TEST(Cli, ConvertRoundTripKeepsFk) {
-  const fs::path dir = fs::temp_directory_path() / "klimt_cli_convert";
+  const klimt::test::TempDir tmp("klimt_cli_convert");
+  const fs::path dir = tmp.path();
   fs::create_directories(dir);
   const std::string urdf = (dir / "m2.urdf").string(), yaml = (dir / "m2.yaml").string();
   ASSERT_EQ(klimt_cli("convert " + src("assets/paper/m2.yaml") + " " + urdf).code, 0);
@@ -185,7 +187,8 @@ TEST(Cli, ConvertRoundTripKeepsFk) {
 }
 
 TEST(Cli, IkSolvesABatchThatFkConfirms) {
-  const fs::path dir = fs::temp_directory_path() / "klimt_cli_ik";
+  const klimt::test::TempDir tmp("klimt_cli_ik");
+  const fs::path dir = tmp.path();
   fs::create_directories(dir);
   const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
   // Targets from FK at known configurations.
@@ -255,18 +258,20 @@ TEST(Cli, PlanWritesAJointTrajectory) {
   const CliRun csv = klimt_cli("plan " + ur5 + " " + src("scenes/programs/ur5_demo.yaml") + " --frame tool0 --rate 10 --csv");
   ASSERT_EQ(csv.code, 0);
   EXPECT_EQ(csv.out.rfind("time,q:shoulder_pan_joint,", 0), 0u);
-  const fs::path bad = fs::temp_directory_path() / "klimt_bad_program.yaml";
+  const klimt::test::TempDir tmp("klimt_cli_plan");
+  const fs::path bad = tmp / "klimt_bad_program.yaml";
   std::ofstream(bad) << "- ptp: {to: [0, 0, 0, 0, 0, 0]}\n- lin: {to: {xyz: [3, 0, 0]}}\n";
-  const CliRun e = klimt_cli("plan " + ur5 + " " + bad.string() + " --frame tool0 --json -o " + (fs::temp_directory_path() / "never.json").string());
+  const CliRun e = klimt_cli("plan " + ur5 + " " + bad.string() + " --frame tool0 --json -o " + (tmp / "never.json").string());
   EXPECT_EQ(e.code, 1);
   EXPECT_NE(e.err.find("klimt_bad_program.yaml:2: motion 2 (lin)"), std::string::npos) << e.err;
-  EXPECT_FALSE(fs::exists(fs::temp_directory_path() / "never.json"));
+  EXPECT_FALSE(fs::exists(tmp / "never.json"));
   fs::remove(bad);
 }
 
 TEST(Cli, SimulateFollowsAProgramAndWritesTheRecording) {
   const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
-  const fs::path csv = fs::temp_directory_path() / "klimt_simulate.csv";
+  const klimt::test::TempDir tmp("klimt_cli_simulate");
+  const fs::path csv = tmp / "klimt_simulate.csv";
   const CliRun r = klimt_cli("simulate " + ur5 + " --program " + src("scenes/programs/ur5_demo.yaml") +
                              " --frame tool0 --q0 0,-1.5708,0,-1.5708,0,0 --json --rate 50 --csv " + csv.string());
   ASSERT_EQ(r.code, 0) << r.err;
@@ -293,7 +298,8 @@ TEST(Cli, SimulateRejectsBadInputWithOneMessage) {
   const CliRun dt = klimt_cli("simulate " + src("assets/robots/industrial6.yaml") + " --dt -1");
   EXPECT_EQ(dt.code, 1);
   EXPECT_NE(dt.err.find("--dt"), std::string::npos) << dt.err;
-  const fs::path bad = fs::temp_directory_path() / "klimt_bad_torque.csv";
+  const klimt::test::TempDir tmp("klimt_cli_simulate_bad");
+  const fs::path bad = tmp / "klimt_bad_torque.csv";
   std::ofstream(bad) << "t,a1\n0,1\n0.5,abc\n";
   const CliRun input = klimt_cli("simulate " + src("assets/robots/industrial6.yaml") + " --torque-input " + bad.string());
   EXPECT_EQ(input.code, 1);
@@ -346,7 +352,8 @@ TEST(Cli, RenderWritesAPictureAndAnOrbitVideo) {
 
 TEST(Cli, RenderRejectsBadInputWithOneMessage) {
   const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
-  const fs::path out = fs::temp_directory_path() / "klimt_cli_render_bad.png";
+  const klimt::test::TempDir tmp("klimt_cli_render_bad");
+  const fs::path out = tmp / "klimt_cli_render_bad.png";
   struct Case {
     std::string args, expect;
   };
@@ -357,7 +364,7 @@ TEST(Cli, RenderRejectsBadInputWithOneMessage) {
       {"render " + ur5 + " --overlay frames,sparkles -o " + out.string(), "'sparkles'"},
       {"render " + ur5 + " --camera 'position=1,2' -o " + out.string(), "'1,2'"},
       {"render " + ur5 + " --camera 'follow=nowhere' -o " + out.string(), "'nowhere'"},
-      {"render " + ur5 + " -o " + (fs::temp_directory_path() / "klimt.bmp").string(), "klimt.bmp"},
+      {"render " + ur5 + " -o " + (tmp / "klimt.bmp").string(), "klimt.bmp"},
       {"render " + src("tests/data/bad/missing_mesh.urdf") + " -o " + out.string(), "missing_mesh.urdf"},
       {"render /no/such/robot.urdf -o " + out.string(), "/no/such/robot.urdf"},
   };

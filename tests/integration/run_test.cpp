@@ -242,8 +242,12 @@ TEST(Run, JsonAndQuietAndCheck) {
 // and no output folder.
 void expect_refused(const std::string& name, const std::string& text, const std::vector<std::string>& parts) {
   SCOPED_TRACE(name);
-  // Beside the shipped scenes, so that relative model paths resolve the same way.
-  const fs::path scene = fs::path(klimt::test::source_path("scenes")) / (".test_" + name + ".yaml");
+  // In a folder of its own laid out as the source tree (scenes/ beside a link to assets/), so
+  // that relative model paths resolve as the shipped scenes' do without writing into the source.
+  const klimt::test::TempDir tmp("klimt_refused_" + name);
+  fs::create_directories(tmp / "scenes");
+  fs::create_directory_symlink(klimt::test::source_path("assets"), tmp / "assets");
+  const fs::path scene = tmp / "scenes" / (".test_" + name + ".yaml");
   std::ofstream(scene) << text;
   const fs::path out = scratch() / ("refused_" + name);
   fs::remove_all(out);

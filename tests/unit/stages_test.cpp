@@ -122,8 +122,8 @@ TEST_F(StagesTest, TheSimulationStartsAtThePlansStart) {
 
 // A collision mesh that cannot be read stops the plan check (it used to be left out silently).
 TEST_F(StagesTest, AnUnreadableCollisionMeshIsAnError) {
-  const fs::path dir = fs::temp_directory_path() / ("klimt_stages_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const test::TempDir tmp("klimt_stages");
+  const fs::path dir = tmp.path();
   std::ofstream(dir / "garbage.stl") << "these bytes are no mesh\n";
   std::ofstream(dir / "arm.yaml") << R"(
 name: arm
@@ -141,7 +141,6 @@ bases: [{name: base}]
                                   (dir / "scene.yaml").string());
   const Assembly a = assemble(s);
   test::expect_error([&] { plan_scene(s, a); }, {"scene.yaml", "collision check", "link 'link'", "garbage.stl"});
-  fs::remove_all(dir);
 }
 
 TEST_F(StagesTest, SceneAndProgramNumbersTakeExpressions) {

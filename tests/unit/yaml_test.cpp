@@ -68,7 +68,8 @@ TEST_F(YamlTest, AssembliesKeepTheirMountRecordThroughAFile) {
   const Chain m1 = load_robot(test::source_path("assets/paper/m1.yaml"));
   const Chain m2 = load_robot(test::source_path("assets/paper/m2.yaml"));
   const Chain k = mount(m2, "RTCP", m1);
-  const auto dir = std::filesystem::temp_directory_path() / "klimt_yaml_test";
+  const test::TempDir tmp("klimt_yaml_test");
+  const std::filesystem::path dir = tmp.path();
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "k.yaml").string();
   save_robot(k, path);
@@ -82,7 +83,8 @@ TEST_F(YamlTest, AssembliesKeepTheirMountRecordThroughAFile) {
 }
 
 TEST_F(YamlTest, RelativeMeshPathsAreRewrittenForTheOutputFolder) {
-  const auto dir = std::filesystem::temp_directory_path() / "klimt_mesh_test";
+  const test::TempDir tmp("klimt_mesh_test");
+  const std::filesystem::path dir = tmp.path();
   std::filesystem::create_directories(dir / "meshes");
   std::filesystem::create_directories(dir / "out");
   std::ofstream(dir / "meshes" / "part.stl") << "solid part\nendsolid part\n";
