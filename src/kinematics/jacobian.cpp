@@ -13,16 +13,6 @@ FrameId find_frame(const Model& model, const std::string& name) {
   return f;
 }
 
-FrameId require_frame(const Model& model, const std::string& name, const std::string& context) {
-  const FrameId f = find_frame(model, name);
-  if (f.valid()) return f;
-  std::vector<std::string> names;
-  for (const Body& b : model.bodies) names.push_back(b.name);
-  for (const FrameInfo& fr : model.frames) names.push_back(fr.name);
-  throw Error((!context.empty() ? context : !model.source.empty() ? model.source : model.name) + ": " +
-              unknown_name("link or end effector", name, names));
-}
-
 const Eigen::Isometry3d& frame_pose(const Data& data, FrameId frame) {
   if (frame.body >= 0) {
     if (frame.body < static_cast<int>(data.X_WB.size())) [[likely]]

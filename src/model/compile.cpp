@@ -498,6 +498,12 @@ std::string context_of(const Model& model, const std::string& context) {
   return !context.empty() ? context : !model.source.empty() ? model.source : model.name;
 }
 
+std::vector<std::string> body_names(const Model& model) {
+  std::vector<std::string> names;
+  for (const Body& b : model.bodies) names.push_back(b.name);
+  return names;
+}
+
 std::vector<std::string> joint_names(const Model& model) {
   std::vector<std::string> names;
   for (const JointInfo& j : model.joints) names.push_back(j.name);
@@ -509,9 +515,16 @@ std::vector<std::string> joint_names(const Model& model) {
 int require_body(const Model& model, const std::string& name, const std::string& context) {
   const int b = model.body_index(name);
   if (b >= 0) return b;
-  std::vector<std::string> names;
-  for (const Body& body : model.bodies) names.push_back(body.name);
-  throw Error(context_of(model, context) + ": " + unknown_name("link", name, names));
+  throw Error(context_of(model, context) + ": " + unknown_name("link", name, body_names(model)));
+}
+
+// Declared in kinematics.hpp (FrameId lives there); here beside the other checked lookups.
+FrameId require_frame(const Model& model, const std::string& name, const std::string& context) {
+  const FrameId f = find_frame(model, name);
+  if (f.valid()) return f;
+  std::vector<std::string> names = body_names(model);
+  for (const FrameInfo& fr : model.frames) names.push_back(fr.name);
+  throw Error(context_of(model, context) + ": " + unknown_name("link or end effector", name, names));
 }
 
 int require_joint(const Model& model, const std::string& name, const std::string& context) {
