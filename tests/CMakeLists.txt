@@ -37,9 +37,10 @@ if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   if(NOT KLIMT_HAVE_KDL)
     message(FATAL_ERROR "The tests need Orocos KDL and kdl_parser: apt-get install liborocos-kdl-dev libkdl-parser-dev")
   endif()
-  klimt_test(kdl_tests conformance/kdl_dynamics_test.cpp)
+  # And the simulator's dynamics open loop against klimt's, and klimt's mass matrix against KDL's.
+  klimt_test(kdl_tests conformance/kdl_dynamics_test.cpp conformance/sim_dynamics_test.cpp)
   target_include_directories(kdl_tests SYSTEM PRIVATE ${KDL_PARSER_INCLUDE_DIR} ${KLIMT_TINYXML2_INCLUDE_DIR})
-  target_link_libraries(kdl_tests PRIVATE PkgConfig::OROCOS_KDL ${KDL_PARSER_LIBRARY})
+  target_link_libraries(kdl_tests PRIVATE klimt::sim PkgConfig::OROCOS_KDL ${KDL_PARSER_LIBRARY})
 else()
   # Not skipped: without the real robots the test run fails and says why.
   message(WARNING "No shared robots at ${KLIMT_SHARED_ROBOTS}: the conformance tests will fail "
