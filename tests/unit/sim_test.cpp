@@ -89,7 +89,8 @@ TEST_F(Sim, CompoundPendulumPeriod) {
   ASSERT_GE(crossings.size(), 5u);
   const double measured = (crossings.back() - crossings.front()) / (crossings.size() - 1);
   const double expected = 2 * M_PI * std::sqrt((2 * 0.25 + 0.01) / (2 * 9.80665 * 0.5));
-  EXPECT_NEAR(measured / expected, 1.0, 1e-3) << "measured " << measured << " s, expected " << expected << " s";
+  // Measured 1 + 5.4e-6 (the small-angle period at 0.01 rad is 6e-6 short of the true one).
+  EXPECT_NEAR(measured / expected, 1.0, 5e-5) << "measured " << measured << " s, expected " << expected << " s";
 }
 
 TEST_F(Sim, PassiveDoublePendulumKeepsItsEnergy) {
@@ -117,7 +118,18 @@ bases: [{name: upper, origin: {xyz: [0, 0, 2]}}]
     w.step();
     worst = std::max(worst, std::abs(w.energy() - e0) / (e0 - e_rest));
   }
-  EXPECT_LT(worst, 5e-3);
+  EXPECT_LT(worst, 5e-9);  // measured 3.5e-10
+  // Euler must drift on the same swing (the 3.6% of sim.hpp): a check that could not tell the
+  // integrators apart would pass either way.
+  options.integrator = sim::Integrator::Euler;
+  World euler(m, options);
+  euler.set_state(Eigen::Vector2d(0.3, 0.8), Eigen::Vector2d::Zero());
+  double drift = 0;
+  while (euler.time() < 10) {
+    euler.step();
+    drift = std::max(drift, std::abs(euler.energy() - e0) / (e0 - e_rest));
+  }
+  EXPECT_GT(drift, 1e-2);
 }
 
 // A planned PTP from q0 to q1 (independent coordinates).
@@ -162,7 +174,7 @@ double max_coupling_residual_along(const Model& m, const Eigen::VectorXd& q1, do
 TEST_F(Sim, GearConstraintHoldsAMimicPairThroughItsRange) {
   const Model m = compile(read_yaml_robot(coupled_pair("{on: [a], multiplier: -0.5, offset: 0.1}"), "pair.yaml"));
   ASSERT_TRUE(m.couplings[0].linear);
-  EXPECT_LT(max_coupling_residual_along(m, Eigen::VectorXd::Constant(1, 1.4), 1.0), 1e-6);
+  EXPECT_LT(max_coupling_residual_along(m, Eigen::VectorXd::Constant(1, 1.4), 1.0), 1e-12);  // measured 6.7e-16
   World w(m, no_ground());
   EXPECT_EQ(w.stats().gear_constraints, 1);
 }
@@ -170,7 +182,8 @@ TEST_F(Sim, GearConstraintHoldsAMimicPairThroughItsRange) {
 TEST_F(Sim, CouplingConstraintHoldsAnExpression) {
   const Model m = compile(read_yaml_robot(coupled_pair("{on: [a], fn: \"0.6*sin(x) + 0.2*x^2\"}"), "pair.yaml"));
   ASSERT_FALSE(m.couplings[0].linear);
-  EXPECT_LT(max_coupling_residual_along(m, Eigen::VectorXd::Constant(1, 1.4), 1.0), 1e-5);
+  // Measured 7.4e-6: the row is re-linearised once a step, the curvature acts within it.
+  EXPECT_LT(max_coupling_residual_along(m, Eigen::VectorXd::Constant(1, 1.4), 1.0), 2e-5);
   World w(m, no_ground());
   EXPECT_EQ(w.stats().coupling_constraints, 1);
 }
@@ -196,7 +209,7 @@ TEST_F(Sim, RobotiqInnerPadsKeepTheirOrientationWhileClosing) {
     closed = std::max(closed, w.q()[0]);
   }
   EXPECT_GT(closed, 0.79);
-  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(worst, 1e-12);  // measured 4.6e-16: the mimic chain keeps the pads parallel exactly
 }
 
 TEST_F(Sim, ComputedTorqueHoldsAPoseUnderGravity) {
@@ -208,7 +221,23 @@ TEST_F(Sim, ComputedTorqueHoldsAPoseUnderGravity) {
   sim::SimulationOptions options;
   sim::Simulation s(w, options);
   s.run_until(2.0);
-  EXPECT_LT((w.q() - q).cwiseAbs().maxCoeff(), 1e-4);
+  // Measured 1.4e-23. The controller's model is the simulated one, so the hold is exact: a
+  // gravity error of delta N m on joint 2 (M22 about 2.5 kg m^2, omega 60) would stand at
+  // delta / (2.5 * 3600) rad, so 1e-9 sees errors of 1e-5 N m.
+  EXPECT_LT((w.q() - q).cwiseAbs().maxCoeff(), 1e-9);
+  // What it sees: a controller that does not know of 10 g at the flange (5e-3 N m of gravity
+  // torque or less on each joint) lets the arm sag by far more.
+  Model believed = m;
+  Payload grams;
+  grams.mass = 0.01;
+  add_payload(believed, "panda_link8", grams);
+  World w2(m, no_ground());
+  w2.set_state(q, Eigen::VectorXd::Zero(m.nv));
+  sim::SimulationOptions off;
+  off.controller.model = &believed;
+  sim::Simulation s2(w2, off);
+  s2.run_until(2.0);
+  EXPECT_GT((w2.q() - q).cwiseAbs().maxCoeff(), 1e-7);
 }
 
 TEST_F(Sim, ComputedTorqueTracksAPtp) {
@@ -225,29 +254,38 @@ TEST_F(Sim, ComputedTorqueTracksAPtp) {
   s.run_until(t.duration() + 0.5);
   const sim::Summary summary = s.summary();
   for (size_t i = 0; i < summary.joints.size(); ++i)
-    EXPECT_LT(summary.max_tracking_error[i], 1e-3) << summary.joints[i];
-  EXPECT_LT((w.q() - q1).cwiseAbs().maxCoeff(), 1e-4);
+    EXPECT_LT(summary.max_tracking_error[i], 4e-4) << summary.joints[i];  // measured 4.2e-5 at most
+  EXPECT_LT((w.q() - q1).cwiseAbs().maxCoeff(), 1e-10);  // measured 3.6e-15
   EXPECT_EQ(summary.saturations, 0);
 }
 
 TEST_F(Sim, JointLimitStopsAJointDrivenAtFullEffort) {
   const Model m = compile(read_yaml_robot(coupled_pair("{on: [a], multiplier: 1}"), "pair.yaml"));
-  World w(m, no_ground());
-  sim::JointInput input;
-  input.kind = sim::JointInput::Kind::Torque;
-  input.t = {0.0, 2.0};
-  input.values = {Eigen::VectorXd::Constant(1, 50), Eigen::VectorXd::Constant(1, 50)};
-  sim::SimulationOptions options;
-  options.record_rate = 0;
-  sim::Simulation s(w, options);
-  s.follow(&input);
-  double highest = -1;
-  while (w.time() < 2.0) {
-    s.step();
-    highest = std::max(highest, w.q()[0]);
+  // Driven at +-50 N m into each stop (+-1.5 rad) for 2 s: the joint reaches the stop, does not
+  // pass it, and stays there.
+  for (const double effort : {50.0, -50.0}) {
+    SCOPED_TRACE(effort);
+    World w(m, no_ground());
+    sim::JointInput input;
+    input.kind = sim::JointInput::Kind::Torque;
+    input.t = {0.0, 2.0};
+    input.values = {Eigen::VectorXd::Constant(1, effort), Eigen::VectorXd::Constant(1, effort)};
+    sim::SimulationOptions options;
+    options.record_rate = 0;
+    sim::Simulation s(w, options);
+    s.follow(&input);
+    const double stop = effort > 0 ? 1.5 : -1.5;
+    double beyond = -1, away_late = 0;
+    while (w.time() < 2.0) {
+      s.step();
+      beyond = std::max(beyond, effort > 0 ? w.q()[0] - stop : stop - w.q()[0]);
+      if (w.time() > 1.0) away_late = std::max(away_late, std::abs(w.q()[0] - stop));
+    }
+    // Measured: 0 beyond the stop and 0 away from it over the last second (the limit row holds
+    // the joint exactly where it is); 1e-6 allows for rounding.
+    EXPECT_LT(beyond, 1e-6);
+    EXPECT_LT(away_late, 1e-6);
   }
-  EXPECT_GT(highest, 1.49);
-  EXPECT_LT(highest - 1.5, 0.01);
 }
 
 // A lift (prismatic z) carrying two fingers that close along y (left = -right, as the paper's
@@ -300,17 +338,19 @@ TEST_F(Sim, FingersGraspLiftAndReleaseACubeThroughContactAndFriction) {
   sim::Simulation s(w, options);
   s.follow(&t);
   s.run_until(spans[2].start + spans[2].duration);  // lifted, not yet opening
-  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02 + 0.1, 0.01) << "the cube was not carried";
-  EXPECT_NEAR(w.object_pose(box).translation().y(), 0.0, 0.005);
+  // Measured 3.2e-4 below the lift (the cube slips that much as it is taken up) and 3e-8 aside.
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02 + 0.1, 3e-3) << "the cube was not carried";
+  EXPECT_NEAR(w.object_pose(box).translation().y(), 0.0, 1e-5);
   // Held by the squeeze: the finger stands at the cube's face (0.02 + half its 0.01 width), short
   // of its target, pressing with the force that carries the cube by friction.
-  EXPECT_NEAR(w.q()[1], 0.025, 1e-3);
+  EXPECT_NEAR(w.q()[1], 0.025, 5e-6);  // measured 3e-7 into the cube's face
   double squeeze = 0;
   for (const sim::Contact& c : w.contacts())
     if (c.body_a == "link 'right'" || c.body_b == "link 'right'") squeeze += c.normal_force;
   EXPECT_GT(squeeze, 0.1 * 9.80665 / 2);
   s.run_until(t.duration() + 1.0);
-  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02, 0.002) << "the cube was not released";
+  // Measured below 1e-9 from resting on the ground.
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02, 1e-4) << "the cube was not released";
 }
 
 TEST_F(Sim, SuctionAttachCarriesAnObjectAndDetachDropsIt) {
@@ -325,10 +365,10 @@ TEST_F(Sim, SuctionAttachCarriesAnObjectAndDetachDropsIt) {
   EXPECT_TRUE(w.attached(box));
   s.follow(&t);
   s.run_until(t.duration() + 0.2);
-  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02 + 0.15, 1e-3);
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02 + 0.15, 3e-3);  // measured 3.0e-4 low
   w.detach(box);
   s.run_until(w.time() + 1.0);
-  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02, 0.002);
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02, 1e-4);  // measured below 1e-9
 }
 
 TEST_F(Sim, ADivergingRunStopsNamingTheStepAndBody) {
@@ -388,7 +428,7 @@ TEST_F(Sim, MinitaurFiveBarLegsStayClosedWhileTheMotorsMove) {
     w.add_point_closure(a, in_body(a, c["parent_pivot"]), b, in_body(b, c["child_pivot"]));
   }
   EXPECT_EQ(w.stats().closure_constraints, 4);
-  EXPECT_LT(w.closure_residual(), 2e-3);  // the pose is given to 4 digits
+  EXPECT_LT(w.closure_residual(), 1e-4);  // measured 9.8e-6: the pose is given to 4 digits
   // Let the closures settle the passive knees, then move every motor by +-0.3 rad; the knees
   // have no gains, they follow the linkage.
   Eigen::VectorXd kp = Eigen::VectorXd::Zero(m.nv), kd = Eigen::VectorXd::Zero(m.nv);
@@ -421,7 +461,7 @@ TEST_F(Sim, MinitaurFiveBarLegsStayClosedWhileTheMotorsMove) {
     moved = std::max(moved, std::abs(w.q_all()[m.joints[motor].iq_all] - q0[m.joints[motor].iq]));
   }
   EXPECT_GT(moved, 0.2);
-  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(worst, 1e-4);  // measured 2.1e-5 (the closures are point rows with ERP 0.2)
 }
 
 // World, Controller and Simulation keep references to what they are built on: a temporary
