@@ -15,6 +15,8 @@ extern "C" {
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "klimt/dynamics.hpp"
+#include "klimt/io.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -128,7 +130,7 @@ TEST(Run, DemoGraspsCarriesAndPlacesTheBox) {
   EXPECT_EQ(g["mechanism"], "fingers");
   EXPECT_TRUE(g["held"].get<bool>());
   EXPECT_GT(g["max_lift"].get<double>(), 0.1);
-  EXPECT_LT(g["place_error"].get<double>(), 0.01);
+  EXPECT_LT(g["place_error"].get<double>(), 0.01);  // measured 9e-4
   EXPECT_TRUE(r["grasp_success"].get<bool>());
   // The arm tracks its plan; the fingers stop at the box (their error is the squeeze).
   expect_tracking(r, {"a1", "a2", "a3", "a4", "a5", "a6"}, 0.01);
@@ -160,8 +162,9 @@ TEST(Run, PaperM1OnM2OpensAndCloses) {
   fs::path dir;
   const json r = run_scene("scenes/paper_m1_on_m2.yaml", "--no-video --no-plots", dir);
   ASSERT_FALSE(r.empty());
-  expect_tracking(r, {"bottom", "right", "left"}, 0.005);
-  EXPECT_LT(r["residuals"]["coupling"].get<double>(), 1e-3);  // left = -right
+  expect_tracking(r, {"bottom", "right", "left"}, 2e-3);  // measured 1.7e-4 at most
+  // left = -right, a gear row: measured 0, as in the unit test (1e-12 there).
+  EXPECT_LT(r["residuals"]["coupling"].get<double>(), 1e-9);
   EXPECT_TRUE(r["video"].is_null());
   EXPECT_FALSE(fs::exists(dir / "video.mp4"));
 }
@@ -170,7 +173,8 @@ TEST(Run, SevenDofFollowsLinesAndArcs) {
   fs::path dir;
   const json r = run_scene("scenes/seven_dof.yaml", "--no-video --no-plots", dir);
   ASSERT_FALSE(r.empty());
-  expect_tracking(r, {"lift", "shoulder_yaw", "shoulder_pitch", "elbow_pitch", "wrist_roll", "wrist_pitch", "tool_roll"}, 0.005);
+  // Measured 1.5e-4 at most.
+  expect_tracking(r, {"lift", "shoulder_yaw", "shoulder_pitch", "elbow_pitch", "wrist_roll", "wrist_pitch", "tool_roll"}, 2e-3);
   EXPECT_EQ(r["motions"].size(), 6u);
   EXPECT_TRUE(r["overall"]["saturation_events"].empty());
 }
@@ -182,8 +186,23 @@ TEST(Run, MobileManipulatorDrivesPicksAndPlaces) {
   expect_tracking(r, {"base_x", "base_y", "base_yaw", "arm_j1", "arm_j2", "arm_j3"}, 0.01);
   ASSERT_EQ(r["grasps"].size(), 1u);
   EXPECT_EQ(r["grasps"][0]["mechanism"], "suction");
-  EXPECT_LT(r["grasps"][0]["place_error"].get<double>(), 0.01);
+  EXPECT_LT(r["grasps"][0]["place_error"].get<double>(), 3e-3);  // measured 2.5e-4
   EXPECT_TRUE(r["grasp_success"].get<bool>());
+}
+
+// 10-90 % rise time of the unit step of omega^2 / (s^2 + 2 zeta omega s + omega^2), by bisection
+// on its closed form over the first rise.
+double second_order_rise_time(double omega, double zeta) {
+  const double wd = omega * std::sqrt(1 - zeta * zeta);
+  auto y = [&](double t) {
+    return 1 - std::exp(-zeta * omega * t) * (std::cos(wd * t) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd * t));
+  };
+  auto crossing = [&](double level) {
+    double lo = 0, hi = M_PI / wd;  // y rises monotonically up to its first peak
+    for (int i = 0; i < 100; ++i) (y(0.5 * (lo + hi)) < level ? lo : hi) = 0.5 * (lo + hi);
+    return lo;
+  };
+  return crossing(0.9) - crossing(0.1);
 }
 
 TEST(Run, StepResponseReportsRiseOvershootSettling) {
@@ -191,26 +210,83 @@ TEST(Run, StepResponseReportsRiseOvershootSettling) {
   const json r = run_scene("scenes/step_response.yaml", "--no-video --no-plots", dir);
   ASSERT_FALSE(r.empty());
   ASSERT_EQ(r["step_response"].size(), 2u);
-  const json& step = r["step_response"][0];
-  EXPECT_EQ(step["kind"], "step");
-  ASSERT_EQ(step["joints"].size(), 2u);
-  // Computed torque with omega 20 rad/s, zeta 0.6: a second-order response, 9.5 % overshoot,
-  // 10-90 % rise time 1.85 / omega, settling (2 %) about 4 / (zeta omega).
-  const double overshoot = 100 * std::exp(-M_PI * 0.6 / std::sqrt(1 - 0.36));
-  const json& a2 = step["joints"][0];
-  EXPECT_EQ(a2["joint"], "a2");
-  EXPECT_NEAR(a2["overshoot"].get<double>(), overshoot, 2.0);
-  EXPECT_NEAR(a2["rise_time"].get<double>(), 1.85 / 20, 0.015);
-  EXPECT_LT(a2["settling_time"].get<double>(), 0.5);
-  // The payload is not in the controller's model: it leaves a steady-state error while held ...
-  EXPECT_GT(std::abs(step["joints"][1]["steady_state_error"].get<double>()), 0.005);
-  // ... that goes away when it drops, through the same second-order response.
+  // Computed torque with omega 20 rad/s, zeta 0.6: error dynamics e'' + 2 zeta omega e' +
+  // omega^2 e = 0 for a controller that knows the robot, overshoot exp(-pi zeta / sqrt(1 -
+  // zeta^2)) = 9.48 %, rise time 0.0927 s.
+  const double omega = 20, zeta = 0.6;
+  const double overshoot = 100 * std::exp(-M_PI * zeta / std::sqrt(1 - zeta * zeta));
+  const double rise = second_order_rise_time(omega, zeta);
+  // The payload drop is that system: once the payload is gone the controller's model is the
+  // robot, and each joint's error returns from where the payload held it to zero. Measured:
+  // overshoot 9.30, 9.27, 9.47 % (a2, a3, a5), rise 0.093, 0.093, 0.091 s (1 ms samples).
   const json& drop = r["step_response"][1];
   EXPECT_EQ(drop["kind"], "payload_drop");
-  ASSERT_FALSE(drop["joints"].empty());
+  ASSERT_EQ(drop["joints"].size(), 3u);
   for (const json& j : drop["joints"]) {
-    EXPECT_NEAR(j["overshoot"].get<double>(), overshoot, 2.0) << j["joint"];
-    EXPECT_LT(std::abs(j["steady_state_error"].get<double>()), 1e-3) << j["joint"];
+    SCOPED_TRACE(j["joint"].get<std::string>());
+    EXPECT_NEAR(j["overshoot"].get<double>(), overshoot, 0.3);
+    EXPECT_NEAR(j["rise_time"].get<double>(), rise, 0.002);
+    EXPECT_LT(std::abs(j["steady_state_error"].get<double>()), 1e-7);  // measured 1.1e-9 at most
+  }
+  // The step itself is taken holding 5 kg the controller does not know, so it is not that
+  // system; what can be asserted in closed form is where it comes to rest: M^ Kp e = delta tau,
+  // the payload's gravity torque, so omega^2 M^(q) e = delta tau(q) at q = q_ref - e. The
+  // payload: a 0.12 m cube of 5 kg, its centre 0.061 m out along the flange's z (the scene's
+  // pose). The scene's 1.5 s hold is too short for that: the wrist, whose controller stiffness
+  // the payload's gravity nearly cancels, still swings by 0.1 rad at 0.7 Hz when it ends (a2
+  // then reads 5% and a3 3% off the rest). The same scene held for 8 s settles.
+  EXPECT_EQ(r["step_response"][0]["kind"], "step");
+  std::string text = slurp(klimt::test::source_path("scenes/step_response.yaml"));
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"hold: 1.5", "hold: 8.0"},
+                                 {"../assets/", klimt::test::source_path("assets/")}}) {
+    ASSERT_NE(text.find(from), std::string::npos) << from;
+    text.replace(text.find(from), from.size(), to);
+  }
+  const fs::path long_hold = scratch() / "step_response_long_hold.yaml";
+  std::ofstream(long_hold) << text;
+  const json held = run_scene(long_hold.string(), "--no-video --no-plots", dir);
+  ASSERT_FALSE(held.empty());
+  const json& step = held["step_response"][0];
+  ASSERT_EQ(step["joints"].size(), 2u);
+  const klimt::Model robot = klimt::compile(klimt::load_robot(klimt::test::source_path("assets/robots/industrial6.yaml")));
+  klimt::Model loaded = robot;
+  klimt::Payload payload;
+  payload.mass = 5;
+  payload.com = Eigen::Vector3d(0, 0, 0.061);
+  payload.inertia = Eigen::Matrix3d::Identity() * 5 * 0.12 * 0.12 / 6;
+  klimt::add_payload(loaded, "flange", payload);
+  Eigen::VectorXd q_ref(6), zero = Eigen::VectorXd::Zero(6), g(6), g_loaded(6), e = Eigen::VectorXd::Zero(6);
+  q_ref << 0, 0.4, 0.3, 0, 0.9, 0;
+  klimt::Data d(robot), d_loaded(loaded);
+  Eigen::MatrixXd M(6, 6);
+  // F(e) = omega^2 M^(q) e - delta tau(q) at q = q_ref - e, solved by Newton's method (a numerical
+  // Jacobian: this is the test's own arithmetic, not the code under test). A plain fixed-point
+  // iteration diverges: at the wrist the payload's gravity stiffness (m g r, about 3 N m/rad) is
+  // close to the controller's (M^55 omega^2).
+  auto residual = [&](const Eigen::VectorXd& err) {
+    const Eigen::VectorXd q = q_ref - err;
+    klimt::rnea(robot, d, q, zero, zero, g);
+    klimt::rnea(loaded, d_loaded, q, zero, zero, g_loaded);
+    klimt::crba(robot, d, q, M);
+    return Eigen::VectorXd(omega * omega * M * err - (g_loaded - g));
+  };
+  for (int it = 0; it < 20; ++it) {
+    const Eigen::VectorXd f = residual(e);
+    Eigen::MatrixXd J(6, 6);
+    for (int c = 0; c < 6; ++c) {
+      Eigen::VectorXd h = e;
+      h[c] += 1e-7;
+      J.col(c) = (residual(h) - f) / 1e-7;
+    }
+    e -= J.partialPivLu().solve(f);
+  }
+  ASSERT_LT(residual(e).norm(), 1e-9);
+  // Measured: a2 -2.05005e-3 against -2.05046e-3 (2e-4 relative), a3 -2.07882e-2 against
+  // -2.07868e-2 (7e-5).
+  for (const json& j : step["joints"]) {
+    const int k = j["joint"] == "a2" ? 1 : 2;
+    SCOPED_TRACE(j["joint"].get<std::string>());
+    EXPECT_NEAR(j["steady_state_error"].get<double>(), e[k], 2e-3 * std::abs(e[k]));
   }
 }
 
