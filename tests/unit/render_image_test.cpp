@@ -70,7 +70,9 @@ void expect_like_reference(const render::Image& image, const std::string& name) 
   if (std::getenv("KLIMT_UPDATE_REFERENCES")) {
     fs::create_directories(fs::path(path).parent_path());
     render::write_png(image, path);
-    GTEST_SKIP() << "wrote " << path << ": look at it before committing";
+    // Not a pass: a reference just written has not been reviewed.
+    ADD_FAILURE() << "wrote " << path << ": look at it before committing";
+    return;
   }
   ASSERT_TRUE(fs::exists(path)) << path << " missing; generate it with KLIMT_UPDATE_REFERENCES=1";
   const render::Image reference = render::read_png(path);
@@ -227,6 +229,23 @@ TEST_F(RenderImage, TheRobotIsWhereTheCameraLooksAndTheSkyAbove) {
   const Eigen::Vector3d sky = mean_rgb(im, 100, 2, 2);
   EXPECT_GT(sky[2], sky[0]);
   EXPECT_GT(sky.mean(), 150);
+  // The box's shadow falls along the sunlight (-0.35, 0.45, -1), behind the box from this
+  // camera: seen from the other side, ground at (-0.3, 0.4, 0) lies in it (the ray back to the
+  // sun passes through the box at (-0.13, 0.18, 0.5)), ground at (-0.6, 1.0, 0) does not.
+  const render::Camera back = render::Camera::look_at(Vector3d(-2.5, 3.0, 1.8), Vector3d(-0.3, 0.5, 0.2));
+  const render::Image behind = r.render(frame, back);
+  const auto in_shadow = render::project(back, 200, 150, Vector3d(-0.3, 0.4, 0));
+  const auto in_sun = render::project(back, 200, 150, Vector3d(-0.6, 1.0, 0));
+  ASSERT_TRUE(in_shadow && in_sun);
+  const double dark = mean_rgb(behind, static_cast<int>(in_shadow->x()), static_cast<int>(in_shadow->y()), 1).mean();
+  const double light = mean_rgb(behind, static_cast<int>(in_sun->x()), static_cast<int>(in_sun->y()), 1).mean();
+  EXPECT_LT(dark, 0.8 * light) << dark << " in the shadow, " << light << " in the sun";
+  // Without shadows the same ground is lit as the rest.
+  render::RenderOptions no_shadows;
+  no_shadows.shadow_map = -1;
+  const render::Image flat = render::Renderer(200, 150, no_shadows).render(frame, back);
+  const double unshaded = mean_rgb(flat, static_cast<int>(in_shadow->x()), static_cast<int>(in_shadow->y()), 1).mean();
+  EXPECT_GT(unshaded, 0.95 * light) << unshaded;
 }
 
 TEST_F(RenderImage, OverlaysShow) {

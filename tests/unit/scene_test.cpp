@@ -114,9 +114,7 @@ TEST_F(SceneTest, ExpandsVariablesInModelPaths) {
   // The shared robots default to a shared/robots folder above the scene.
   ::unsetenv("KLIMT_SHARED_ROBOTS");
   const std::string found = expand_path_variables("${KLIMT_SHARED_ROBOTS}", test::source_path("scenes"), "here");
-  if (fs::exists(test::robot_path("README.md"))) {
-    EXPECT_TRUE(fs::exists(found + "/README.md")) << found;
-  }
+  EXPECT_TRUE(fs::exists(found + "/README.md")) << found << ": the shared robots are needed";
   ::setenv("KLIMT_SHARED_ROBOTS", KLIMT_SHARED_ROBOTS, 1);
 }
 

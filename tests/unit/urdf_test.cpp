@@ -582,18 +582,15 @@ TEST(Urdf, WriteReadRoundTripIsEqual) {
 }
 
 TEST(Urdf, RealRobotRoundTripIsEqual) {
-#ifdef KLIMT_SHARED_ROBOTS
+  // The shared robots are required test data (tests/CMakeLists.txt): missing, this fails.
   const std::string path = std::string(KLIMT_SHARED_ROBOTS) +
                            "/robotiq_2f85/robotiq_2f_85_gripper_visualization/urdf/"
                            "robotiq_arg2f_85_model.urdf";
-  if (!fs::exists(path)) GTEST_SKIP() << path << " not present";
+  ASSERT_TRUE(fs::exists(path)) << path << " missing: the shared robots are needed";
   Warnings warnings;
   const Chain a = klimt::load_robot(path);
   const Chain b = klimt::read_urdf(klimt::write_urdf(a), path);
   EXPECT_TRUE(klimt::equal(a, b));
-#else
-  GTEST_SKIP() << "KLIMT_SHARED_ROBOTS not defined";
-#endif
 }
 
 /// base -(revolute j1, DH)-> l1 -(revolute j2)-> l2 with a TCP.
