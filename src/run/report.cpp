@@ -52,6 +52,9 @@ std::vector<LimitEvent> limit_events(const Model& m, const sim::Recording& r) {
 
 bool is_robot(const std::string& body) { return body.rfind("link ", 0) == 0; }
 
+// How far above its start (m) a grasped object must go for the grasp to count as held.
+constexpr double kHeldLift = 0.005;
+
 // The figures of one stretch of the run.
 json interval(const RunData& d, double t0, double t1, double wall, const std::vector<LimitEvent>& limits) {
   const Model& m = d.assembly->model;
@@ -237,17 +240,21 @@ void objects(const RunData& d, json& report) {
       if (r.t[k] >= t0 - 1e-9 && r.t[k] <= t1 + 1e-9) z = std::max(z, d.object_positions[k][o].z());
     return std::isfinite(z) ? z - d.object_start[o].translation().z() : 0.0;
   };
-  auto touched = [&](int o, double t0, double t1) {
+  // The robot links that touched object o between t0 and t1 (sorted, each once).
+  auto touching_links = [&](int o, double t0, double t1) {
     // sim.hpp names bodies "object NAME"; the simulation writes "object 'NAME'": both count.
     const std::string name = "object " + scene.objects[o].spec.name, quoted = "object '" + scene.objects[o].spec.name + "'";
+    std::vector<std::string> links;
     for (size_t k = 0; k < r.t.size() && k < r.contacts.size(); ++k) {
       if (r.t[k] < t0 - 1e-9 || r.t[k] > t1 + 1e-9) continue;
-      for (const sim::Contact& c : r.contacts[k])
-        if (((c.body_a == name || c.body_a == quoted) && is_robot(c.body_b)) ||
-            ((c.body_b == name || c.body_b == quoted) && is_robot(c.body_a)))
-          return true;
+      for (const sim::Contact& c : r.contacts[k]) {
+        if ((c.body_a == name || c.body_a == quoted) && is_robot(c.body_b)) links.push_back(c.body_b);
+        if ((c.body_b == name || c.body_b == quoted) && is_robot(c.body_a)) links.push_back(c.body_a);
+      }
     }
-    return false;
+    std::sort(links.begin(), links.end());
+    links.erase(std::unique(links.begin(), links.end()), links.end());
+    return links;
   };
   json grasps = json::array();
   bool all = true;
@@ -260,8 +267,13 @@ void objects(const RunData& d, json& report) {
     const Eigen::Vector3d final_p = d.object_end[g.object].translation();
     const double err = (final_p - expected).norm();
     const bool attach = g.entry_close >= 0 && scene.program[g.entry_close].kind == SceneStep::Kind::Attach;
-    const bool held = attach || touched(g.object, g.t_close - 0.05, t_open);
+    // Held: the object went up with the gripper (at least kHeldLift above where it started),
+    // gripped by two robot links or more (fingers, or a finger and the palm) or by suction. One
+    // link pushing it, or a grip that never lifts it, is not a hold.
     const double lifted = lift(g.object, g.t_close, t_open);
+    const std::vector<std::string> links = touching_links(g.object, g.t_close - 0.05, t_open);
+    const bool gripped = attach || links.size() >= 2;
+    const bool held = gripped && lifted >= kHeldLift;
     const bool ok = held && err <= o.place_tolerance;
     grasps.push_back({{"object", o.spec.name},
                       {"robot", g.robot},
@@ -271,6 +283,7 @@ void objects(const RunData& d, json& report) {
                       {"t_open", g.t_open >= 0 ? json(g.t_open) : json(nullptr)},
                       {"mechanism", attach ? "suction" : "fingers"},
                       {"held", held},
+                      {"gripped_by", links},
                       {"max_lift", lifted},
                       {"expected_xyz", xyz(expected)},
                       {"expected_from", o.place ? "place" : "program"},
@@ -292,7 +305,7 @@ void objects(const RunData& d, json& report) {
                {"final_xyz", xyz(p1)},
                {"displacement", (p1 - p0).norm()},
                {"max_lift", lift(static_cast<int>(i), 0, d.duration)},
-               {"touched_by_robot", touched(static_cast<int>(i), 0, d.duration)}};
+               {"touched_by_robot", !touching_links(static_cast<int>(i), 0, d.duration).empty()}};
     if (o.place) {
       const double err = (p1 - *o.place).norm();
       oj["place_xyz"] = xyz(*o.place);

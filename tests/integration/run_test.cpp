@@ -129,6 +129,7 @@ TEST(Run, DemoGraspsCarriesAndPlacesTheBox) {
   const json& g = r["grasps"][0];
   EXPECT_EQ(g["mechanism"], "fingers");
   EXPECT_TRUE(g["held"].get<bool>());
+  EXPECT_EQ(g["gripped_by"].size(), 4u);  // the four distal links
   EXPECT_GT(g["max_lift"].get<double>(), 0.1);
   EXPECT_LT(g["place_error"].get<double>(), 0.01);  // measured 9e-4
   EXPECT_TRUE(r["grasp_success"].get<bool>());
@@ -156,6 +157,48 @@ TEST(Run, DemoGraspsCarriesAndPlacesTheBox) {
   EXPECT_EQ(csv.rfind("t,q_plan:a1,", 0), 0u);
   EXPECT_NE(csv.find(",tau:f1_proximal"), std::string::npos);
   EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 900);
+}
+
+// The demo scene with its program replaced by `program` (the model paths made absolute), written
+// into the test's scratch folder.
+fs::path demo_with_program(const std::string& name, const std::string& program) {
+  std::string text = slurp(klimt::test::source_path("scenes/demo.yaml"));
+  const size_t a = text.find("program:\n"), b = text.find("simulation:\n");
+  EXPECT_TRUE(a != std::string::npos && b != std::string::npos);
+  text = text.substr(0, a) + "program:\n" + program + text.substr(b);
+  for (size_t at; (at = text.find("../assets/")) != std::string::npos;)
+    text.replace(at, 10, klimt::test::source_path("assets/"));
+  const fs::path path = scratch() / (name + ".yaml");
+  std::ofstream(path) << text;
+  return path;
+}
+
+// Held means gripped and lifted: fingers closed on the box that never lift it, and fingers
+// closed short of it, are no hold (the report once counted any contact as held).
+TEST(Run, AGraspThatDoesNotLiftIsNotHeld) {
+  const std::string approach =
+      "  - ptp: {robot: arm, to: {xyz: [0.7, -0.35, 0.6], rpy: [3.14159, 0, 0]}, speed: 0.5}\n"
+      "  - lin: {robot: arm, to: {xyz: [0.7, -0.35, 0.445], rpy: [3.14159, 0, 0]}, speed: 0.15}\n";
+  fs::path dir;
+  const json squeezed = run_scene(demo_with_program("grip_no_lift", approach +
+                                      "  - grip: {robot: hand, close: 0.3, speed: 0.4}\n  - wait: 0.3\n"
+                                      "  - grip: {robot: hand, open: true, speed: 0.4}\n").string(),
+                                  "--no-video --no-plots", dir);
+  ASSERT_EQ(squeezed["grasps"].size(), 1u);
+  const json& g = squeezed["grasps"][0];
+  EXPECT_GE(g["gripped_by"].size(), 2u) << g.dump();  // the fingers did close on it
+  EXPECT_LT(g["max_lift"].get<double>(), 0.005);
+  EXPECT_FALSE(g["held"].get<bool>());
+  EXPECT_FALSE(squeezed["grasp_success"].get<bool>());
+  // Closed to 0.05 rad: the fingertips stop short of the box (they reach it at about 0.11).
+  const json short_of_it = run_scene(demo_with_program("grip_short", approach +
+                                         "  - grip: {robot: hand, close: 0.05, speed: 0.4}\n  - wait: 0.3\n"
+                                         "  - lin: {robot: arm, to: {xyz: [0.7, -0.35, 0.6], rpy: [3.14159, 0, 0]}, speed: 0.2}\n").string(),
+                                     "--no-video --no-plots", dir);
+  ASSERT_EQ(short_of_it["grasps"].size(), 1u);
+  EXPECT_TRUE(short_of_it["grasps"][0]["gripped_by"].empty());
+  EXPECT_FALSE(short_of_it["grasps"][0]["held"].get<bool>());
+  EXPECT_FALSE(short_of_it["grasp_success"].get<bool>());
 }
 
 TEST(Run, PaperM1OnM2OpensAndCloses) {
