@@ -201,6 +201,37 @@ TEST(Run, AGraspThatDoesNotLiftIsNotHeld) {
   EXPECT_FALSE(short_of_it["grasp_success"].get<bool>());
 }
 
+// Removes every key that holds a wall-clock time or a figure made from one (real_time_factor):
+// they differ from run to run by nature.
+json without_wall_times(json j) {
+  if (j.is_object()) {
+    json out = json::object();
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (it.key().find("wall") == std::string::npos && it.key() != "real_time_factor")
+        out[it.key()] = without_wall_times(it.value());
+    return out;
+  }
+  if (j.is_array())
+    for (json& e : j) e = without_wall_times(e);
+  return j;
+}
+
+// A scene run twice gives the same trajectory.csv bytes and the same report, wall times apart.
+TEST(Run, TheSameSceneTwiceGivesTheSameBytes) {
+  fs::path first, second;
+  const json a = run_scene("scenes/demo.yaml", "--no-video --no-plots", first);
+  const fs::path kept = scratch() / "demo_first";
+  fs::remove_all(kept);
+  fs::rename(first, kept);
+  const json b = run_scene("scenes/demo.yaml", "--no-video --no-plots", second);
+  ASSERT_FALSE(a.empty() || b.empty());
+  const std::string csv = slurp(kept / "trajectory.csv");
+  ASSERT_GT(csv.size(), 100000u);
+  EXPECT_TRUE(csv == slurp(second / "trajectory.csv")) << "trajectory.csv differs";
+  EXPECT_TRUE(without_wall_times(a) == without_wall_times(b)) << json::diff(without_wall_times(a), without_wall_times(b)).dump();
+  EXPECT_NE(without_wall_times(a).dump().find("place_error"), std::string::npos);
+}
+
 TEST(Run, PaperM1OnM2OpensAndCloses) {
   fs::path dir;
   const json r = run_scene("scenes/paper_m1_on_m2.yaml", "--no-video --no-plots", dir);

@@ -464,6 +464,28 @@ TEST_F(Sim, MinitaurFiveBarLegsStayClosedWhileTheMotorsMove) {
   EXPECT_LT(worst, 1e-4);  // measured 2.1e-5 (the closures are point rows with ERP 0.2)
 }
 
+// The same world, run twice from scratch, gives the same bits: a grasp (contacts, friction, a
+// gear pair) recorded at every step, compared as CSV text and state vectors.
+TEST_F(Sim, TheSameRunTwiceGivesTheSameBits) {
+  const Model m = compile(read_yaml_robot(kLiftGripper, "lift_gripper.yaml"));
+  const Trajectory t = plan(m, {move({{1, 0.012}}), move({{0, 0.1}}), move({{1, 0.04}})}, m.q_initial);
+  auto run = [&] {
+    World w(m);
+    w.add_object(cube(0.02));
+    sim::SimulationOptions options;
+    options.record_rate = 0;  // every step
+    sim::Simulation s(w, options);
+    s.follow(&t);
+    s.run_until(t.duration() + 0.2);
+    return std::make_pair(s.recording().csv(), std::make_pair(w.q_all(), w.object_pose(0).matrix()));
+  };
+  const auto a = run(), b = run();
+  ASSERT_GT(a.first.size(), 10000u);
+  EXPECT_TRUE(a.first == b.first) << "the recordings differ";
+  EXPECT_EQ(a.second.first, b.second.first);
+  EXPECT_EQ(a.second.second, b.second.second);
+}
+
 // World, Controller and Simulation keep references to what they are built on: a temporary
 // Model (or World) would dangle, so it does not compile.
 static_assert(std::is_constructible_v<World, const Model&>);
