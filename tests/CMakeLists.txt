@@ -71,7 +71,7 @@ gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "render.")
 # Scene runs (issue 7): the scene reader, assembly and planning, and `klimt run` end to end on
 # every shipped scene at low resolution; the MP4 is read back with libavformat.
 pkg_check_modules(KLIMT_TEST_LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil)
-klimt_test(run_tests unit/scene_test.cpp unit/stages_test.cpp integration/run_test.cpp)
+klimt_test(run_tests unit/scene_test.cpp unit/scene_errors_test.cpp unit/stages_test.cpp integration/run_test.cpp)
 target_link_libraries(run_tests PRIVATE klimt::run PkgConfig::KLIMT_TEST_LIBAV)
 # The CLI test of `klimt render` reads the pictures back.
 target_link_libraries(integration_tests PRIVATE klimt::render)

@@ -434,6 +434,8 @@ class SceneReader {
       st.spec.motion.wait = body["hold"] ? positive(body["hold"], "step hold") : 1.0;
       return st;
     }
+    if (kind != "ptp" && kind != "lin" && kind != "circ" && kind != "grip" && kind != "wait")
+      fail(entry, what + ": unknown entry '" + kind + "' (expected ptp, lin, circ, grip, wait, step, attach or detach)");
     st.kind = SceneStep::Kind::Motion;
     st.spec = detail::read_motion_spec(entry, index, source_, {"robot"}, "program entry");
     if (kind != "wait") st.robot = robot_of(body);
