@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -44,15 +45,23 @@ CliRun klimt_cli(const std::string& args) {
 
 std::string src(const std::string& rel) { return klimt::test::source_path(rel); }
 
+// A refused input: exit 1 and exactly one line on stderr, "error: ...", nothing on stdout.
+void expect_one_message(const CliRun& r) {
+  EXPECT_FALSE(r.signaled);
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "not one line: " << r.err;
+  EXPECT_EQ(r.err.back(), '\n') << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
 TEST(Cli, EveryMalformedFileGivesExit1AndOneMessageNamingTheFile) {
   int files = 0;
   for (const auto& entry : fs::directory_iterator(src("tests/data/bad"))) {
     const std::string path = entry.path().string();
     SCOPED_TRACE(path);
     const CliRun r = klimt_cli("check " + path);
-    EXPECT_FALSE(r.signaled);
-    EXPECT_EQ(r.code, 1) << r.err;
-    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    expect_one_message(r);
     EXPECT_NE(r.err.find(entry.path().filename().string()), std::string::npos) << r.err;
     ++files;
   }
@@ -296,13 +305,13 @@ TEST(Cli, SimulateFollowsAProgramAndWritesTheRecording) {
 
 TEST(Cli, SimulateRejectsBadInputWithOneMessage) {
   const CliRun dt = klimt_cli("simulate " + src("assets/robots/industrial6.yaml") + " --dt -1");
-  EXPECT_EQ(dt.code, 1);
+  expect_one_message(dt);
   EXPECT_NE(dt.err.find("--dt"), std::string::npos) << dt.err;
   const klimt::test::TempDir tmp("klimt_cli_simulate_bad");
   const fs::path bad = tmp / "klimt_bad_torque.csv";
   std::ofstream(bad) << "t,a1\n0,1\n0.5,abc\n";
   const CliRun input = klimt_cli("simulate " + src("assets/robots/industrial6.yaml") + " --torque-input " + bad.string());
-  EXPECT_EQ(input.code, 1);
+  expect_one_message(input);
   EXPECT_NE(input.err.find("klimt_bad_torque.csv:3: column 2: 'abc'"), std::string::npos) << input.err;
   fs::remove(bad);
 }
@@ -371,13 +380,99 @@ TEST(Cli, RenderRejectsBadInputWithOneMessage) {
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);
     const CliRun r = klimt_cli(c.args);
-    EXPECT_FALSE(r.signaled);
-    EXPECT_EQ(r.code, 1) << r.err;
-    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    expect_one_message(r);
     EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
   }
   EXPECT_FALSE(fs::exists(out));
   EXPECT_EQ(klimt_cli("render " + ur5).code, 2);  // no -o: usage
+}
+
+// A passive double pendulum: no torque, RK4 by default, its energy kept.
+const char* const kPendulum = R"(
+name: double_pendulum
+links:
+  - {name: upper, joint: {type: revolute, axis: [0, 1, 0]}, successors: [{name: lower, origin: {xyz: [0.5, 0, 0]}}],
+     inertial: {mass: 1, com: [0.25, 0, 0], inertia: [0.001, 0.021, 0.021, 0, 0, 0]}}
+  - {name: lower, joint: {type: revolute, axis: [0, 1, 0]},
+     inertial: {mass: 1, com: [0.25, 0, 0], inertia: [0.001, 0.021, 0.021, 0, 0, 0]}}
+bases: [{name: upper, origin: {xyz: [0, 0, 2]}}]
+)";
+
+TEST(Cli, SimulatePassiveSwingsFreelyAndKeepsItsEnergy) {
+  const klimt::test::TempDir tmp("klimt_cli_passive");
+  const fs::path model = tmp / "pendulum.yaml";
+  std::ofstream(model) << kPendulum;
+  const CliRun r = klimt_cli("simulate " + model.string() + " --passive --q0 0.3,0.8 --duration 2 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["controller"], "passive");
+  EXPECT_EQ(j["integrator"], "rk4");
+  EXPECT_EQ(j["steps"].get<long>(), 2000);
+  for (const char* joint : {"upper", "lower"}) {
+    EXPECT_EQ(j["joints"][joint]["max_torque"].get<double>(), 0.0) << joint;
+    EXPECT_GT(j["joints"][joint]["max_tracking_error"].get<double>(), 1.0) << joint;  // it swung away from q0
+  }
+  EXPECT_LT(j["energy"]["max_relative_drift"].get<double>(), 1e-9);  // measured 4e-11
+}
+
+TEST(Cli, SimulateFollowsAPositionInput) {
+  const klimt::test::TempDir tmp("klimt_cli_position");
+  const fs::path model = tmp / "pendulum.yaml", input = tmp / "positions.csv", csv = tmp / "out.csv";
+  std::ofstream(model) << kPendulum;
+  std::ofstream(input) << "t,upper,lower\n0,0.3,0.8\n1,0.6,0.2\n";
+  const CliRun r = klimt_cli("simulate " + model.string() + " --position-input " + input.string() +
+                             " --q0 0.3,0.8 --duration 2 --json --csv " + csv.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_LT(j["joints"]["upper"]["max_tracking_error"].get<double>(), 0.02);  // measured 1.9e-3
+  EXPECT_LT(j["joints"]["lower"]["max_tracking_error"].get<double>(), 0.04);  // measured 3.7e-3
+  // The last sample (t = 2) stands at the input's last row, held after its end.
+  std::ifstream in(csv);
+  std::string line, last;
+  while (std::getline(in, line)) last = line;
+  double t = 0, q1 = 0, q2 = 0;
+  ASSERT_EQ(std::sscanf(last.c_str(), "%lf,%lf,%lf", &t, &q1, &q2), 3) << last;
+  EXPECT_DOUBLE_EQ(t, 2.0);
+  EXPECT_NEAR(q1, 0.6, 1e-6);
+  EXPECT_NEAR(q2, 0.2, 1e-6);
+}
+
+TEST(Cli, CheckStrictFailsOnAWarningWithOneMessage) {
+  const klimt::test::TempDir tmp("klimt_cli_strict");
+  const fs::path urdf = tmp / "no_inertial.urdf";
+  std::ofstream(urdf) << "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"/><joint name=\"j\" type=\"revolute\">"
+                         "<parent link=\"a\"/><child link=\"b\"/><axis xyz=\"0 0 1\"/>"
+                         "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint></robot>";
+  const CliRun plain = klimt_cli("check " + urdf.string());
+  EXPECT_EQ(plain.code, 0) << plain.err;
+  EXPECT_EQ(plain.err.rfind("warning: ", 0), 0u) << plain.err;
+  EXPECT_NE(plain.err.find("no <inertial>"), std::string::npos) << plain.err;
+  const CliRun strict = klimt_cli("check --strict " + urdf.string());
+  expect_one_message(strict);
+  EXPECT_NE(strict.err.find("no_inertial.urdf"), std::string::npos) << strict.err;
+  EXPECT_NE(strict.err.find("(--strict)"), std::string::npos) << strict.err;
+}
+
+TEST(Cli, RunWritesAGifAndEveryFrame) {
+  const klimt::test::TempDir tmp("klimt_cli_run_frames");
+  const fs::path dir = tmp / "out";
+  const CliRun r = klimt_cli("run " + src("scenes/paper_m1_on_m2.yaml") + " --size 64x48 --fps 5 --gif --frames --no-plots --quiet -o " +
+                             dir.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto report = nlohmann::json::parse(std::ifstream(dir / "report.json"));
+  const int frames = report["video"]["frames"].get<int>();
+  EXPECT_GT(frames, 20);
+  int pngs = 0;
+  for (const auto& e : fs::directory_iterator(dir / "frames")) pngs += e.path().extension() == ".png";
+  EXPECT_EQ(pngs, frames);
+  const klimt::render::Image first = klimt::render::read_png((dir / "frames" / "frame_00000.png").string());
+  EXPECT_EQ(first.width, 64);
+  EXPECT_EQ(first.height, 48);
+  std::ifstream gif(dir / "video.gif", std::ios::binary);
+  std::string head(6, '\0');
+  gif.read(head.data(), 6);
+  EXPECT_EQ(head, "GIF89a");
+  EXPECT_GT(fs::file_size(dir / "video.gif"), 1000u);
 }
 
 }  // namespace
