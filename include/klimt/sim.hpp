@@ -57,6 +57,9 @@ struct WorldOptions {
   Integrator integrator = Integrator::Euler;
   Eigen::Vector3d gravity = kGravity;
   bool ground = true;                        ///< a static plane z = ground_height
+  /// Whether the robot's links collide with the ground. Off (scenes): the robot stands on it and
+  /// only objects rest on it. On: an arm that swings down or a robot that falls meets it.
+  bool ground_touches_robot = false;
   double ground_height = 0;
   double ground_friction = 0.8;
   bool self_collision = false;               ///< between links that are not adjacent

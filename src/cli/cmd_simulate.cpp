@@ -60,6 +60,7 @@ int run_simulate(const SimulateArgs& a) {
   sim::WorldOptions wo;
   wo.dt = a.dt;
   wo.ground = a.ground;
+  wo.ground_touches_robot = a.ground;  // there are no objects here: the ground is for the robot
   // A passive run is about free dynamics: RK4 keeps its energy (see sim.hpp).
   wo.integrator = !a.integrator.empty() ? sim::parse_integrator(a.integrator)
                                         : (a.passive ? sim::Integrator::Rk4 : sim::Integrator::Euler);
@@ -141,7 +142,7 @@ void add_simulate(CLI::App& app, Action& action) {
   ti->excludes(pi);
   sub->add_option("--rate", a->rate, "Recorded samples per second (default 100; 0: every step)")
       ->check(CLI::NonNegativeNumber);
-  sub->add_flag("--ground", a->ground, "Add a ground plane at z = 0");
+  sub->add_flag("--ground", a->ground, "Add a ground plane at z = 0 that the robot's links collide with");
   sub->add_option("--csv", a->csv, "Write the recording as CSV");
   sub->add_flag("--json", a->json, "Print a JSON summary");
   bind_run(sub, action, a, run_simulate);

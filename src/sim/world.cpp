@@ -208,7 +208,7 @@ void World::Impl::build_multibody() {
 
 void World::Impl::add_colliders() {
   const int n = static_cast<int>(model.bodies.size());
-  const int mask = kObjectGroup | (options.self_collision ? kRobotGroup : 0);
+  const int mask = kObjectGroup | (options.self_collision ? kRobotGroup : 0) | (options.ground_touches_robot ? kGroundGroup : 0);
   colliders.resize(n);
   for (int i = 0; i < n; ++i) {
     const Body& b = model.bodies[i];
@@ -310,8 +310,8 @@ void World::Impl::add_ground() {
   ground->setFriction(options.ground_friction);
   ground->setUserIndex(0);
   ground->setUserIndex2(kKindGround);
-  // The robot stands on the ground: its links do not collide with it.
-  world->addRigidBody(ground.get(), kGroundGroup, kObjectGroup);
+  // The robot stands on the ground: its links do not collide with it, unless asked to.
+  world->addRigidBody(ground.get(), kGroundGroup, kObjectGroup | (options.ground_touches_robot ? kRobotGroup : 0));
 }
 
 World::World(const Model& model, const WorldOptions& options) : impl_(std::make_unique<Impl>(model, options)) {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -473,6 +474,157 @@ TEST(Cli, RunWritesAGifAndEveryFrame) {
   gif.read(head.data(), 6);
   EXPECT_EQ(head, "GIF89a");
   EXPECT_GT(fs::file_size(dir / "video.gif"), 1000u);
+}
+
+// fk --json of `q` at `frame`: "X,Y,Z,QW,QX,QY,QZ" for --target.
+std::string fk_target(const std::string& model, const std::string& q, const std::string& frame) {
+  const CliRun f = klimt_cli("fk " + model + " --q " + q + " --frame " + frame + " --json");
+  EXPECT_EQ(f.code, 0) << f.err;
+  const auto j = nlohmann::json::parse(f.out);
+  std::ostringstream t;
+  t.precision(17);
+  for (const auto& v : j["xyz"]) t << v.get<double>() << ",";
+  for (int i = 0; i < 4; ++i) t << j["quat_wxyz"][i].get<double>() << (i < 3 ? "," : "");
+  return t.str();
+}
+
+TEST(Cli, IkOptionsSeedTolerancesBudgetPositionOnlyAndNullSpace) {
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  const std::string target = fk_target(ur5, "0.1,-1.0,1.2,-0.3,0.8,0.2", "tool0");
+  // A seed next to the configuration that made the target lands on it (the same branch), to the
+  // tolerances asked.
+  CliRun r = klimt_cli("ik " + ur5 + " --frame tool0 --target " + target +
+                       " --seed 0.12,-0.98,1.18,-0.32,0.82,0.18 --tol-pos 1e-9 --tol-rot 1e-8 --budget-ms 200 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "solved");
+  EXPECT_LT(j["pos_error"].get<double>(), 1e-9);
+  EXPECT_LT(j["rot_error"].get<double>(), 1e-8);
+  const double expected[6] = {0.1, -1.0, 1.2, -0.3, 0.8, 0.2};
+  int k = 0;
+  for (const char* name : {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"})
+    EXPECT_NEAR(j["q"][name].get<double>(), expected[k++], 1e-6) << name;
+  // Position only: an orientation no pose of the arm has there is ignored.
+  r = klimt_cli("ik " + ur5 + " --frame tool0 --target 0.3,0.2,0.4,1,0,0,0 --position-only --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "solved");
+  EXPECT_LT(j["pos_error"].get<double>(), 1e-6);
+  // Every redundancy resolution of the 7-DoF arm reaches the target.
+  const std::string seven = src("assets/robots/seven_dof.yaml");
+  const std::string t7 = fk_target(seven, "0.3,0.4,-0.5,0.9,0.2,0.6,0.1", "tool0");
+  for (const char* ns : {"none", "seed", "mid-range"}) {
+    SCOPED_TRACE(ns);
+    r = klimt_cli("ik " + seven + " --frame tool0 --target " + t7 + " --null-space " + ns + " --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["status"], "solved");
+    EXPECT_LT(j["pos_error"].get<double>(), 1e-5);
+  }
+  r = klimt_cli("ik-bench " + src("assets/robots/puma560.yaml") + " --frame tool0 --samples 50 --seed 3 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["samples"], 50);
+}
+
+// The planned duration of a JointTrajectory JSON.
+double duration_of(const nlohmann::json& trajectory) {
+  const auto& t = trajectory["points"].back()["time_from_start"];
+  return t["sec"].get<double>() + 1e-9 * t["nanosec"].get<double>();
+}
+
+TEST(Cli, PlanProfilesEndAtTheSamePoseInTheirOwnTime) {
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  std::vector<double> durations;
+  nlohmann::json first_end;
+  for (const char* profile : {"trapezoidal", "double-s", "quintic"}) {
+    SCOPED_TRACE(profile);
+    const CliRun r = klimt_cli("plan " + ur5 + " " + src("scenes/programs/ur5_demo.yaml") + " --frame tool0 --rate 10 --json --profile " + profile);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    durations.push_back(duration_of(j));
+    const auto& end = j["points"].back()["positions"];
+    if (first_end.is_null()) first_end = end;
+    for (size_t i = 0; i < end.size(); ++i) EXPECT_NEAR(end[i].get<double>(), first_end[i].get<double>(), 1e-9);
+  }
+  // A jerk-limited profile takes longer than the trapezoid under the same limits, and the
+  // quintic (no constant-velocity phase) longer still: measured 10.6, 11.1, 17.0 s.
+  EXPECT_LT(durations[0], durations[1]);
+  EXPECT_LT(durations[1], durations[2]);
+}
+
+TEST(Cli, SimulateControllerIntegratorAndGround) {
+  const klimt::test::TempDir tmp("klimt_cli_sim_options");
+  // The pendulum hung 0.6 m above the ground, with colliders along its links: 1 m of arm
+  // reaches below z = 0.
+  const fs::path model = tmp / "pendulum.yaml";
+  std::ofstream(model) << R"(
+name: low_pendulum
+links:
+  - {name: upper, joint: {type: revolute, axis: [0, 1, 0]}, successors: [{name: lower, origin: {xyz: [0.5, 0, 0]}}],
+     inertial: {mass: 1, com: [0.25, 0, 0], inertia: [0.001, 0.021, 0.021, 0, 0, 0]},
+     collision: [{box: [0.5, 0.04, 0.04], origin: {xyz: [0.25, 0, 0]}}]}
+  - {name: lower, joint: {type: revolute, axis: [0, 1, 0]},
+     inertial: {mass: 1, com: [0.25, 0, 0], inertia: [0.001, 0.021, 0.021, 0, 0, 0]},
+     collision: [{box: [0.5, 0.04, 0.04], origin: {xyz: [0.25, 0, 0]}}]}
+bases: [{name: upper, origin: {xyz: [0, 0, 0.6]}}]
+)";
+  auto run = [&](const std::string& options) {
+    const CliRun r = klimt_cli("simulate " + model.string() + " --q0 0.3,0.8 --duration 1.5 --json " + options);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return r.code == 0 ? nlohmann::json::parse(r.out) : nlohmann::json::object();
+  };
+  const auto pd = run("--controller pd --integrator rk4");
+  EXPECT_EQ(pd["controller"], "pd");
+  EXPECT_EQ(pd["integrator"], "rk4");
+  EXPECT_LT(pd["joints"]["upper"]["max_tracking_error"].get<double>(), 0.1);  // PD holds q0 near
+  const auto euler = run("--passive --integrator euler");
+  EXPECT_EQ(euler["integrator"], "euler");
+  EXPECT_GT(euler["energy"]["max_relative_drift"].get<double>(), 1e-6);  // Euler drifts, RK4 does not
+  // Swinging down, the arm meets the ground only when there is one.
+  EXPECT_EQ(run("--passive")["contact_samples"].get<int>(), 0);
+  EXPECT_GT(run("--passive --ground")["contact_samples"].get<int>(), 0);
+}
+
+TEST(Cli, RenderGeometryKinds) {
+  const klimt::test::TempDir tmp("klimt_cli_geometry");
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  std::map<std::string, klimt::render::Image> pictures;
+  for (const char* kind : {"visual", "collision", "generated"}) {
+    const std::string png = (tmp / (std::string(kind) + ".png")).string();
+    const CliRun r = klimt_cli("render " + ur5 + " --q shoulder_lift_joint=-1.2,elbow_joint=1.3 --size 160x120 --geometry " + kind + " -o " + png);
+    ASSERT_EQ(r.code, 0) << kind << ": " << r.err;
+    pictures[kind] = klimt::render::read_png(png);
+  }
+  // Three different pictures of the same pose: the visual meshes, the collision meshes, and the
+  // paper's generated geometry from the kinematics.
+  EXPECT_GT(klimt::render::compare_images(pictures["visual"], pictures["collision"]).fraction_over, 0.001);
+  EXPECT_GT(klimt::render::compare_images(pictures["visual"], pictures["generated"]).fraction_over, 0.001);
+  EXPECT_GT(klimt::render::compare_images(pictures["collision"], pictures["generated"]).fraction_over, 0.001);
+}
+
+TEST(Cli, PackagePathResolvesPackageUris) {
+  const klimt::test::TempDir tmp("klimt_cli_package");
+  fs::create_directories(tmp / "root" / "mypkg" / "meshes");
+  std::ofstream(tmp / "root" / "mypkg" / "meshes" / "tri.stl")
+      << "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0.1 0\nendloop\nendfacet\nendsolid t\n";
+  const fs::path urdf = tmp / "robot" / "r.urdf";
+  fs::create_directories(urdf.parent_path());
+  std::ofstream(urdf) << "<robot name=\"r\"><link name=\"a\"><visual><geometry><mesh filename=\"package://mypkg/meshes/tri.stl\"/>"
+                         "</geometry></visual></link></robot>";
+  const CliRun missing = klimt_cli("check " + urdf.string());
+  expect_one_message(missing);
+  EXPECT_NE(missing.err.find("package://mypkg/meshes/tri.stl' not found"), std::string::npos) << missing.err;
+  const std::string root = (tmp / "root").string();
+  for (const char* command : {"check", "info", "fk"}) {
+    SCOPED_TRACE(command);
+    const CliRun r = klimt_cli(std::string(command) + " " + urdf.string() + " --package-path " + root);
+    EXPECT_EQ(r.code, 0) << r.err;
+  }
+  // The same folder from the environment.
+  ::setenv("KLIMT_PACKAGE_PATH", root.c_str(), 1);
+  const CliRun env = klimt_cli("check " + urdf.string());
+  ::unsetenv("KLIMT_PACKAGE_PATH");
+  EXPECT_EQ(env.code, 0) << env.err;
 }
 
 }  // namespace
