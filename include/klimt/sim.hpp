@@ -42,8 +42,13 @@ enum class Integrator {
   /// step. Not energy-conserving: a passive double pendulum at 1 kHz gains 3.6% in 10 s.
   Euler,
   /// Bullet's fourth-order Runge-Kutta (btMultiBody::useRK4Integration): 4 dynamics evaluations
-  /// a step, energy kept to 1e-9 over the same 10 s; constraint impulses reach the positions one
-  /// step late, so couplings and contacts are softer. For passive, free-swinging runs.
+  /// a step, energy kept to 1e-9 over the same 10 s. For passive, free-swinging runs. Bullet
+  /// falls back to Euler's position update whenever a constraint row acts, so with gear pairs,
+  /// couplings, closures or limits (and no free objects) each step is a probe step (Euler, every
+  /// row acting) that measures the constrained accelerations, then an RK4 step without the rows
+  /// under the joint forces that give them; dependent joints are then put where their couplings
+  /// say. A passive Panda with its gear-coupled fingers at their stops keeps its energy to 3e-9
+  /// over 0.3 s (1.4e-3 without this). About twice the cost of a plain RK4 step.
   Rk4,
 };
 /// "euler", "rk4"; parse_integrator throws klimt::Error for anything else.
@@ -137,7 +142,10 @@ class World {
 
   /// Closes a loop the robot file cannot express (URDF has no closed chains): point p_A of body
   /// a (in its body frame) is held on point p_B of body b. Returns its index among the closures.
-  /// Throws klimt::Error for an unknown body.
+  /// Where the two points miss each other at the present state in a direction no motion of the
+  /// joints can close (a planar linkage's normal, pivots given to a few digits), that part of
+  /// the offset is taken off p_B: a row that chased it would do work on the loop. Throws
+  /// klimt::Error for an unknown body.
   int add_point_closure(int body_a, const Eigen::Vector3d& p_A, int body_b, const Eigen::Vector3d& p_B);
 
   /// Sets positions and velocities in independent coordinates; dependent joints are set from

@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "klimt/dynamics.hpp"
+
+#include "dynamics/all_coordinates.hpp"
 #include "klimt/error.hpp"
 #include "klimt/kinematics.hpp"
 #include "model/checks.hpp"
@@ -103,19 +105,11 @@ void to_all(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>
 
 }  // namespace
 
-void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
-          const Eigen::Ref<const Eigen::VectorXd>& a, Eigen::Ref<Eigen::VectorXd> tau, const Eigen::Vector3d& gravity) {
-  using detail::Dim;
-  detail::check_size("rnea", "q", q.size(), model, Dim::nq);
-  detail::check_size("rnea", "v", v.size(), model, Dim::nv);
-  detail::check_size("rnea", "a", a.size(), model, Dim::nv);
-  detail::check_size("rnea", "tau", tau.size(), model, Dim::nv);
-  detail::check_data("rnea", model, d);
-  check_supported(model);
-  fk(model, d, q);
-  if (!model.couplings.empty()) coupling_jacobian(model, d);
-  to_all(model, d, v, d.v_all);
-  to_all(model, d, a, d.a_all);
+namespace {
+
+// The tree pass of the RNEA at the placed bodies (after fk), with d.v_all and d.a_all set: every
+// body's spatial velocity, acceleration and force, and d.tau_all.
+void rnea_pass(const Model& model, Data& d, const Eigen::Vector3d& gravity) {
   // Gravity as an acceleration of the base: a_0 = -g (Featherstone's trick).
   Vector6d a0 = Vector6d::Zero();
   a0.tail<3>() = -gravity;
@@ -141,8 +135,35 @@ void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
     if (b.joint >= 0) d.tau_all[model.joints[b.joint].iv_all] = d.S[i].dot(d.sf[i]);
     if (b.parent >= 0) d.sf[b.parent] += d.sf[i];
   }
+}
+
+}  // namespace
+
+void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
+          const Eigen::Ref<const Eigen::VectorXd>& a, Eigen::Ref<Eigen::VectorXd> tau, const Eigen::Vector3d& gravity) {
+  using detail::Dim;
+  detail::check_size("rnea", "q", q.size(), model, Dim::nq);
+  detail::check_size("rnea", "v", v.size(), model, Dim::nv);
+  detail::check_size("rnea", "a", a.size(), model, Dim::nv);
+  detail::check_size("rnea", "tau", tau.size(), model, Dim::nv);
+  detail::check_data("rnea", model, d);
+  check_supported(model);
+  fk(model, d, q);
+  if (!model.couplings.empty()) coupling_jacobian(model, d);
+  to_all(model, d, v, d.v_all);
+  to_all(model, d, a, d.a_all);
+  rnea_pass(model, d, gravity);
   if (model.couplings.empty()) tau = d.tau_all;
   else tau.noalias() = d.dqall_dq.transpose() * d.tau_all;
+}
+
+void detail::rnea_all(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                      const Eigen::Ref<const Eigen::VectorXd>& v_all, const Eigen::Ref<const Eigen::VectorXd>& a_all,
+                      const Eigen::Vector3d& gravity) {
+  fk(model, d, q);
+  d.v_all = v_all;
+  d.a_all = a_all;
+  rnea_pass(model, d, gravity);
 }
 
 void add_payload(Model& model, const std::string& frame, const Payload& p) {

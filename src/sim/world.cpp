@@ -13,8 +13,10 @@
 #include <btBulletDynamicsCommon.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 #include <cmath>
 
+#include "dynamics/all_coordinates.hpp"
 #include "klimt/sim.hpp"
 #include "model/checks.hpp"
 #include "sim/constraints.hpp"
@@ -61,11 +63,16 @@ Integrator parse_integrator(const std::string& text) {
 }
 
 struct World::Impl {
-  Impl(const Model& m, const WorldOptions& o) : model(m), options(o), data(m) {}
+  Impl(const Model& m, const WorldOptions& o)
+      : model(m), options(o), data(m), ff_data(m), ff_q(m.nq), ff_a_all(m.nv_all) {}
 
   const Model& model;
   WorldOptions options;
   Data data;  // kinematics at Bullet's state: residuals
+
+  // RK4 and constraint rows (see rk4_step_with_constraint_forces): the probe step's workspace.
+  Data ff_data;
+  Eigen::VectorXd ff_q, ff_a_all;
 
   btDefaultCollisionConfiguration config;
   btCollisionDispatcher dispatcher{&config};
@@ -126,6 +133,10 @@ struct World::Impl {
   void add_constraints();
   void add_ground();
   void read_state();
+  Eigen::Vector3d unmovable_offset(int body_a, const Eigen::Vector3d& pa_W, int body_b, const Eigen::Vector3d& pb_W);
+  void apply_torques();
+  bool feeds_forward() const;
+  void rk4_step_with_constraint_forces();
   void check_divergence();
   void collect_contacts();
   std::string collider_name(const btCollisionObject* object) const;
@@ -436,11 +447,15 @@ int World::add_point_closure(int body_a, const Eigen::Vector3d& p_A, int body_b,
                 std::to_string(body_b) + " (the model '" + s.model.name + "' has " + std::to_string(n) +
                 (n == 1 ? " body)" : " bodies)"));
   if (!p_A.allFinite() || !p_B.allFinite()) throw Error("loop closure: the pivots must be finite");
+  // The part of the mismatch no motion can remove is taken off pivot B (see sim.hpp).
+  const Eigen::Isometry3d X_a = body_pose(body_a), X_b = body_pose(body_b);
+  const Eigen::Vector3d d_null = s.unmovable_offset(body_a, X_a * p_A, body_b, X_b * p_B);
+  const Eigen::Vector3d p_B_held = p_B + X_b.linear().transpose() * d_null;
   auto con = std::make_unique<btMultiBodyPoint2Point>(s.mb.get(), body_a, s.mb.get(), body_b,
                                                       to_bt(Eigen::Vector3d(s.X_BC[body_a].inverse() * p_A)),
-                                                      to_bt(Eigen::Vector3d(s.X_BC[body_b].inverse() * p_B)));
+                                                      to_bt(Eigen::Vector3d(s.X_BC[body_b].inverse() * p_B_held)));
   s.add_constraint(std::move(con));
-  s.point_closures.push_back({body_a, body_b, p_A, p_B});
+  s.point_closures.push_back({body_a, body_b, p_A, p_B_held});
   ++s.stats.closure_constraints;
   return static_cast<int>(s.model.closures.size() + s.point_closures.size()) - 1;
 }
@@ -527,19 +542,115 @@ void World::Impl::collect_contacts() {
 
 void World::step() {
   Impl& s = *impl_;
-  const Model& m = s.model;
-  s.mb->clearForcesAndTorques();
-  for (int k = 0; k < m.nv; ++k) {
-    const JointInfo& j = m.joints[m.independent[k]];
-    s.mb->addJointTorque(j.body, s.tau[k]);
+  if (s.feeds_forward()) {
+    s.rk4_step_with_constraint_forces();
+  } else {
+    s.apply_torques();
+    s.world->stepSimulation(s.options.dt, 0, s.options.dt);
   }
-  if (s.options.joint_damping > 0)
-    for (const JointInfo& j : m.joints) s.mb->addJointTorque(j.body, -s.options.joint_damping * s.v_all[j.iv_all]);
-  s.world->stepSimulation(s.options.dt, 0, s.options.dt);
   ++s.steps;
   s.time = s.steps * s.options.dt;
   s.read_state();
   s.check_divergence();
+}
+
+// Of the offset pa_W - pb_W between two points of the robot (world), the part along directions
+// in which no motion of the joints moves them relative to each other: the left null space of
+// their relative-velocity Jacobian at the present state. A planar linkage closed by a point row
+// cannot move its points out of its plane; pivots given to a few digits leave an offset there,
+// and a position correction that asks for it drives the solver against the loop's own rows,
+// which then do work (minitaur's five-bar legs, passive, gained 6 J in 0.8 s).
+Eigen::Vector3d World::Impl::unmovable_offset(int a, const Eigen::Vector3d& pa_W, int b, const Eigen::Vector3d& pb_W) {
+  // A direction counts as unmovable when its singular value is below 1e-3 of the largest:
+  // minitaur's legs, whose axes are parallel to 5 digits, have 4e-5 out of their plane, where
+  // closing its 1e-5 m took 0.7 rad of the joints.
+  constexpr double kUnmovable = 1e-3;
+  for (int k = 0; k < model.nq; ++k) ff_q[k] = q_all[model.joints[model.independent[k]].iq_all];
+  fk(model, data, ff_q);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> Ja(6, model.nv), Jb(6, model.nv);
+  jacobian(model, data, FrameId{a, -1}, Expressed::World, Ja);
+  jacobian(model, data, FrameId{b, -1}, Expressed::World, Jb);
+  auto point_rows = [](const Eigen::Matrix<double, 6, Eigen::Dynamic>& J, const Eigen::Vector3d& r) {
+    Eigen::Matrix3d rx;
+    rx << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
+    return Eigen::Matrix3Xd(J.topRows<3>() - rx * J.bottomRows<3>());
+  };
+  const Eigen::Matrix3Xd J = point_rows(Ja, pa_W - data.X_WB[a].translation()) - point_rows(Jb, pb_W - data.X_WB[b].translation());
+  const Eigen::JacobiSVD<Eigen::Matrix3Xd> svd(J, Eigen::ComputeFullU);
+  const Eigen::VectorXd& sv = svd.singularValues();
+  const double largest = sv.size() > 0 ? sv[0] : 0.0;
+  Eigen::Vector3d d_null = Eigen::Vector3d::Zero();
+  const Eigen::Vector3d d = pa_W - pb_W;
+  for (int k = 0; k < 3; ++k) {
+    const double s_k = k < sv.size() ? sv[k] : 0.0;
+    if (s_k <= kUnmovable * largest) d_null += svd.matrixU().col(k) * svd.matrixU().col(k).dot(d);
+  }
+  return d_null;
+}
+
+void World::Impl::apply_torques() {
+  mb->clearForcesAndTorques();
+  for (int k = 0; k < model.nv; ++k) mb->addJointTorque(model.joints[model.independent[k]].body, tau[k]);
+  if (options.joint_damping > 0)
+    for (const JointInfo& j : model.joints) mb->addJointTorque(j.body, -options.joint_damping * v_all[j.iv_all]);
+}
+
+// Bullet's RK4 and constraint rows do not mix: whenever the solver works on a row of the
+// multibody (a gear pair always has one), Bullet drops the RK4 position update and steps the
+// positions by Euler with the end velocity (btMultiBodyConstraintSolver resets isPosUpdated), so
+// the run drifts as much as Euler does. A passive Panda whose fingers (a gear pair) rest at
+// their stops lost 1.4e-3 of its energy in 0.3 s that way, the same arm with its fingers fixed
+// 3e-11. So where RK4 meets constraint rows, the rows act in a probe step instead, and the RK4
+// step runs without them under the forces they exert.
+bool World::Impl::feeds_forward() const {
+  if (options.integrator != Integrator::Rk4 || constraints.empty()) return false;
+  // The probe steps the whole world: free objects would move twice (and an attached one is held
+  // by a row of its own). A floating root is not in the all-coordinate dynamics.
+  for (const auto& o : objects)
+    if (o->spec.mass > 0) return false;
+  for (const JointInfo& j : model.joints)
+    if (j.nq != 1) return false;
+  return true;
+}
+
+// The probe: one Euler step from the present state under the present torques, every row acting
+// as Bullet's solver makes it act (its position correction included), gives the constrained
+// accelerations a_all = (v1 - v0) / dt. The state is put back; the joint torques that give a_all
+// with no row at all, M a_all + h (klimt's all-coordinate RNEA, equal to Bullet's dynamics to
+// 1e-12, tests/conformance/sim_dynamics_test.cpp), drive an RK4 step with the rows taken out of
+// the world. What those torques, held over the step, miss of the rows' varying forces is O(dt^2)
+// of velocity; the next probe sees it as a position error and corrects it.
+void World::Impl::rk4_step_with_constraint_forces() {
+  apply_torques();
+  mb->useRK4Integration(false);
+  world->stepSimulation(options.dt, 0, options.dt);
+  for (const JointInfo& j : model.joints) {
+    ff_a_all[j.iv_all] = (mb->getJointVel(j.body) - v_all[j.iv_all]) / options.dt;
+    mb->setJointPos(j.body, q_all[j.iq_all]);
+    mb->setJointVel(j.body, v_all[j.iv_all]);
+  }
+  mb->forwardKinematics(scratch_q, scratch_m);
+  mb->updateCollisionObjectWorldTransforms(scratch_q, scratch_m);
+  for (int k = 0; k < model.nq; ++k) ff_q[k] = q_all[model.joints[model.independent[k]].iq_all];
+  detail::rnea_all(model, ff_data, ff_q, v_all, ff_a_all, options.gravity);
+  mb->clearForcesAndTorques();
+  for (const JointInfo& j : model.joints) mb->addJointTorque(j.body, ff_data.tau_all[j.iv_all]);
+  for (const auto& c : constraints) world->removeMultiBodyConstraint(c.get());
+  mb->useRK4Integration(true);
+  world->stepSimulation(options.dt, 0, options.dt);
+  for (const auto& c : constraints) world->addMultiBodyConstraint(c.get());
+  if (model.couplings.empty()) return;
+  // Couplings are functions: the dependent joints are put where their inputs say (a projection
+  // of O(dt^3) a step; the probe's position correction alone left 1e-6 rad). Their velocities
+  // stay: the next probe makes them agree, and projecting them too would take energy (1e-6 of
+  // the Panda's in 0.3 s).
+  read_state();
+  for (int k = 0; k < model.nq; ++k) ff_q[k] = q_all[model.joints[model.independent[k]].iq_all];
+  expand_dependent(model, data, ff_q);
+  for (const JointInfo& j : model.joints)
+    if (j.iq < 0) mb->setJointPos(j.body, data.q_all[j.iq_all]);
+  mb->forwardKinematics(scratch_q, scratch_m);
+  mb->updateCollisionObjectWorldTransforms(scratch_q, scratch_m);
 }
 
 double World::time() const { return impl_->time; }

@@ -385,48 +385,64 @@ TEST_F(Sim, ADivergingRunStopsNamingTheStepAndBody) {
   }
 }
 
-TEST_F(Sim, MinitaurFiveBarLegsStayClosedWhileTheMotorsMove) {
-  const std::string dir = test::robot_path("minitaur/");
-  set_warning_handler([](const std::string&) {});
-  const Chain chain = load_robot(dir + "quadruped/minitaur.urdf");
-  const Model m = compile(chain);
-  set_warning_handler({});
+// Minitaur from the shared robots, with its four five-bar loops (loops.json, pybullet's
+// convention: pivots in the links' inertial frames) closed on a world of it.
+struct Minitaur {
+  Chain chain;
+  Model m;
   nlohmann::json loops;
-  std::ifstream(dir + "loops.json") >> loops;
-  // The child link of a joint, and a pivot given in its inertial frame (pybullet's convention)
-  // in its body frame; minitaur's inertial frames are not rotated.
-  auto body_of_joint = [&](const std::string& joint) {
+  Eigen::VectorXd q0;  // loops.json's initial_pose, at which the loops hold (to 4 digits)
+
+  Minitaur() {
+    const std::string dir = test::robot_path("minitaur/");
+    set_warning_handler([](const std::string&) {});
+    chain = load_robot(dir + "quadruped/minitaur.urdf");
+    m = compile(chain);
+    set_warning_handler({});
+    std::ifstream(dir + "loops.json") >> loops;
+    q0 = m.q_initial;
+    const auto& pose = loops["initial_pose"];
+    for (size_t i = 0; i < pose["motor_order"].size(); ++i) {
+      const std::string motor = pose["motor_order"][i];
+      const double dir_i = pose["motorDir"][i].get<double>();
+      q0[m.joints[m.joint_index(motor)].iq] = dir_i * 1.57079632679;
+      std::string knee = motor;
+      knee.replace(knee.find("motor"), 5, "knee");
+      knee.replace(knee.find("_joint"), 6, "_link");
+      q0[m.joints[m.joint_index(knee)].iq] = dir_i * -2.1834;
+    }
+  }
+  // The child link of a joint.
+  int body_of_joint(const std::string& joint) const {
     const int j = m.joint_index(joint);
     EXPECT_GE(j, 0) << joint;
     return m.joints[j].body;
-  };
-  auto in_body = [&](int body, const nlohmann::json& p) {
-    for (const Link& link : chain.links) {
+  }
+  // A pivot given in the body's inertial frame, in its body frame; minitaur's inertial frames
+  // are not rotated.
+  Eigen::Vector3d in_body(int body, const nlohmann::json& p) const {
+    for (const Link& link : chain.links)
       if (link.name == m.bodies[body].name && link.ext.inertial) {
         EXPECT_TRUE(link.ext.inertial->origin.rpy.isZero()) << link.name;
       }
-    }
-    return Eigen::Vector3d(m.bodies[body].com + Eigen::Vector3d(p[0].get<double>(), p[1].get<double>(), p[2].get<double>()));
-  };
-  // The pose at which the loops hold (loops.json's initial_pose).
-  Eigen::VectorXd q0 = m.q_initial;
-  const auto& pose = loops["initial_pose"];
-  for (size_t i = 0; i < pose["motor_order"].size(); ++i) {
-    const std::string motor = pose["motor_order"][i];
-    const double dir_i = pose["motorDir"][i].get<double>();
-    q0[m.joints[m.joint_index(motor)].iq] = dir_i * 1.57079632679;
-    std::string knee = motor;
-    knee.replace(knee.find("motor"), 5, "knee");
-    knee.replace(knee.find("_joint"), 6, "_link");
-    q0[m.joints[m.joint_index(knee)].iq] = dir_i * -2.1834;
+    return m.bodies[body].com + Eigen::Vector3d(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
   }
+  void close_loops(World& w) const {
+    for (const auto& c : loops["constraints"]) {
+      const int a = body_of_joint(c["parent_joint"]), b = body_of_joint(c["child_joint"]);
+      w.add_point_closure(a, in_body(a, c["parent_pivot"]), b, in_body(b, c["child_pivot"]));
+    }
+  }
+};
+
+TEST_F(Sim, MinitaurFiveBarLegsStayClosedWhileTheMotorsMove) {
+  const Minitaur robot;
+  const Model& m = robot.m;
+  const Eigen::VectorXd& q0 = robot.q0;
   sim::WorldOptions options = no_ground();
   World w(m, options);
   w.set_state(q0, Eigen::VectorXd::Zero(m.nv));
-  for (const auto& c : loops["constraints"]) {
-    const int a = body_of_joint(c["parent_joint"]), b = body_of_joint(c["child_joint"]);
-    w.add_point_closure(a, in_body(a, c["parent_pivot"]), b, in_body(b, c["child_pivot"]));
-  }
+  robot.close_loops(w);
   EXPECT_EQ(w.stats().closure_constraints, 4);
   EXPECT_LT(w.closure_residual(), 1e-4);  // measured 9.8e-6: the pose is given to 4 digits
   // Let the closures settle the passive knees, then move every motor by +-0.3 rad; the knees
@@ -484,6 +500,68 @@ TEST_F(Sim, TheSameRunTwiceGivesTheSameBits) {
   EXPECT_TRUE(a.first == b.first) << "the recordings differ";
   EXPECT_EQ(a.second.first, b.second.first);
   EXPECT_EQ(a.second.second, b.second.second);
+}
+
+// Passive runs with constraint rows acting: RK4 keeps the energy to its own level (see
+// World::Impl::rk4_step_with_constraint_forces). Largest relative drift of the energy over
+// `seconds`, and the largest coupling and closure residuals.
+struct Drift {
+  double energy = 0, energy_abs = 0, coupling = 0, closure = 0;  // relative; J; rad or m; m
+};
+Drift passive_drift(World& w, double seconds) {
+  const double e0 = w.energy();
+  Drift d;
+  while (w.time() < seconds - 1e-9) {
+    w.step();
+    d.energy_abs = std::max(d.energy_abs, std::abs(w.energy() - e0));
+    d.energy = d.energy_abs / std::abs(e0);
+    d.coupling = std::max(d.coupling, w.coupling_residual());
+    d.closure = std::max(d.closure, w.closure_residual());
+  }
+  return d;
+}
+
+TEST_F(Sim, PassivePandaWithItsFingersKeepsItsEnergyWithRk4) {
+  // The fingers are a gear pair (mimic) resting at their lower stop, so a gear row and limit rows
+  // act at every step; in 0.3 s no arm joint reaches a limit.
+  const Model m = quiet(test::robot_path("franka_panda/example-robot-data/robots/panda_description/urdf/panda.urdf"));
+  sim::WorldOptions options = no_ground();
+  options.integrator = sim::Integrator::Rk4;
+  Eigen::VectorXd q = m.q_initial;
+  q[m.joints[m.joint_index("panda_joint2")].iq] = 0.5;
+  q[m.joints[m.joint_index("panda_joint4")].iq] = -1.5;
+  q[m.joints[m.joint_index("panda_joint6")].iq] = 1.2;
+  World w(m, options);
+  w.set_state(q, Eigen::VectorXd::Zero(m.nv));
+  ASSERT_GE(w.stats().gear_constraints, 1);
+  // Measured 3.3e-9 and 0 (the dependent finger is put where the gear says after each step);
+  // before, Bullet's RK4 fell back to Euler's positions under the rows and lost 1.4e-3.
+  const Drift d = passive_drift(w, 0.3);
+  EXPECT_LT(d.energy, 3e-8);
+  EXPECT_LT(d.coupling, 1e-12);
+}
+
+TEST_F(Sim, PassiveMinitaurWithItsLoopsClosedKeepsItsEnergy) {
+  // Minitaur's five-bar legs hang from its fixed body and swing under gravity, closed by point
+  // rows. Their pivots (loops.json, 4 digits) miss each other by 9.6e-6 m in the direction the
+  // legs' nearly parallel axes cannot move them; the closures used to chase that offset and
+  // gained 6 J in 0.8 s (Euler and RK4 alike). World::add_point_closure now leaves it.
+  const Minitaur robot;
+  for (const sim::Integrator integrator : {sim::Integrator::Rk4, sim::Integrator::Euler}) {
+    SCOPED_TRACE(sim::to_string(integrator));
+    sim::WorldOptions options = no_ground();
+    options.integrator = integrator;
+    World w(robot.m, options);
+    w.set_state(robot.q0, Eigen::VectorXd::Zero(robot.m.nv));
+    robot.close_loops(w);
+    EXPECT_LT(w.closure_residual(), 2e-6);  // measured 1.8e-6: what is left is in-plane
+    const Drift d = passive_drift(w, 1.0);
+    // Measured 7.7e-3 J with either integrator, and 1.6e-6 m. What is left is the rows' own
+    // first-order error (they hold velocities, not the curvature term of the acceleration): 5e-4
+    // J at dt 0.2 ms.
+    EXPECT_LT(d.energy_abs, 5e-2);
+    EXPECT_LT(d.closure, 1e-5);
+  }
 }
 
 // World, Controller and Simulation keep references to what they are built on: a temporary

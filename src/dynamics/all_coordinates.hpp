@@ -1,0 +1,21 @@
+// Inverse dynamics in all coordinates (dependent joints as coordinates of their own), for the
+// simulator: internal to klimt.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "klimt/model.hpp"
+
+namespace klimt::detail {
+
+/// The joint forces of every coordinate, M_all a_all + h_all, into data.tau_all (size nv_all),
+/// at the configuration of the independent coordinates q (dependent ones from their couplings)
+/// with velocities v_all and accelerations a_all of every coordinate. Unlike rnea() the
+/// dependent coordinates' motion is not derived from q's: they may be what a simulator
+/// measured. Sizes are the caller's to get right (no checks: a hot path of sim::World). No
+/// allocation. Not for floating joints.
+void rnea_all(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
+              const Eigen::Ref<const Eigen::VectorXd>& v_all, const Eigen::Ref<const Eigen::VectorXd>& a_all,
+              const Eigen::Vector3d& gravity);
+
+}  // namespace klimt::detail
