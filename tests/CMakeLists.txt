@@ -27,6 +27,7 @@ klimt_test(unit_tests
   unit/trajectory_test.cpp
   unit/dynamics_test.cpp
   unit/checks_test.cpp
+  unit/reader_errors_test.cpp
 )
 # The Bullet simulation against closed-form answers (physical validation).
 klimt_test(sim_tests unit/sim_test.cpp)

@@ -47,6 +47,10 @@ class Reader {
   std::string source_;
   LoadOptions options_;
 
+  static std::string without_prefix(const std::string& s, const std::string& prefix) {
+    return s.rfind(prefix, 0) == 0 ? s.substr(prefix.size()) : s;
+  }
+
   static int line(const YAML::Node& n) { return n.Mark().line >= 0 ? n.Mark().line + 1 : 0; }
 
   [[noreturn]] void fail(const YAML::Node& n, const std::string& what) const {
@@ -89,23 +93,36 @@ class Reader {
     return o;
   }
 
-  DhRow dh(const YAML::Node& n, const YAML::Node& convention, const std::string& ctx) const {
+  // The DH row `n`; its convention is the key 'convention' of `owner`, the map that holds it.
+  DhRow dh(const YAML::Node& n, const YAML::Node& owner, const std::string& ctx) const {
     keys(n, ctx + " dh", {"a", "alpha", "d", "theta"});
     DhRow r;
     if (n["a"]) r.a = num(n["a"], ctx, "a");
     if (n["alpha"]) r.alpha = num(n["alpha"], ctx, "alpha");
     if (n["d"]) r.d = num(n["d"], ctx, "d");
     if (n["theta"]) r.theta = num(n["theta"], ctx, "theta");
-    r.convention = dh_convention(convention, ctx);
+    r.convention = dh_convention(owner, ctx);
     return r;
   }
 
-  DhConvention dh_convention(const YAML::Node& n, const std::string& ctx) const {
-    if (!n) fail(n, ctx + ": a DH attribute needs 'convention: standard' or 'convention: modified'");
+  // The key 'convention' of map `owner`; a missing one is reported at `owner`.
+  DhConvention dh_convention(const YAML::Node& owner, const std::string& ctx) const {
+    const YAML::Node& n = owner["convention"];
+    if (!n) fail(owner, ctx + ": a DH attribute needs 'convention: standard' or 'convention: modified'");
     const std::string s = str(n, ctx, "convention");
     if (s == "standard") return DhConvention::Standard;
     if (s == "modified") return DhConvention::Modified;
     fail(n, ctx + ": convention '" + s + "' (expected standard or modified)");
+  }
+
+  // A joint type by name, an unknown one reported at its line (str() reports its own).
+  JointType joint_type(const YAML::Node& n, const std::string& ctx) const {
+    const std::string name = str(n, ctx, "type");
+    try {
+      return joint_type_from_string(name, ctx);
+    } catch (const Error& e) {
+      fail(n, e.what());
+    }
   }
 
   // An attribute inside a map that may hold origin, dh + convention, or steps.
@@ -113,7 +130,7 @@ class Reader {
     const int forms = (n["origin"] ? 1 : 0) + (n["dh"] ? 1 : 0) + (n["steps"] ? 1 : 0);
     if (forms > 1) fail(n, ctx + ": give one of origin, dh or steps");
     if (n["origin"]) return Attribute::from_origin(origin(n["origin"], ctx));
-    if (n["dh"]) return Attribute::from_dh(dh(n["dh"], n["convention"], ctx));
+    if (n["dh"]) return Attribute::from_dh(dh(n["dh"], n, ctx));
     if (n["convention"]) fail(n["convention"], ctx + ": 'convention' without 'dh'");
     Attribute a;
     for (const YAML::Node& s : seq(n["steps"], ctx, "steps")) {
@@ -197,13 +214,11 @@ class Reader {
         g.mesh_uri = str(m["file"], ctx, "file");
         if (m["scale"]) g.scale = vec3(m["scale"], ctx, "scale");
       }
-      if (options_.check_meshes) {
+      try {
         g.mesh_path = resolve_resource(g.mesh_uri, source_, options_, ctx);
-      } else {
-        try {
-          g.mesh_path = resolve_resource(g.mesh_uri, source_, options_, ctx);
-        } catch (const Error&) {
-        }
+      } catch (const Error& e) {
+        // resolve_resource names the file; the message gets the mesh's line instead.
+        if (options_.check_meshes) fail(m, without_prefix(e.what(), source_ + ": "));
       }
     }
     if (shapes != 1) fail(n, ctx + ": a geometry needs exactly one of box, cylinder, sphere, capsule, mesh");
@@ -231,11 +246,7 @@ class Reader {
       const YAML::Node& j = n["joint"];
       keys(j, ctx + " joint", {"type", "axis", "name"});
       if (!j["type"]) fail(j, ctx + ": joint needs a 'type'");
-      try {
-        l.joint.type = joint_type_from_string(str(j["type"], ctx, "type"), ctx);
-      } catch (const Error& e) {
-        fail(j["type"], e.what());
-      }
+      l.joint.type = joint_type(j["type"], ctx);
       if (j["axis"]) l.joint.axis = vec3(j["axis"], ctx, "axis");
       if (j["name"]) l.joint.name = str(j["name"], ctx, "joint name");
     }
@@ -338,7 +349,7 @@ class Reader {
   // attribute into link i, whose joint moves about z of DH frame i.
   void read_dh_table(const YAML::Node& t, Chain& c) {
     keys(t, "dh_table", {"convention", "rows", "end_effector", "base"});
-    const DhConvention conv = dh_convention(t["convention"], "dh_table");
+    const DhConvention conv = dh_convention(t, "dh_table");
     const std::vector<YAML::Node> rows = seq(t["rows"], "dh_table", "rows");
     if (rows.empty()) fail(t, "dh_table: 'rows' is empty");
     Attribute base_att;
@@ -355,13 +366,7 @@ class Reader {
       const std::string ctx = "dh_table row '" + l.name + "'";
       keys(r, ctx, {"name", "type", "a", "alpha", "d", "theta", "value", "limits", "inertial", "visual", "collision", "joint_name"});
       l.joint.type = JointType::Revolute;
-      if (r["type"]) {
-        try {
-          l.joint.type = joint_type_from_string(str(r["type"], ctx, "type"), ctx);
-        } catch (const Error& e) {
-          fail(r["type"], e.what());
-        }
-      }
+      if (r["type"]) l.joint.type = joint_type(r["type"], ctx);
       if (r["joint_name"]) l.joint.name = str(r["joint_name"], ctx, "joint_name");
       l.joint.axis = Eigen::Vector3d::UnitZ();
       DhRow row;

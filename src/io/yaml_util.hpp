@@ -2,6 +2,7 @@
 // error, locations of nodes, the check for unknown keys, and klimt's one number grammar.
 #pragma once
 
+#include <yaml-cpp/depthguard.h>
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>
@@ -15,8 +16,10 @@
 
 namespace klimt::detail {
 
-/// "SOURCE:LINE" of a node, or SOURCE where yaml-cpp knows no line.
+/// "SOURCE:LINE" of a node, or SOURCE where yaml-cpp knows no line (also for an absent node:
+/// operator[] of a const map gives one whose Mark() throws YAML::InvalidNode).
 inline std::string yaml_where(const std::string& source, const YAML::Node& n) {
+  if (!n.IsDefined()) return source;
   return n.Mark().line >= 0 ? source + ":" + std::to_string(n.Mark().line + 1) : source;
 }
 
@@ -24,6 +27,9 @@ inline std::string yaml_where(const std::string& source, const YAML::Node& n) {
 inline YAML::Node load_yaml(const std::string& text, const std::string& source) {
   try {
     return YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {  // its own message says "bad file"
+    throw Error(source + ":" + std::to_string(e.mark.line + 1) + ": invalid YAML: nested more than " +
+                std::to_string(e.depth() - 1) + " levels deep");
   } catch (const YAML::Exception& e) {
     throw Error(source + ":" + std::to_string(e.mark.line + 1) + ": invalid YAML: " + e.msg);
   }

@@ -1,0 +1,428 @@
+// Every error message of the klimt YAML robot reader, one table row each (with the dh_table
+// shorthand, the couplings' expressions and the checks of compile() that a bad file reaches). A
+// row is the file's text, a fragment only its site writes, and the line the message must name.
+// Every message is asserted to start with "SOURCE:LINE: " (or "SOURCE: " where the reader knows no
+// line), to name the file once and to be one line. Sites that no input reaches are listed, with
+// why, where their table would have them.
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "io/yaml_util.hpp"
+#include "klimt/io.hpp"
+#include "klimt/model.hpp"
+#include "test_support.hpp"
+
+namespace klimt {
+namespace {
+
+struct Row {
+  std::string text;      ///< the file's content
+  std::string fragment;  ///< a part of the message that only this site writes
+  int line;              ///< the line the message names; 0: it names the file only
+  bool check_meshes = true;
+};
+
+/// The message of the klimt::Error that `read` throws; a failure when it throws none, or
+/// throws something else (then the reader let an input escape its messages).
+std::string message_of(const std::function<void()>& read) {
+  try {
+    read();
+  } catch (const Error& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not a klimt::Error: " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "no error";
+  return "";
+}
+
+/// Checks one message against its row.
+void expect_message(const std::string& message, const std::string& source, const Row& row) {
+  const std::string where = row.line > 0 ? source + ":" + std::to_string(row.line) + ": " : source + ": ";
+  EXPECT_EQ(message.rfind(where, 0), 0u) << "does not start with '" << where << "': " << message;
+  EXPECT_NE(message.find(row.fragment), std::string::npos) << "'" << row.fragment << "' not in: " << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << "more than one line: " << message;
+  // A message wrapped twice names its file twice ("r.yaml:3: r.yaml:3: ...").
+  EXPECT_EQ(message.find(source + ":", 1), std::string::npos) << "names the file twice: " << message;
+}
+
+// ---- klimt YAML ---------------------------------------------------------------------------
+
+// A robot whose one link 'a' (line 3) has `fields`.
+std::string one_link(const std::string& fields) {
+  return "name: r\nlinks:\n  - {name: a, " + fields + "}\nbases: [{name: a}]\n";
+}
+// Links a and b, a carrying b through the successor of `fields` (line 5).
+std::string successor(const std::string& fields) {
+  return "name: r\nlinks:\n  - name: a\n    successors:\n      - {name: b, " + fields +
+         "}\n  - {name: b, joint: {type: revolute}}\nbases: [{name: a}]\n";
+}
+// One link with the visual of `fields` (line 3).
+std::string visual(const std::string& fields) { return one_link("visual: [{" + fields + "}]"); }
+// A robot with a base 'a' whose own fields are `fields` (line 3).
+std::string base(const std::string& fields) {
+  return "name: r\nlinks: [{name: a}]\nbases:\n  - {name: a, " + fields + "}\n";
+}
+// An end effector of `fields` (line 5), carried by link a.
+std::string end_effector(const std::string& fields) {
+  return "name: r\nlinks: [{name: a, successors: [{name: t}]}]\nbases: [{name: a}]\nend_effectors:\n  - {" + fields +
+         "}\n";
+}
+// A mount record of `fields` (line 5).
+std::string mount(const std::string& fields) {
+  return "name: r\nlinks: [{name: a}]\nbases: [{name: a}]\nmounts:\n  - {" + fields + "}\n";
+}
+// A DH table whose one row (line 5) has `fields` after its name.
+std::string dh_row(const std::string& fields) {
+  return "name: r\ndh_table:\n  convention: standard\n  rows:\n    - {name: a, " + fields + "}\n";
+}
+// A DH table of one row with the extra table keys of `fields` (line 5 on).
+std::string dh_table(const std::string& fields) {
+  return "name: r\ndh_table:\n  convention: standard\n  rows: [{name: a}]\n" + fields;
+}
+
+// What read_yaml_robot (yaml_robot_read.cpp, yaml_util.cpp, resources.cpp for meshes) writes.
+// Not reachable, so not here: "robot: expected a map" (keys() of the top level, which read()
+// has just found to be a map).
+const std::vector<Row> kYamlReaderRows = {
+    // The file as a whole.
+    {"name: r\nlinks: [a, b\n", "invalid YAML", 3},
+    {"name: r\nlinks:\n  - {name: a\n  - {name: b}\n", "invalid YAML", 4},
+    // Nesting too deep for yaml-cpp is an error, not a stack overflow; so is a list that holds
+    // itself where the reader recurses (steps).
+    {"name: r\nlinks: " + std::string(100000, '['), "invalid YAML: nested more than", 2},
+    {successor("steps: &s [{steps: *s}]"), "link 'a' successor 'b' step: unknown key 'steps'", 5},
+    {"", "expected a robot description", 0},
+    {"- a\n- b\n", "expected a robot description", 1},
+    {"name: r\nlinkz: []\n", "robot: unknown key 'linkz' (expected one of: name, links,", 2},
+    {"name: [r]\n", "robot: 'name' must be a text value", 1},
+    {"name: r\nlinks: []\ndh_table: {convention: standard, rows: [{name: a}]}\n",
+     "dh_table cannot be combined with links or bases", 3},
+    {"name: r\nlinks: {a: 1}\n", "robot: 'links' must be a list", 2},
+    {"name: r\nlinks: []\nbases: a\n", "robot: 'bases' must be a list", 3},
+    {"name: r\nend_effectors: 1\n", "robot: 'end_effectors' must be a list", 2},
+    {"name: r\nmounts: {}\n", "robot: 'mounts' must be a list", 2},
+    // Links.
+    {"name: r\nlinks:\n  - a\n", "link: needs a 'name'", 3},
+    {"name: r\nlinks:\n  - {joint: {type: fixed}}\n", "link: needs a 'name'", 3},
+    {"name: r\nlinks:\n  - {name: [a]}\n", "link: 'name' must be a text value", 3},
+    {"name: r\nlinks:\n  - name: a\n    joint: {type: revolute}\n    valeu: 0.3\n",
+     "link 'a': unknown key 'valeu' (expected one of: name, joint,", 5},
+    {one_link("joint: revolute"), "link 'a' joint: expected a map", 3},
+    {one_link("joint: {type: revolute, axes: [0, 0, 1]}"), "link 'a' joint: unknown key 'axes'", 3},
+    {one_link("joint: {axis: [0, 0, 1]}"), "link 'a': joint needs a 'type'", 3},
+    {one_link("joint: {type: [revolute]}"), "link 'a': 'type' must be a text value", 3},
+    {one_link("joint: {type: revolut}"),
+     "link 'a': unknown joint type 'revolut' (expected revolute, continuous, prismatic, fixed or floating)", 3},
+    {one_link("joint: {type: revolute, axis: [0, 1]}"), "link 'a': 'axis' must be a list of 3 numbers", 3},
+    {one_link("joint: {type: revolute, axis: [0, 0, z]}"), "link 'a': 'axis' is 'z' (expected a number)", 3},
+    {one_link("joint: {type: revolute, axis: [0, 0, [1]]}"), "link 'a': 'axis' must be a number", 3},
+    {one_link("joint: {type: revolute, name: [j]}"), "link 'a': 'joint name' must be a text value", 3},
+    {one_link("value: abc"), "link 'a': 'value' is 'abc' (expected a number)", 3},
+    {one_link("value: pi/"), "link 'a': 'value' is 'pi/' (expected a number)", 3},
+    // Dependencies.
+    {one_link("depends: b"), "link 'a' depends: expected a map", 3},
+    {one_link("depends: {on: b, gain: 2}"), "link 'a' depends: unknown key 'gain'", 3},
+    {one_link("depends: {multiplier: 2}"), "link 'a': depends needs 'on' (the links it depends on)", 3},
+    {one_link("depends: {on: {b: 1}}"), "link 'a': 'on' must be a list", 3},
+    {one_link("depends: {on: [[b]]}"), "link 'a': 'on' must be a text value", 3},
+    {one_link("depends: {on: []}"), "link 'a': depends: 'on' is empty", 3},
+    {one_link("depends: {on: b, fn: 2*x, offset: 1}"), "link 'a': depends: give either 'fn' or 'multiplier'/'offset'",
+     3},
+    {one_link("depends: {on: b, fn: ''}"), "link 'a': depends: 'fn' is empty", 3},
+    {one_link("depends: {on: b, fn: [x]}"), "link 'a': 'fn' must be a text value", 3},
+    {one_link("depends: {on: b, multiplier: two}"), "link 'a': 'multiplier' is 'two'", 3},
+    {one_link("depends: {on: b, offset: [1]}"), "link 'a': 'offset' must be a number", 3},
+    // Limits and mass.
+    {one_link("limits: 1"), "link 'a' limits: expected a map", 3},
+    {one_link("limits: {lowr: -1}"), "link 'a' limits: unknown key 'lowr' (expected one of: lower, upper,", 3},
+    {one_link("limits: {lower: abc}"), "link 'a': 'lower' is 'abc' (expected a number)", 3},
+    {one_link("limits: {effort: [1]}"), "link 'a': 'effort' must be a number", 3},
+    {one_link("inertial: 1"), "link 'a' inertial: expected a map", 3},
+    {one_link("inertial: {mass: 1, massa: 1}"), "link 'a' inertial: unknown key 'massa'", 3},
+    {one_link("inertial: {com: [0, 0, 0]}"), "link 'a': inertial needs 'mass'", 3},
+    {one_link("inertial: {mass: heavy}"), "link 'a': 'mass' is 'heavy'", 3},
+    {one_link("inertial: {mass: 1, com: [0, 0]}"), "link 'a': 'com' must be a list of 3 numbers", 3},
+    {one_link("inertial: {mass: 1, rpy: 0}"), "link 'a': 'rpy' must be a list of 3 numbers", 3},
+    {one_link("inertial: {mass: 1, inertia: [1, 1, 1]}"),
+     "link 'a': 'inertia' must be 6 numbers: ixx iyy izz ixy ixz iyz", 3},
+    {one_link("inertial: {mass: 1, inertia: [1, 1, 1, 0, 0, q]}"), "link 'a': 'inertia' is 'q'", 3},
+    // Geometry.
+    {one_link("visual: {box: [1, 1, 1]}"), "link 'a': 'visual' must be a list", 3},
+    {one_link("collision: {box: [1, 1, 1]}"), "link 'a': 'collision' must be a list", 3},
+    {one_link("visual: [box]"), "link 'a' geometry: expected a map", 3},
+    {visual("box: [1, 1, 1], colour: [1, 0, 0]"), "link 'a' geometry: unknown key 'colour'", 3},
+    {visual("box: [1, 1]"), "link 'a': 'box' must be a list of 3 numbers", 3},
+    {visual("cylinder: 1"), "link 'a' cylinder: expected a map", 3},
+    {visual("cylinder: {radius: 1, length: 1, height: 2}"), "link 'a' cylinder: unknown key 'height'", 3},
+    {visual("cylinder: {length: 1}"), "link 'a': cylinder needs 'radius'", 3},
+    {visual("cylinder: {radius: 1}"), "link 'a': cylinder needs 'length'", 3},
+    {visual("cylinder: {radius: r, length: 1}"), "link 'a': 'radius' is 'r'", 3},
+    {visual("cylinder: {radius: 1, length: l}"), "link 'a': 'length' is 'l'", 3},
+    {visual("sphere: big"), "link 'a': 'sphere' is 'big'", 3},
+    {visual("sphere: {radius: 1, length: 2}"), "link 'a' sphere: unknown key 'length' (expected one of: radius)", 3},
+    {visual("sphere: {}"), "link 'a': sphere needs 'radius'", 3},
+    {visual("capsule: {radius: 1}"), "link 'a': capsule needs 'length'", 3},
+    {visual("mesh: {file: m.stl, size: 2}"), "link 'a' mesh: unknown key 'size'", 3},
+    {visual("mesh: {scale: [1, 1, 1]}"), "link 'a': mesh needs 'file'", 3},
+    {visual("mesh: {file: [m.stl]}"), "link 'a': 'file' must be a text value", 3},
+    {visual("mesh: {file: m.stl, scale: 2}"), "link 'a': 'scale' must be a list of 3 numbers", 3, false},
+    {visual("mesh: gone.stl"), "link 'a': mesh 'gone.stl' not found; searched: ", 3},
+    {visual("mesh: {file: ''}"), "link 'a': mesh '' not found (empty mesh reference)", 3},
+    {visual("mesh: package://pkg"), "mesh 'package://pkg' not found (a package URI needs the form package://PACKAGE/PATH)",
+     3},
+    {visual("mesh: file://"), "mesh 'file://' not found (empty file URI)", 3},
+    {visual("origin: {xyz: [0, 0, 0]}"), "link 'a': a geometry needs exactly one of box, cylinder, sphere, capsule, mesh",
+     3},
+    {visual("box: [1, 1, 1], sphere: 1"), "a geometry needs exactly one of", 3},
+    {visual("box: [1, 1, 1], origin: 1"), "link 'a' origin: expected a map", 3},
+    {visual("box: [1, 1, 1], origin: {xyz: [0, 0, 0], rot: [0, 0, 0]}"),
+     "link 'a' origin: unknown key 'rot' (expected one of: xyz, rpy)", 3},
+    {visual("box: [1, 1, 1], origin: {xyz: [0, 0]}"), "link 'a': 'xyz' must be a list of 3 numbers", 3},
+    {visual("box: [1, 1, 1], origin: {rpy: [0, 0, yaw]}"), "link 'a': 'rpy' is 'yaw'", 3},
+    {visual("box: [1, 1, 1], color: [1, 0]"), "link 'a': 'color' must be [r, g, b] or [r, g, b, a]", 3},
+    {visual("box: [1, 1, 1], color: [1, 0, red]"), "link 'a': 'color' is 'red'", 3},
+    {visual("box: [1, 1, 1], material: [steel]"), "link 'a': 'material' must be a text value", 3},
+    {visual("box: [1, 1, 1], name: [v]"), "link 'a': 'name' must be a text value", 3},
+    // Extras.
+    {one_link("extras: [1]"), "link 'a': 'extras' must be a map", 3},
+    {one_link("extras: {[k]: 1}"), "link 'a': 'extras key' must be a text value", 3},
+    // Successors and their attributes.
+    {one_link("successors: b"), "link 'a': 'successors' must be a list", 3},
+    {one_link("successors: [b]"), "link 'a': a successor needs a 'name'", 3},
+    {successor("origen: {xyz: [0, 0, 1]}"), "link 'a' successor: unknown key 'origen'", 5},
+    {"name: r\nlinks:\n  - {name: a, successors: [{name: [b]}]}\n", "link 'a': 'successor name' must be a text value",
+     3},
+    {successor("closure: [point]"), "link 'a': 'closure' must be a text value", 5},
+    {successor("origin: {xyz: [0, 0, 1]}, dh: {a: 1}, convention: standard"),
+     "link 'a' successor 'b': give one of origin, dh or steps", 5},
+    {successor("dh: {a: 1}"),
+     "link 'a' successor 'b': a DH attribute needs 'convention: standard' or 'convention: modified'", 5},
+    {successor("dh: {a: 1}, convention: [standard]"), "link 'a' successor 'b': 'convention' must be a text value", 5},
+    {successor("dh: {a: 1}, convention: craig"),
+     "link 'a' successor 'b': convention 'craig' (expected standard or modified)", 5},
+    {successor("dh: 1, convention: standard"), "link 'a' successor 'b' dh: expected a map", 5},
+    {successor("dh: {a: 1, r: 2}, convention: standard"),
+     "link 'a' successor 'b' dh: unknown key 'r' (expected one of: a, alpha, d, theta)", 5},
+    {successor("dh: {alpha: x}, convention: standard"), "link 'a' successor 'b': 'alpha' is 'x'", 5},
+    {successor("convention: standard"), "link 'a' successor 'b': 'convention' without 'dh'", 5},
+    {successor("steps: {origin: {}}"), "link 'a' successor 'b': 'steps' must be a list", 5},
+    {successor("steps: [1]"), "link 'a' successor 'b' step: expected a map", 5},
+    {successor("steps: [{origin: {xyz: [0, 0, 1]}, closure: fixed}]"),
+     "link 'a' successor 'b' step: unknown key 'closure' (expected one of: origin, dh, convention)", 5},
+    // Bases.
+    {"name: r\nlinks: [{name: a}]\nbases:\n  - a\n", "base: needs a 'name' (the link or end effector it carries)", 4},
+    {"name: r\nlinks: [{name: a}]\nbases:\n  - {name: [a]}\n", "base: 'name' must be a text value", 4},
+    {base("origin: {xyz: [0, 0, 1]}, closure: fixed"), "base 'a': unknown key 'closure'", 4},
+    {base("dh: {d: 1}"), "base 'a': a DH attribute needs 'convention: standard' or 'convention: modified'", 4},
+    {base("origin: {xyz: [0, 0, up]}"), "base 'a': 'xyz' is 'up'", 4},
+    // End effectors.
+    {end_effector("kind: RTCP"), "end effector: needs a 'name'", 5},
+    {end_effector("name: [t], kind: RTCP"), "end effector: 'name' must be a text value", 5},
+    {end_effector("name: t, kind: RTCP, origin: {}"), "end effector 't': unknown key 'origin' (expected one of: name, kind)",
+     5},
+    {end_effector("name: t"), "end effector 't': needs 'kind: RTCP' or 'kind: VTCP'", 5},
+    {end_effector("name: t, kind: [RTCP]"), "end effector 't': 'kind' must be a text value", 5},
+    {end_effector("name: t, kind: TCP"), "end effector 't': kind 'TCP' (expected RTCP or VTCP)", 5},
+    // Mount records.
+    {"name: r\nlinks: [{name: a}]\nbases: [{name: a}]\nmounts:\n  - m1\n", "mount: expected a map", 5},
+    {mount("guest: g, rtcp: {name: t}, host: a"), "mount: unknown key 'host'", 5},
+    {mount("guest: g"), "mount: needs 'guest' and 'rtcp'", 5},
+    {mount("guest: [g], rtcp: {name: t}"), "mount: 'guest' must be a text value", 5},
+    {mount("guest: g, rtcp: {name: t}, host_link: [a]"), "mount 'g': 'host_link' must be a text value", 5},
+    {mount("guest: g, rtcp: t"), "mount 'g' rtcp: expected a map", 5},
+    {mount("guest: g, rtcp: {name: t, kind: RTCP}"), "mount 'g' rtcp: unknown key 'kind'", 5},
+    {mount("guest: g, rtcp: {origin: {xyz: [0, 0, 1]}}"), "mount 'g': rtcp needs a 'name'", 5},
+    {mount("guest: g, rtcp: {name: [t]}"), "mount 'g': 'rtcp name' must be a text value", 5},
+    {mount("guest: g, rtcp: {name: t, dh: {a: 1}}"),
+     "mount 'g' rtcp: a DH attribute needs 'convention: standard' or 'convention: modified'", 5},
+    {mount("guest: g, rtcp: {name: t}, guest_bases: b"), "mount 'g': 'guest_bases' must be a list", 5},
+    {mount("guest: g, rtcp: {name: t}, guest_bases: [b]"), "base: needs a 'name'", 5},
+    {mount("guest: g, rtcp: {name: t}, renamed: [a]"), "mount 'g': 'renamed' must be a map new: old", 5},
+    {mount("guest: g, rtcp: {name: t}, renamed: {a: [b]}"), "mount 'g': 'renamed' must be a text value", 5},
+    {mount("guest: g, rtcp: {name: t}, links: a"), "mount 'g': 'links' must be a list", 5},
+    {mount("guest: g, rtcp: {name: t}, links: [[a]]"), "mount 'g': 'links' must be a text value", 5},
+    {mount("guest: g, rtcp: {name: t}, end_effectors: [{t: 1}]"), "mount 'g': 'end_effectors' must be a text value", 5},
+    // The DH table shorthand.
+    {"name: r\ndh_table: 1\n", "dh_table: expected a map", 2},
+    {"name: r\ndh_table:\n  convention: standard\n  row: []\n", "dh_table: unknown key 'row'", 4},
+    {"name: r\ndh_table:\n  rows: [{name: a}]\n",
+     "dh_table: a DH attribute needs 'convention: standard' or 'convention: modified'", 3},
+    {"name: r\ndh_table:\n  convention: dh\n  rows: [{name: a}]\n", "dh_table: convention 'dh' (expected standard or modified)",
+     3},
+    {"name: r\ndh_table:\n  convention: standard\n  rows: {a: 1}\n", "dh_table: 'rows' must be a list", 4},
+    {"name: r\ndh_table:\n  convention: standard\n  rows: []\n", "dh_table: 'rows' is empty", 3},
+    {"name: r\ndh_table:\n  convention: standard\n", "dh_table: 'rows' is empty", 3},
+    {dh_table("  base: 1\n"), "dh_table base: expected a map", 5},
+    {dh_table("  base: {rpy: [0, 0, 0]}\n"), "dh_table base: unknown key 'rpy' (expected one of: origin)", 5},
+    {dh_table("  base: {origin: {xyz: [0, 0]}}\n"), "dh_table base: 'xyz' must be a list of 3 numbers", 5},
+    {"name: r\ndh_table:\n  convention: standard\n  rows:\n    - a\n", "dh_table: a row needs a 'name'", 5},
+    {"name: r\ndh_table:\n  convention: standard\n  rows:\n    - {name: [a]}\n", "dh_table row: 'name' must be a text value",
+     5},
+    {dh_row("offset: 1"), "dh_table row 'a': unknown key 'offset' (expected one of: name, type, a,", 5},
+    {dh_row("type: [prismatic]"), "dh_table row 'a': 'type' must be a text value", 5},
+    {dh_row("type: slider"), "dh_table row 'a': unknown joint type 'slider'", 5},
+    {dh_row("joint_name: [j1]"), "dh_table row 'a': 'joint_name' must be a text value", 5},
+    {dh_row("a: one"), "dh_table row 'a': 'a' is 'one'", 5},
+    {dh_row("alpha: [0]"), "dh_table row 'a': 'alpha' must be a number", 5},
+    {dh_row("d: x"), "dh_table row 'a': 'd' is 'x'", 5},
+    {dh_row("theta: x"), "dh_table row 'a': 'theta' is 'x'", 5},
+    {dh_row("value: x"), "dh_table row 'a': 'value' is 'x'", 5},
+    {dh_row("limits: {upper: x}"), "dh_table row 'a': 'upper' is 'x'", 5},
+    {dh_row("inertial: {com: [0, 0, 0]}"), "dh_table row 'a': inertial needs 'mass'", 5},
+    {dh_row("visual: [{}]"), "dh_table row 'a': a geometry needs exactly one of", 5},
+    {dh_row("collision: [{box: 1}]"), "dh_table row 'a': 'box' must be a list of 3 numbers", 5},
+    {dh_table("  end_effector: tool\n"), "dh_table end_effector: expected a map", 5},
+    {dh_table("  end_effector: {name: t, frame: 1}\n"), "dh_table end_effector: unknown key 'frame'", 5},
+    {dh_table("  end_effector: {kind: RTCP}\n"), "dh_table end_effector: needs a 'name'", 5},
+    {dh_table("  end_effector: {name: [t]}\n"), "end effector: 'name' must be a text value", 5},
+    {dh_table("  end_effector: {name: t, kind: [VTCP]}\n"), "end effector 't': 'kind' must be a text value", 5},
+    {dh_table("  end_effector: {name: t, kind: TCP}\n"), "end effector 't': kind 'TCP' (expected RTCP or VTCP)", 5},
+    {dh_table("  end_effector: {name: t, origin: {xyz: 1}}\n"), "dh_table end_effector: 'xyz' must be a list of 3 numbers",
+     5},
+};
+
+// What compile() (model/compile.cpp, model/coupling.cpp) writes for a file the reader accepts.
+// model/checks.hpp checks the arguments of the algorithms' calls, which no file reaches
+// (checks_test.cpp has them); decompose()'s "has no path to a base" comes after compile()'s own.
+const std::vector<Row> kYamlCompileRows = {
+    // Numbers that must be finite (the reader lets .inf and .nan through: limits may be infinite).
+    {one_link("joint: {type: revolute}, value: .nan"), "link 'a': value is nan (must be a finite number)", 3},
+    {one_link("joint: {type: revolute, axis: [0, .inf, 1]}"), "link 'a': joint axis[1] is inf (must be a finite number)",
+     3},
+    {one_link("joint: {type: revolute}, limits: {lower: .nan}"), "link 'a': limit lower is nan", 3},
+    {one_link("inertial: {mass: .inf}"), "link 'a': mass is inf", 3},
+    {one_link("inertial: {mass: 1, com: [0, 0, .nan]}"), "link 'a': inertial origin xyz[2] is nan", 3},
+    {one_link("inertial: {mass: 1, rpy: [-.inf, 0, 0]}"), "link 'a': inertial origin rpy[0] is -inf", 3},
+    {one_link("inertial: {mass: 1, inertia: [1, 1, 1, .nan, 0, 0]}"), "link 'a': inertia is nan", 3},
+    {visual("box: [1, .inf, 1]"), "link 'a': geometry size[1] is inf", 3},
+    {visual("sphere: .nan"), "link 'a': geometry radius is nan", 3},
+    {visual("cylinder: {radius: 1, length: .inf}"), "link 'a': geometry length is inf", 3},
+    {visual("box: [1, 1, 1], origin: {rpy: [0, .nan, 0]}"), "link 'a': geometry origin rpy[1] is nan", 3},
+    {visual("mesh: {file: m.stl, scale: [1, 1, .nan]}"), "link 'a': mesh scale[2] is nan", 3, false},
+    {successor("origin: {xyz: [.inf, 0, 0]}"), "link 'a': origin xyz[0] is inf", 5},
+    {successor("dh: {theta: .nan}, convention: modified"), "link 'a': dh theta is nan", 5},
+    {base("origin: {rpy: [0, 0, .inf]}"), "base 'a': origin rpy[2] is inf", 4},
+    {"name: r\nlinks:\n  - {name: a, joint: {type: revolute}}\n  - {name: b, joint: {type: revolute}, depends: {on: a, "
+     "multiplier: .nan}}\nbases: [{name: a}, {name: b}]\n",
+     "link 'b': dependency multiplier is nan", 4},
+    {"name: r\nlinks:\n  - {name: a, joint: {type: revolute}}\n  - {name: b, joint: {type: revolute}, depends: {on: a, "
+     "offset: -.inf}}\nbases: [{name: a}, {name: b}]\n",
+     "link 'b': dependency offset is -inf", 4},
+    // Elements on their own.
+    {visual("box: [1, -1, 1]"), "link 'a': geometry dimensions must not be negative", 3},
+    {visual("mesh: ''"), "link 'a': mesh without a file name", 3, false},
+    {"name: r\nlinks:\n  - {name: a}\n  - {name: ''}\nbases: [{name: a}]\n", "a link without a name", 4},
+    {one_link("joint: {type: prismatic, axis: [0, 0, 0]}"), "link 'a': joint axis is zero", 3},
+    {one_link("joint: {type: revolute}, limits: {velocity: 0}"), "link 'a': limit velocity is 0 (must be positive)", 3},
+    {one_link("joint: {type: revolute}, limits: {acceleration: -1}"), "link 'a': limit acceleration is -1 (must be positive)",
+     3},
+    {one_link("joint: {type: revolute}, limits: {jerk: -2}"), "link 'a': limit jerk is -2", 3},
+    {one_link("joint: {type: revolute}, limits: {effort: 0}"), "link 'a': limit effort is 0", 3},
+    {one_link("joint: {type: revolute}, limits: {lower: 1, upper: -1}"),
+     "link 'a': lower limit 1 is above upper limit -1", 3},
+    {one_link("inertial: {mass: -2}"), "link 'a': negative mass -2", 3},
+    {one_link("inertial: {mass: 1, inertia: [1, -0.5, 1, 0, 0, 0]}"), "link 'a': negative principal inertia -0.5", 3},
+    // Names.
+    {"name: r\nlinks:\n  - {name: a}\n  - {name: a}\nbases: [{name: a}]\n", "duplicate link name 'a'", 4},
+    {end_effector("name: '', kind: RTCP"), "an end effector without a name", 5},
+    {"name: r\nlinks: [{name: a, successors: [{name: t}]}]\nbases: [{name: a}]\nend_effectors:\n  - {name: t, kind: RTCP}\n"
+     "  - {name: t, kind: VTCP}\n",
+     "duplicate end effector name 't'", 6},
+    {"name: r\nlinks: [{name: a}]\nbases: [{name: a}]\nend_effectors:\n  - {name: a, kind: RTCP}\n",
+     "'a' is both a link and an end effector", 5},
+    {"name: r\nlinks: [{name: a}]\nbases:\n  - {name: a}\n  - {name: a}\n", "duplicate base 'a'", 5},
+    {"name: r\nlinks: [{name: a}]\nbases:\n  - {name: b}\n", "base 'b': no link or end effector of that name", 4},
+    {"name: r\nlinks:\n  - name: a\n    successors:\n      - {name: a}\nbases: [{name: a}]\n",
+     "link 'a' names itself as successor", 5},
+    {"name: r\nlinks:\n  - name: a\n    successors:\n      - {name: b}\n      - {name: b}\n  - {name: b}\nbases: [{name: "
+     "a}]\n",
+     "link 'a': successor 'b' listed twice", 6},
+    {"name: r\nlinks:\n  - name: a\n    successors:\n      - {name: c}\nbases: [{name: a}]\n",
+     "link 'a': unknown successor 'c'", 5},
+    {successor("closure: loose"), "link 'a': successor 'b': closure 'loose' (expected point or fixed)", 5},
+    {"name: r\nlinks: [{name: a}]\nbases: [{name: a}]\nend_effectors:\n  - {name: t, kind: RTCP}\n",
+     "end effector 't' is not attached to a link or base", 5},
+    {"name: r\nlinks: [{name: a, successors: [{name: t}]}]\nbases: [{name: a}, {name: t}]\nend_effectors:\n  - {name: t, "
+     "kind: VTCP}\n",
+     "end effector 't' is attached 2 times", 5},
+    // The structure.
+    {"name: r\nlinks: [{name: a}]\n", "chain 'r' has no base", 0},
+    {"name: r\nlinks:\n  - {name: a}\n  - {name: b}\nbases: [{name: a}]\n", "link 'b' has no path to a base", 4},
+    // Dependencies and their expressions.
+    {"name: r\nlinks:\n  - {name: a, joint: {type: revolute}}\n  - {name: b, depends: {on: a}}\nbases: [{name: a}, {name: "
+     "b}]\n",
+     "link 'b': a fixed joint cannot depend on others", 4},
+    {"name: r\nlinks:\n  - {name: a, joint: {type: revolute}}\n  - {name: b, joint: {type: revolute}, depends: {on: c}}\n"
+     "bases: [{name: a}, {name: b}]\n",
+     "link 'b': dependency on unknown link 'c'", 4},
+    {"name: r\nlinks:\n  - {name: a}\n  - {name: b, joint: {type: revolute}, depends: {on: a}}\nbases: [{name: a}, {name: "
+     "b}]\n",
+     "link 'b': depends on link 'a', which has no revolute, continuous or prismatic joint", 4},
+    {"name: r\nlinks:\n  - {name: a, joint: {type: floating}}\n  - {name: b, joint: {type: revolute}, depends: {on: a}}\n"
+     "bases: [{name: a}, {name: b}]\n",
+     "link 'b': depends on link 'a', which has no revolute", 4},
+    {"name: r\nlinks:\n  - {name: a, joint: {type: revolute}}\n  - {name: b, joint: {type: revolute}, depends: {on: b}}\n"
+     "bases: [{name: a}, {name: b}]\n",
+     "link 'b': depends on itself", 4},
+    {"name: r\nlinks:\n  - {name: a, joint: {type: revolute}}\n  - {name: b, joint: {type: revolute}}\n  - {name: c, "
+     "joint: {type: revolute}, depends: {on: [a, b], multiplier: 2}}\nbases: [{name: a}, {name: b}, {name: c}]\n",
+     "link 'c': a dependency without 'fn' needs exactly one input, has 2", 5},
+    {"name: r\nlinks:\n  - {name: a, joint: {type: revolute}, depends: {on: b}}\n  - {name: b, joint: {type: revolute}, "
+     "depends: {on: a}}\nbases: [{name: a}, {name: b}]\n",
+     "dependency cycle: 'a' -> 'b' -> 'a'", 3},
+    {"name: r\nlinks:\n  - {name: a, joint: {type: revolute}}\n  - {name: b, joint: {type: revolute}, depends: {on: a, fn: "
+     "'2*x +'}}\nbases: [{name: a}, {name: b}]\n",
+     "link 'b': expression '2*x +': ", 4},
+    {"name: r\nlinks:\n  - {name: a, joint: {type: revolute}}\n  - {name: b, joint: {type: revolute}, depends: {on: a, fn: "
+     "'2*y'}}\nbases: [{name: a}, {name: b}]\n",
+     "link 'b': expression '2*y': ", 4},
+    {"name: r\nlinks:\n  - {name: a, joint: {type: revolute}}\n  - {name: b, joint: {type: revolute}, depends: {on: a, fn: "
+     "'sqrt(x - 1)'}}\nbases: [{name: a}, {name: b}]\n",
+     "link 'b': dependency gives nan at the initial configuration", 4},
+};
+
+using ReaderErrors = test::Fixture;
+
+// Runs a table through `read` ("SOURCE" is the name the rows' messages must start with).
+void run_rows(const std::vector<Row>& rows, const std::string& source,
+              const std::function<void(const Row&)>& read, const std::function<std::vector<std::string>()>& take_warnings) {
+  for (const Row& row : rows) {
+    SCOPED_TRACE("row '" + row.fragment + "', input:\n" + row.text);
+    expect_message(message_of([&] { read(row); }), source, row);
+    // A row's input is bad in one way only: it warns of nothing else.
+    for (const std::string& w : take_warnings()) ADD_FAILURE() << "warning: " << w;
+  }
+}
+
+TEST_F(ReaderErrors, YamlRobotEveryMessage) {
+  auto read = [](const Row& row) {
+    LoadOptions options;
+    options.check_meshes = row.check_meshes;
+    compile(read_yaml_robot(row.text, "r.yaml", options));
+  };
+  run_rows(kYamlReaderRows, "r.yaml", read, [this] { return take_warnings(); });
+  run_rows(kYamlCompileRows, "r.yaml", read, [this] { return take_warnings(); });
+}
+
+// yaml_util's helpers where robot files do not reach them (the scene and program readers do): a
+// list of three finite numbers, and a number asked of an absent node.
+TEST_F(ReaderErrors, YamlHelpersEveryMessage) {
+  const YAML::Node doc = detail::load_yaml("v: [1, 2]\nw: [1, .inf, 2]\nx: [1, [2], 3]\n", "h.yaml");
+  expect_message(message_of([&] { detail::yaml_vec3(doc["v"], "h.yaml", "'v'"); }), "h.yaml",
+                 {"", "'v' must be a list of 3 numbers", 1});
+  expect_message(message_of([&] { detail::yaml_vec3(doc["w"], "h.yaml", "'w'"); }), "h.yaml",
+                 {"", "'w' is '.inf' (expected a finite number)", 2});
+  expect_message(message_of([&] { detail::yaml_vec3(doc["x"], "h.yaml", "'x'"); }), "h.yaml",
+                 {"", "'x' must be a number", 3});
+  // An absent key of a const map has no line (and yaml-cpp would throw for its mark).
+  expect_message(message_of([&] { detail::yaml_number(doc["none"], "h.yaml", "'none'"); }), "h.yaml",
+                 {"", "'none' must be a number", 0});
+}
+
+}  // namespace
+}  // namespace klimt
