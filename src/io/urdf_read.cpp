@@ -363,13 +363,17 @@ Geometry read_geometry(const Where& where, const std::string& link, const urdf::
       g.mesh_uri = mesh.filename;
       g.scale = Eigen::Vector3d(mesh.scale.x, mesh.scale.y, mesh.scale.z);
       const std::string context = "link " + quoted(link);
-      if (options.check_meshes) {
+      try {
         g.mesh_path = resolve_resource(g.mesh_uri, source, options, context);
-      } else {
-        try {
-          g.mesh_path = resolve_resource(g.mesh_uri, source, options, context);
-        } catch (const Error&) {
-          g.mesh_path.clear();
+      } catch (const Error& e) {
+        g.mesh_path.clear();
+        if (options.check_meshes) {
+          // resolve_resource names the file; the message gets the line of the <mesh> instead.
+          const TiXmlElement* geometry = element->FirstChildElement("geometry");
+          const TiXmlElement* mesh_xml = geometry == nullptr ? nullptr : geometry->FirstChildElement("mesh");
+          std::string what = e.what();
+          if (!source.empty() && what.rfind(source + ": ", 0) == 0) what.erase(0, source.size() + 2);
+          where.fail(mesh_xml != nullptr ? mesh_xml : element, what);
         }
       }
       break;

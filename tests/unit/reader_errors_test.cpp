@@ -1,9 +1,9 @@
-// Every error message of the klimt YAML robot reader, one table row each (with the dh_table
-// shorthand, the couplings' expressions and the checks of compile() that a bad file reaches). A
-// row is the file's text, a fragment only its site writes, and the line the message must name.
-// Every message is asserted to start with "SOURCE:LINE: " (or "SOURCE: " where the reader knows no
-// line), to name the file once and to be one line. Sites that no input reaches are listed, with
-// why, where their table would have them.
+// Every error message of the robot readers, one table row each: the klimt YAML reader (with the
+// dh_table shorthand, the couplings' expressions and the checks of compile() that a bad file
+// reaches) and the URDF reader. A row is the file's text, a fragment only its site writes, and the
+// line the message must name. Every message is asserted to start with "SOURCE:LINE: " (or
+// "SOURCE: " where the reader knows no line), to name the file once and to be one line. Sites that
+// no input reaches are listed, with why, where their table would have them.
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -422,6 +422,105 @@ TEST_F(ReaderErrors, YamlHelpersEveryMessage) {
   // An absent key of a const map has no line (and yaml-cpp would throw for its mark).
   expect_message(message_of([&] { detail::yaml_number(doc["none"], "h.yaml", "'none'"); }), "h.yaml",
                  {"", "'none' must be a number", 0});
+}
+
+// ---- URDF ---------------------------------------------------------------------------------
+
+const char* kMass = R"(<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>)";
+
+// Link a carrying link b (line 3) on joint j (line 4, its <limit> of attributes `limit` on line 6),
+// with `extra` in the joint on line 7 and `inertial` as b's mass.
+const char* kLimits = R"(lower="-1" upper="1" effort="1" velocity="1")";
+std::string urdf_joint(const std::string& extra, const std::string& type = "revolute",
+                       const std::string& limit = kLimits, const std::string& inertial = kMass) {
+  return "<robot name=\"r\">\n  <link name=\"a\"/>\n  <link name=\"b\">" + inertial + "</link>\n  <joint name=\"j\" type=\"" +
+         type + "\">\n    <parent link=\"a\"/><child link=\"b\"/>\n    <limit " + limit + "/>\n    " + extra + "\n  </joint>\n</robot>\n";
+}
+// One link with `geometry` in its visual (line 3).
+std::string urdf_visual(const std::string& geometry) {
+  return "<robot name=\"r\">\n  <link name=\"a\">\n    <visual><geometry>" + geometry +
+         "</geometry></visual>\n  </link>\n</robot>\n";
+}
+// Links a, b, c on joints jb (line 5) and jc (line 10), each with the extra XML given (lines 8, 13).
+std::string urdf_two_joints(const std::string& jb, const std::string& jc, const std::string& jc_type = "revolute") {
+  std::string s = "<robot name=\"r\">\n  <link name=\"a\"/>\n  <link name=\"b\">" + std::string(kMass) +
+                  "</link>\n  <link name=\"c\">" + kMass + "</link>\n";
+  const std::string names[] = {"b", "c"}, parents[] = {"a", "b"}, extra[] = {jb, jc}, types[] = {"revolute", jc_type};
+  for (int i = 0; i < 2; ++i)
+    s += "  <joint name=\"j" + names[i] + "\" type=\"" + types[i] + "\">\n    <parent link=\"" + parents[i] +
+         "\"/><child link=\"" + names[i] + "\"/>\n    <limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>\n    " +
+         extra[i] + "\n  </joint>\n";
+  return s + "</robot>\n";
+}
+
+// What read_urdf (urdf_read.cpp; urdfdom's own messages; resources.cpp for meshes) writes. Not
+// reachable, so not here (urdfdom 3 and this reader walk the same TinyXML document):
+//  - "urdfdom rejected the file": urdfdom logs an error on every path that returns no model, and
+//    an exception out of urdf::parseURDF (caught like an error) no input brings about either;
+//  - "joint/link 'X': not read by urdfdom": urdfdom reads every <joint>/<link> child of <robot> or
+//    fails with its own message (no name, a name twice);
+//  - "urdfdom read N of M <visual>/<collision> elements": a visual or collision that urdfdom
+//    cannot read fails the whole link with its own message.
+const std::vector<Row> kUrdfRows = {
+    // The file as a whole.
+    {"", "invalid URDF: the file is empty", 0},
+    {" \n\t\r\n", "invalid URDF: the file is empty", 0},
+    {std::string("<robot name=\"r\">\0</robot>", 24), "invalid URDF: not a text file (binary data at byte 16)", 0},
+    {"just some text\n", "invalid URDF: no XML element found (not an XML file?)", 0},
+    {"<robot name=\"r\">\n<link name=\"a\">\n</robot>\n", "invalid URDF: Error reading end tag.", 3},
+    {"<robot name=\"r\">\n  <link name=\"a\"/>\n", "invalid URDF: Error reading end tag.", 3},
+    {"<robot name=\"r\"", "invalid URDF: Error parsing Element.", 1},
+    // TinyXML knows no line for some ends of the text.
+    {"<robot name=\"r\">", "invalid URDF: Error reading Element value. (the file ends early: truncated?)", 0},
+    {"<robot name=\"r\">\n  <link name=\"a\"/>\n</robot", "invalid URDF: Error reading end tag. (the file ends early",
+     0},
+    {"<model name=\"x\"/>\n", "invalid URDF: no <robot> element", 0},
+    // urdfdom's messages: it knows no lines.
+    {"<robot>\n  <link name=\"a\"/>\n</robot>\n", "invalid URDF: No name given for the robot.", 0},
+    {"<robot name=\"r\"><link name=\"a\"/><link name=\"b\"/></robot>",
+     "invalid URDF: Failed to find root link: Two root links found: [a] and [b]", 0},
+    {urdf_joint("", "slider"), "invalid URDF: Joint [j] has no known type [slider]", 0},
+    {"<robot name=\"r\">\n  <link name=\"a\"/>\n  <link name=\"b\"/>\n  <joint name=\"j\" type=\"revolute\">\n"
+     "    <parent link=\"a\"/><child link=\"b\"/>\n  </joint>\n</robot>\n",
+     "invalid URDF: Joint [j] is of type REVOLUTE but it does not specify limits", 0},
+    {urdf_joint("<origin xyz=\"1 2\"/>"),
+     "invalid URDF: Parser found 2 elements but 3 expected while parsing vector [1 2]; Malformed parent origin", 0},
+    // This reader's own, at the element's line. urdfdom reads 1e-400 as 0; the reader refuses it.
+    {urdf_joint("<origin xyz=\"1e-400 0 0\"/>"), "<origin> xyz=\"1e-400 0 0\" is not three numbers", 7},
+    {urdf_joint("<axis xyz=\"0 1e-400 1\"/>"), "<axis> xyz=\"0 1e-400 1\" is not three numbers", 7},
+    {urdf_joint("", "revolute", R"(lower="2" upper="1" effort="1" velocity="1")"), "joint 'j': lower limit 2 is above upper limit 1", 6},
+    {urdf_joint("", "revolute", kLimits,
+                "\n    <inertial>\n      <mass value=\"-1\"/>\n      <inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" "
+                "izz=\"1\"/>\n    </inertial>\n  "),
+     "link 'b': negative mass -1", 5},
+    {urdf_joint("", "planar"),
+     "joint 'j': type 'planar' is not supported (revolute, continuous, prismatic, fixed, floating)", 4},
+    {urdf_joint("<mimic joint=\"k\" multiplier=\"2\"/>"), "joint 'j': mimic refers to unknown joint 'k'", 7},
+    {urdf_two_joints("<mimic joint=\"jc\"/>", "", "fixed"), "joint 'jb': mimic refers to joint 'jc', which is fixed", 8},
+    {urdf_two_joints("<mimic joint=\"jc\"/>", "<mimic joint=\"jb\"/>"), "joint 'jb': mimic cycle: jb -> jc -> jb", 8},
+    {urdf_joint("<mimic joint=\"j\"/>"), "joint 'j': mimic cycle: j -> j", 7},
+    // Meshes, at the <mesh>'s line.
+    {urdf_visual("<mesh filename=\"gone.stl\"/>"), "link 'a': mesh 'gone.stl' not found; searched: ", 3},
+    {urdf_visual("<mesh filename=\"package://pkg\"/>"),
+     "link 'a': mesh 'package://pkg' not found (a package URI needs the form package://PACKAGE/PATH)", 3},
+    {urdf_visual("<mesh filename=\"file://\"/>"), "link 'a': mesh 'file://' not found (empty file URI)", 3},
+    {urdf_visual("<mesh filename=\"\"/>"), "link 'a': mesh '' not found (empty mesh reference)", 3},
+    // compile()'s checks, at the line of the <link> (or of the <joint> for its origin).
+    {urdf_joint("<axis xyz=\"0 0 0\"/>"), "link 'b': joint axis is zero", 3},
+    {urdf_joint("", "revolute", R"(lower="-1" upper="1" effort="1" velocity="-2")"),
+     "link 'b': limit velocity is -2 (must be positive)", 3},
+    {urdf_joint("", "revolute", kLimits,
+                R"(<inertial><mass value="1"/><inertia ixx="-1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>)"),
+     "link 'b': negative principal inertia -1", 3},
+    {urdf_visual("<box size=\"1 -1 1\"/>"), "link 'a': geometry dimensions must not be negative", 2},
+};
+
+TEST_F(ReaderErrors, UrdfEveryMessage) {
+  run_rows(kUrdfRows, "r.urdf", [](const Row& row) {
+    LoadOptions options;
+    options.check_meshes = row.check_meshes;
+    compile(read_urdf(row.text, "r.urdf", options));
+  }, [this] { return take_warnings(); });
 }
 
 }  // namespace

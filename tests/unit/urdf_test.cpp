@@ -522,7 +522,7 @@ TEST(Urdf, MissingMeshListsTheSearchedPlaces) {
   const std::string message = error_of([&] { klimt::read_urdf(text, robot.string(), options); });
   EXPECT_HAS(message,
              robot.string() +
-                 ": link 'body': mesh 'package://mypkg/meshes/gone.stl' not found; searched: ");
+                 ":1: link 'body': mesh 'package://mypkg/meshes/gone.stl' not found; searched: ");
   EXPECT_HAS(message, (dir.path / "extra/mypkg/meshes/gone.stl").string() + ", ");
   EXPECT_HAS(message, (dir.path / "ws/mypkg/urdf/mypkg/meshes/gone.stl").string());
   EXPECT_HAS(message,
