@@ -1,7 +1,9 @@
 // Loading and saving robot files by extension.
+#include <cerrno>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <system_error>
 
 #include "io/mesh_paths.hpp"
 #include "klimt/error.hpp"
@@ -29,8 +31,12 @@ Chain load_robot(const std::string& path, const LoadOptions& options) {
     throw Error(path + ": unknown robot file type '" + ext + "' (expected .urdf, .xml, .yaml or .yml)");
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw Error(path + ": no such file");
+  errno = 0;
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot be read");
+  if (!in) {
+    const int err = errno;  // the open's reason ("Permission denied"), where it left one
+    throw Error(path + ": cannot be read" + (err != 0 ? " (" + std::generic_category().message(err) + ")" : ""));
+  }
   std::ostringstream ss;
   ss << in.rdbuf();
   const std::string text = ss.str();

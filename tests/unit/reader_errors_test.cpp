@@ -1,11 +1,18 @@
 // Every error message of the robot readers, one table row each: the klimt YAML reader (with the
 // dh_table shorthand, the couplings' expressions and the checks of compile() that a bad file
-// reaches) and the URDF reader. A row is the file's text, a fragment only its site writes, and the
-// line the message must name. Every message is asserted to start with "SOURCE:LINE: " (or
-// "SOURCE: " where the reader knows no line), to name the file once and to be one line. Sites that
-// no input reaches are listed, with why, where their table would have them.
+// reaches), the URDF reader, and load.cpp's file-level messages (load_robot(), save_robot()). A
+// row is the file's text, a fragment only its site writes, and the line the message must name.
+// Every message is asserted to start with "SOURCE:LINE: " (or "SOURCE: " where the reader knows no
+// line), to name the file once and to be one line. Sites that no input reaches are listed, with
+// why, where their table would have them.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
+#include <csignal>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <string>
 #include <vector>
@@ -521,6 +528,77 @@ TEST_F(ReaderErrors, UrdfEveryMessage) {
     options.check_meshes = row.check_meshes;
     compile(read_urdf(row.text, "r.urdf", options));
   }, [this] { return take_warnings(); });
+}
+
+// ---- load_robot: the file itself ----------------------------------------------------------
+
+TEST_F(ReaderErrors, LoadRobotEveryMessage) {
+  const test::TempDir dir("klimt_reader_errors");
+  auto write = [&](const std::string& name, const std::string& text) {
+    const std::string path = (dir / name).string();
+    std::ofstream(path, std::ios::binary) << text;
+    return path;
+  };
+  auto expect = [&](const std::string& path, const std::string& fragment, int line = 0) {
+    SCOPED_TRACE(path);
+    expect_message(message_of([&] { load_robot(path); }), path, {"", fragment, line});
+  };
+  expect(write("r.txt", "name: r\n"),
+         "unknown robot file type '.txt' (expected .urdf, .xml, .yaml or .yml)");
+  expect(write("r", "name: r\n"), "unknown robot file type '' (expected .urdf, .xml, .yaml or .yml)");
+  expect((dir / "gone.yaml").string(), "no such file");
+  std::filesystem::create_directory(dir / "folder.urdf");
+  expect((dir / "folder.urdf").string(), "no such file");
+  expect(write("nul.yaml", std::string("name: r\0\n", 9)), "not a text file (binary data)");
+  expect(write("nul.URDF", std::string("<robot\0", 7)), "not a text file (binary data)");
+  // The readers name the file's path, with the line.
+  expect(write("bad.yml", "name: r\nlinks: 1\n"), "robot: 'links' must be a list", 2);
+  expect(write("bad.xml", "<robot name=\"r\">\n  <link name=\"a\"/>\n  <joint name=\"j\" type=\"planar\">\n"
+                          "    <parent link=\"a\"/><child link=\"b\"/>\n  </joint>\n  <link name=\"b\"/>\n</robot>\n"),
+         "joint 'j': type 'planar' is not supported", 3);
+  // A file that exists but cannot be opened: with no file descriptor left (which even root cannot
+  // get around, unlike a mode of 000), the open fails where stat() succeeds.
+  const std::string readable = write("ok.yaml", "name: r\nlinks: [{name: a}]\nbases: [{name: a}]\n");
+  rlimit limit{};
+  ASSERT_EQ(::getrlimit(RLIMIT_NOFILE, &limit), 0);
+  const int next_fd = ::open("/dev/null", O_RDONLY);  // the lowest free descriptor
+  ASSERT_GE(next_fd, 0);
+  ::close(next_fd);
+  rlimit lowered = limit;
+  lowered.rlim_cur = static_cast<rlim_t>(next_fd);
+  ASSERT_EQ(::setrlimit(RLIMIT_NOFILE, &lowered), 0);
+  const std::string message = message_of([&] { load_robot(readable); });
+  ASSERT_EQ(::setrlimit(RLIMIT_NOFILE, &limit), 0);
+  expect_message(message, readable, {"", "cannot be read (Too many open files)", 0});
+}
+
+// load.cpp's other half, save_robot(): what the writing of a file can meet.
+TEST_F(ReaderErrors, SaveRobotEveryMessage) {
+  const test::TempDir dir("klimt_writer_errors");
+  const Chain chain = read_yaml_robot("name: r\nlinks: [{name: a}]\nbases: [{name: a}]\n", "r.yaml");
+  auto expect = [&](const std::string& path, const std::string& fragment) {
+    SCOPED_TRACE(path);
+    expect_message(message_of([&] { save_robot(chain, path); }), path, {"", fragment, 0});
+  };
+  expect((dir / "r.txt").string(), "unknown robot file type '.txt' (expected .urdf or .yaml)");
+  expect((dir / "no" / "such" / "folder" / "r.yaml").string(), "cannot be written");
+  std::filesystem::create_directories(dir / "taken.urdf" / "inside");
+  expect((dir / "taken.urdf").string(), "cannot be written (Is a directory)");
+  // A full disk: a file size limit makes the write fail (EFBIG, SIGXFSZ ignored) at the close.
+  rlimit limit{};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &limit), 0);
+  rlimit lowered = limit;
+  lowered.rlim_cur = 8;
+  void (*previous)(int) = std::signal(SIGXFSZ, SIG_IGN);
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &lowered), 0);
+  const std::string full = (dir / "full.yaml").string();
+  const std::string message = message_of([&] { save_robot(chain, full); });
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &limit), 0);
+  std::signal(SIGXFSZ, previous);
+  expect_message(message, full, {"", "writing failed", 0});
+  // Nothing half-written is left behind.
+  EXPECT_FALSE(std::filesystem::exists(full));
+  EXPECT_FALSE(std::filesystem::exists(full + ".tmp"));
 }
 
 }  // namespace
