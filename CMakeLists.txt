@@ -140,6 +140,8 @@ add_library(klimt_run
   src/run/metrics.cpp
   src/run/report.cpp
   src/run/plots.cpp
+  # report.html of a run; the sweep's page is drawn by the same code (src/sweep/html.cpp).
+  src/sweep/html.cpp
 )
 add_library(klimt::run ALIAS klimt_run)
 target_include_directories(klimt_run PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -156,6 +158,37 @@ target_compile_definitions(klimt PRIVATE KLIMT_DEFAULT_SCENE="${CMAKE_SOURCE_DIR
 file(RELATIVE_PATH KLIMT_INSTALLED_SCENES ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/klimt/scenes)
 set_property(SOURCE src/cli/cmd_run.cpp APPEND PROPERTY COMPILE_DEFINITIONS KLIMT_INSTALLED_SCENES="${KLIMT_INSTALLED_SCENES}")
 # ---- end of klimt::run
+
+# ---- klimt_sweep — sweeps and comparisons (issue 14): sweep files, variants, worker processes,
+# MPI distribution (optional), results.csv/json; report.html is drawn in klimt_run (html.cpp).
+# `klimt sweep`, `klimt compare`. Not installed yet: the CLI is its user.
+add_library(klimt_sweep STATIC
+  src/sweep/path.cpp
+  src/sweep/read.cpp
+  src/sweep/build.cpp
+  src/sweep/results.cpp
+  src/sweep/runner.cpp
+  src/sweep/mpi.cpp
+)
+target_include_directories(klimt_sweep PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(klimt_sweep PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(klimt_sweep PUBLIC klimt::run PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
+# Open MPI from Debian (libopenmpi-dev, openmpi-bin); without it the sweep runs on one machine.
+option(KLIMT_WITH_MPI "Spread sweeps over MPI ranks when MPI is found" ON)
+if(KLIMT_WITH_MPI)
+  find_package(MPI COMPONENTS CXX)
+endif()
+if(KLIMT_WITH_MPI AND MPI_CXX_FOUND)
+  target_link_libraries(klimt_sweep PRIVATE MPI::MPI_CXX)
+  target_compile_definitions(klimt_sweep PRIVATE KLIMT_HAVE_MPI)
+  set(KLIMT_HAVE_MPI ON)
+  message(STATUS "klimt sweep: MPI ${MPI_CXX_VERSION} (mpirun: ${MPIEXEC_EXECUTABLE})")
+else()
+  set(KLIMT_HAVE_MPI OFF)
+  message(STATUS "klimt sweep: without MPI (apt-get install libopenmpi-dev openmpi-bin)")
+endif()
+target_sources(klimt PRIVATE src/cli/cmd_sweep.cpp)
+target_link_libraries(klimt PRIVATE klimt_sweep)
 
 # Orocos KDL, the peer of the benchmarks and of the dynamics cross-check (Debian:
 # liborocos-kdl-dev, libkdl-parser-dev).

@@ -19,7 +19,8 @@ install(TARGETS klimt_core klimt_sim klimt_render klimt_run klimt_all EXPORT kli
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS klimt RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY include/klimt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+# sweep.hpp stays out until klimt_sweep is installed with it (its user is the CLI for now).
+install(DIRECTORY include/klimt DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp" PATTERN "sweep.hpp" EXCLUDE)
 # Side by side as in the source tree: the scenes refer to ../assets/... The installed `klimt run`
 # without a scene runs share/klimt/scenes/demo.yaml (see KLIMT_INSTALLED_SCENES, src/cli/cmd_run.cpp).
 install(DIRECTORY scenes assets DESTINATION ${CMAKE_INSTALL_DATADIR}/klimt)

@@ -1,6 +1,10 @@
 // The last stage of a run: trajectory.csv, the plots and report.json in the output folder.
+#include <fstream>
+#include <sstream>
+
 #include "klimt/io.hpp"
 #include "run/stages.hpp"
+#include "sweep/html.hpp"
 
 namespace klimt::run {
 
@@ -15,9 +19,15 @@ std::string write_outputs(RunData& data, const Settings& settings, const std::fi
   if (settings.plots)
     for (const std::string& f : write_plots(data, dir.string(), 1200, 800)) data.files.push_back(f);
   data.files.push_back("report.json");
+  data.files.push_back("report.html");
   data.wall_time = seconds_since(wall0);
   const std::string report = report_json(data);
   write_file_atomically((dir / "report.json").string(), report);
+  // The page to look at: report.json, the plots, the video and the scene in one file.
+  std::ifstream in(data.scene->source, std::ios::binary);
+  std::stringstream scene;
+  scene << in.rdbuf();
+  write_file_atomically((dir / "report.html").string(), sweep::html::run_page(report, scene.str(), data.files));
   return report;
 }
 

@@ -376,7 +376,13 @@ std::string report_json(const RunData& d) {
                             : json(nullptr);
   const sim::Summary& s = d.summary;
   report["residuals"] = {{"coupling", s.max_coupling_residual}, {"closure", s.max_closure_residual}};
-  report["energy"] = {{"start", s.energy_start}, {"end", s.energy_end}};
+  // The actuators' work, sum over joints of |tau q'| integrated over the recorded samples: what a
+  // sweep compares as "energy".
+  double work = 0;
+  const sim::Recording& rec = d.recording;
+  for (size_t k = 0; k + 1 < rec.t.size(); ++k)
+    work += rec.tau[k].cwiseProduct(rec.qd[k]).cwiseAbs().sum() * (rec.t[k + 1] - rec.t[k]);
+  report["energy"] = {{"start", s.energy_start}, {"end", s.energy_end}, {"actuator", work}};
   report["files"] = d.files;
   return report.dump(1) + "\n";
 }
