@@ -25,6 +25,8 @@ PACKAGES=(
   libmujoco-dev libmujoco-samples libqhull-dev  # peer simulator for benchmarks
   python3-dev pybind11-dev python3-numpy        # the Python module (python/)
   python3-pytest python3-matplotlib             # its tests (tests/python) and the README's plots
+  libopenmpi-dev openmpi-bin                    # klimt sweep over MPI ranks (optional at build time)
+  chromium                                      # the browser test of report.html (headless)
 )
 
 missing=()

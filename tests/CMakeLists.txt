@@ -88,3 +88,16 @@ if(KLIMT_BUILD_PYTHON)
   set_tests_properties(python_tests PROPERTIES TIMEOUT 900 ENVIRONMENT
     "PYTHONPATH=${CMAKE_BINARY_DIR}/python;KLIMT_CLI=$<TARGET_FILE:klimt>;KLIMT_SHARED_ROBOTS=${KLIMT_SHARED_ROBOTS};PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# Sweeps (issue 14): the sweep file, `klimt sweep` and `klimt compare` end to end (worker
+# counts, mpirun -n 2 where klimt has MPI, failures, crashes, --resume after kill -9, Ctrl-C).
+klimt_test(sweep_tests integration/sweep_test.cpp)
+target_link_libraries(sweep_tests PRIVATE klimt_sweep)
+if(KLIMT_HAVE_MPI)
+  target_compile_definitions(sweep_tests PRIVATE KLIMT_TEST_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
+# report.html in headless Chromium (Debian's chromium, over the DevTools pipe): no console
+# errors, one table row per variant, a screenshot that is not blank; a run's page too.
+add_test(NAME sweep_report_browser
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sweep/browser_test.sh $<TARGET_FILE:klimt> ${CMAKE_SOURCE_DIR})
+set_tests_properties(sweep_report_browser PROPERTIES TIMEOUT 300)

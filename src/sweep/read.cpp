@@ -259,7 +259,7 @@ class SweepReader {
         if (s.axes[a].values.size() != s.axes[0].values.size())
           throw Error(s.axes[a].where + ": mode zip pairs the values of every entry, but '" + s.axes[a].label + "' has " +
                       std::to_string(s.axes[a].values.size()) + " values and '" + s.axes[0].label + "' has " +
-                      std::to_string(s.axes[0].values.size()));
+                      std::to_string(s.axes[0].values.size()) + " values");
       for (size_t k = 0; k < s.axes[0].values.size(); ++k) {
         rows.emplace_back();
         for (size_t a = 0; a < n; ++a) rows.back().push_back(s.axes[a].values[k]);

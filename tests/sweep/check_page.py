@@ -1,0 +1,182 @@
+#!/usr/bin/env python3
+"""Loads a page in headless Chromium over the DevTools protocol (a pipe, no network, no
+packages beyond Python's own) and checks it as a person would see it: no console errors,
+no uncaught exceptions, no resource that failed to load, the rows of a table, a screenshot
+that is not blank.
+
+    check_page.py PAGE.html [--rows SELECTOR=N] [--screenshot OUT.png] [--size 1400x1800]
+
+Exit 0 when every check holds; otherwise one line per failed check and exit 1."""
+import argparse, base64, json, os, pathlib, shutil, subprocess, sys, tempfile, time, zlib
+
+
+def browser():
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        path = shutil.which(name)
+        if path:
+            return path
+    sys.exit("check_page: no chromium on PATH (apt-get install chromium)")
+
+
+class Cdp:
+    def __init__(self, size):
+        self.profile = tempfile.mkdtemp(prefix="klimt-chromium-")
+        r_out, w_out = os.pipe()  # chromium writes on its fd 4
+        r_in, w_in = os.pipe()    # chromium reads its fd 3
+
+        def fds():
+            a, b = os.dup(r_in), os.dup(w_out)
+            os.dup2(a, 3)
+            os.dup2(b, 4)
+
+        self.proc = subprocess.Popen(
+            [browser(), "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-extensions",
+             "--remote-debugging-pipe", "--user-data-dir=" + self.profile, "--window-size=" + size.replace("x", ","),
+             "about:blank"],
+            preexec_fn=fds, close_fds=False, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL)
+        os.close(r_in)
+        os.close(w_out)
+        self.r, self.w, self.buf, self.next_id, self.events = r_out, w_in, b"", 0, []
+
+    def send(self, method, params=None, session=None):
+        self.next_id += 1
+        m = {"id": self.next_id, "method": method, "params": params or {}}
+        if session:
+            m["sessionId"] = session
+        os.write(self.w, json.dumps(m).encode() + b"\0")
+        return self.next_id
+
+    def recv(self, deadline):
+        while b"\0" not in self.buf:
+            if time.time() > deadline:
+                raise TimeoutError("chromium did not answer in time")
+            chunk = os.read(self.r, 1 << 16)
+            if not chunk:
+                raise RuntimeError("chromium closed the pipe")
+            self.buf += chunk
+        msg, self.buf = self.buf.split(b"\0", 1)
+        return json.loads(msg)
+
+    def call(self, method, params=None, session=None, timeout=60):
+        i = self.send(method, params, session)
+        deadline = time.time() + timeout
+        while True:
+            m = self.recv(deadline)
+            if m.get("id") == i:
+                if "error" in m:
+                    raise RuntimeError(method + ": " + json.dumps(m["error"]))
+                return m.get("result", {})
+            self.events.append(m)
+
+    def wait_for(self, event, timeout=60):
+        deadline = time.time() + timeout
+        for m in self.events:
+            if m.get("method") == event:
+                return
+        while True:
+            m = self.recv(deadline)
+            self.events.append(m)
+            if m.get("method") == event:
+                return
+
+    def close(self):
+        try:
+            self.send("Browser.close")
+            self.proc.wait(timeout=10)
+        except Exception:
+            self.proc.kill()
+        shutil.rmtree(self.profile, ignore_errors=True)
+
+
+def png_not_blank(data):
+    """Decodes the PNG (8-bit RGB/RGBA, as Chromium writes it) and counts distinct colours."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    pos, idat, w, h, ctype = 8, b"", 0, 0, 0
+    while pos < len(data):
+        n = int.from_bytes(data[pos:pos + 4], "big")
+        kind, body = data[pos + 4:pos + 8], data[pos + 8:pos + 8 + n]
+        if kind == b"IHDR":
+            w, h, ctype = int.from_bytes(body[0:4], "big"), int.from_bytes(body[4:8], "big"), body[9]
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + n
+    bpp = 4 if ctype == 6 else 3
+    raw, stride = zlib.decompress(idat), w * bpp
+    prev, colours, dark = bytearray(stride), set(), 0
+    for y in range(h):
+        f, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for x in range(stride):
+            a = line[x - bpp] if x >= bpp else 0
+            b, c = prev[x], prev[x - bpp] if x >= bpp else 0
+            if f == 1: line[x] = (line[x] + a) & 255
+            elif f == 2: line[x] = (line[x] + b) & 255
+            elif f == 3: line[x] = (line[x] + (a + b) // 2) & 255
+            elif f == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                line[x] = (line[x] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        if y % 4 == 0:
+            for x in range(0, w, 4):
+                px = bytes(line[x * bpp:x * bpp + 3])
+                colours.add(px)
+                dark += sum(px) < 200
+        prev = line
+    return w, h, len(colours), dark
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("page")
+    ap.add_argument("--rows", action="append", default=[], help="CSS selector of a table=expected rows in its tbody")
+    ap.add_argument("--screenshot")
+    ap.add_argument("--size", default="1400x1800")
+    a = ap.parse_args()
+    url = pathlib.Path(a.page).resolve().as_uri()
+    cdp, problems = Cdp(a.size), []
+    try:
+        target = cdp.call("Target.createTarget", {"url": "about:blank"})["targetId"]
+        s = cdp.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
+        for domain in ("Runtime", "Page", "Log", "Network"):
+            cdp.call(domain + ".enable", None, s)
+        w, h = (int(v) for v in a.size.split("x"))
+        cdp.call("Emulation.setDeviceMetricsOverride", {"width": w, "height": h, "deviceScaleFactor": 1, "mobile": False}, s)
+        cdp.call("Page.navigate", {"url": url}, s)
+        cdp.wait_for("Page.loadEventFired")
+        # Let lazy images and late scripts settle.
+        cdp.call("Runtime.evaluate", {"expression": "new Promise(r => setTimeout(r, 500))", "awaitPromise": True}, s)
+        for r in a.rows:
+            sel, n = r.rsplit("=", 1)
+            got = cdp.call("Runtime.evaluate", {"expression": "document.querySelectorAll(%s).length" % json.dumps(sel + " tbody tr"),
+                                                "returnByValue": True}, s)["result"]["value"]
+            if got != int(n):
+                problems.append("table %s has %d rows, expected %s" % (sel, got, n))
+        # Sorting must work: a click on a header reorders without an error.
+        cdp.call("Runtime.evaluate", {"expression": "var h=document.querySelector('table.sortable th'); if(h){h.click();h.click();}"}, s)
+        shot = base64.b64decode(cdp.call("Page.captureScreenshot", {"format": "png", "captureBeyondViewport": False}, s)["data"])
+        if a.screenshot:
+            pathlib.Path(a.screenshot).write_bytes(shot)
+        width, height, colours, dark = png_not_blank(shot)
+        if colours < 8 or dark < 50:
+            problems.append("the screenshot looks blank (%d colours, %d dark samples)" % (colours, dark))
+        for m in cdp.events:
+            p = m.get("params", {})
+            if m.get("method") == "Runtime.exceptionThrown":
+                problems.append("exception: " + p["exceptionDetails"].get("exception", {}).get("description", p["exceptionDetails"].get("text", "")))
+            elif m.get("method") == "Runtime.consoleAPICalled" and p.get("type") in ("error", "assert"):
+                problems.append("console.%s: %s" % (p["type"], " ".join(str(x.get("value", x.get("description", ""))) for x in p["args"])))
+            elif m.get("method") == "Log.entryAdded" and p["entry"].get("level") == "error":
+                problems.append("console error: %s %s" % (p["entry"].get("text", ""), p["entry"].get("url", "")))
+            elif m.get("method") == "Network.loadingFailed" and not p.get("canceled"):
+                problems.append("failed to load: %s (%s)" % (p.get("requestId"), p.get("errorText")))
+    finally:
+        cdp.close()
+    for p in problems:
+        print("check_page: " + a.page + ": " + p)
+    if not problems:
+        print("check_page: %s: ok (%dx%d screenshot, %d colours)" % (a.page, width, height, colours))
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
