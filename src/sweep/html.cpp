@@ -54,7 +54,7 @@ td.err{white-space:normal;color:var(--bad);text-align:left;max-width:420px}.ok{c
 pre{background:#f1f3f7;padding:10px;overflow:auto;max-height:420px;font-size:12px;border-radius:6px}
 details{border-top:1px solid var(--line);padding:6px 0}summary{cursor:pointer;font-weight:600}.plots{display:flex;flex-wrap:wrap;gap:8px;margin:8px 0}
 .plots img{width:360px;border:1px solid var(--line);border-radius:4px}video{max-width:640px;width:100%;border-radius:4px;background:#000}
-.kv td{text-align:left}.kv td:first-child{color:var(--muted);width:220px}a{color:#1b5fa8}.muted{color:var(--muted)}
+.wide{overflow-x:auto}.kv td{text-align:left}.kv td:first-child{color:var(--muted);width:220px}a{color:#1b5fa8}.muted{color:var(--muted)}
 )CSS";
 
 // Click a header to sort by that column (numbers by their data-v, text by its text).
@@ -355,7 +355,7 @@ std::string sweep_report_html(const Sweep& sweep, const json& results, const std
     if (!best.empty()) {
       const json& v = *order.front();
       b << "Best: <a href=\"#v-" << best << "\">variant " << best << "</a> (" << html::escape(values_text(v)) << "), "
-        << html::escape(sweep.rank.by) << " = " << html::escape(v["metrics"][sweep.rank.by].dump()) << ".";
+        << html::escape(sweep.rank.by) << " = " << html::escape(number(v["metrics"][sweep.rank.by]) ? fmt(*number(v["metrics"][sweep.rank.by]), 6) : shown(v["metrics"][sweep.rank.by])) << ".";
     } else {
       b << "No variant satisfies the condition.";
     }
@@ -364,7 +364,7 @@ std::string sweep_report_html(const Sweep& sweep, const json& results, const std
   b << "</section>";
 
   // The table.
-  b << "<section><h2>Results</h2><table id=\"results\" class=\"sortable\"><thead><tr><th>rank</th><th class=\"text\">variant</th>"
+  b << "<section><h2>Results</h2><div class=\"wide\"><table id=\"results\" class=\"sortable\"><thead><tr><th>rank</th><th class=\"text\">variant</th>"
        "<th class=\"text\">status</th>";
   for (const Axis& a : sweep.axes) b << "<th class=\"text\">" << html::escape(a.label) << "</th>";
   for (const std::string& m : sweep.metrics) b << "<th>" << html::escape(m) << "</th>";
@@ -379,7 +379,7 @@ std::string sweep_report_html(const Sweep& sweep, const json& results, const std
     b << cell(v["wall_time"]) << "<td class=\"err\">" << (v["error"].is_string() ? html::escape(v["error"].get<std::string>()) : "")
       << "</td></tr>\n";
   }
-  b << "</tbody></table></section>";
+  b << "</tbody></table></div></section>";
 
   // Charts: every metric per variant; over each numeric axis, one line per value of another axis.
   b << "<section><h2>Metrics over the varied values</h2><div class=\"charts\">";

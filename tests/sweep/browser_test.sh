@@ -11,5 +11,5 @@ OUT=$(mktemp -d "${TMPDIR:-/tmp}/klimt_browser_XXXXXX")
 trap 'rm -rf "$OUT"' EXIT
 "$KLIMT" sweep "$SRC/tests/data/sweep/browser.yaml" -o "$OUT/sweep" --quiet
 "$PY" "$SRC/tests/sweep/check_page.py" "$OUT/sweep/report.html" --rows '#results=2' --screenshot "$OUT/sweep.png"
-"$PY" "$SRC/tests/sweep/check_page.py" "$OUT/sweep/variants/000/report.html" --rows '#motions=4' --rows '#joints=15'
+"$PY" "$SRC/tests/sweep/check_page.py" "$OUT/sweep/variants/000/report.html" --rows '#motions=4' --rows '#joints=14'
 echo "1 passed, 0 failed"

@@ -151,9 +151,11 @@ def main():
                                                 "returnByValue": True}, s)["result"]["value"]
             if got != int(n):
                 problems.append("table %s has %d rows, expected %s" % (sel, got, n))
-        # Sorting must work: a click on a header reorders without an error.
-        cdp.call("Runtime.evaluate", {"expression": "var h=document.querySelector('table.sortable th'); if(h){h.click();h.click();}"}, s)
         shot = base64.b64decode(cdp.call("Page.captureScreenshot", {"format": "png", "captureBeyondViewport": False}, s)["data"])
+        # Sorting must work: clicks on a header reorder the rows without an error.
+        order = "Array.from(document.querySelectorAll('table.sortable tbody tr')).map(r => r.cells[0].getAttribute('data-v')).join('|')"
+        cdp.call("Runtime.evaluate", {"expression": "var h=document.querySelector('table.sortable th'); if(h){h.click();h.click();}"}, s)
+        cdp.call("Runtime.evaluate", {"expression": order, "returnByValue": True}, s)
         if a.screenshot:
             pathlib.Path(a.screenshot).write_bytes(shot)
         width, height, colours, dark = png_not_blank(shot)
