@@ -161,8 +161,8 @@ set_property(SOURCE src/cli/cmd_run.cpp APPEND PROPERTY COMPILE_DEFINITIONS KLIM
 
 # ---- klimt_sweep — sweeps and comparisons (issue 14): sweep files, variants, worker processes,
 # MPI distribution (optional), results.csv/json; report.html is drawn in klimt_run (html.cpp).
-# `klimt sweep`, `klimt compare`. Not installed yet: the CLI is its user.
-add_library(klimt_sweep STATIC
+# `klimt sweep`, `klimt compare`.
+add_library(klimt_sweep
   src/sweep/path.cpp
   src/sweep/read.cpp
   src/sweep/build.cpp
@@ -172,7 +172,7 @@ add_library(klimt_sweep STATIC
 )
 target_include_directories(klimt_sweep PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt_sweep PRIVATE ${KLIMT_WARNINGS})
-target_link_libraries(klimt_sweep PUBLIC klimt::run PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
+target_link_libraries(klimt_sweep PUBLIC klimt::run PRIVATE yaml-cpp $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 # Open MPI from Debian (libopenmpi-dev, openmpi-bin); without it the sweep runs on one machine.
 option(KLIMT_WITH_MPI "Spread sweeps over MPI ranks when MPI is found" ON)
 if(KLIMT_WITH_MPI)
@@ -189,6 +189,7 @@ else()
 endif()
 target_sources(klimt PRIVATE src/cli/cmd_sweep.cpp)
 target_link_libraries(klimt PRIVATE klimt_sweep)
+add_library(klimt::sweep ALIAS klimt_sweep)
 
 # Orocos KDL, the peer of the benchmarks and of the dynamics cross-check (Debian:
 # liborocos-kdl-dev, libkdl-parser-dev).
@@ -213,7 +214,7 @@ set(KLIMT_SHARED_ROBOTS ${_klimt_robots_default} CACHE PATH "Folder of the share
 # klimt::klimt — everything (core, sim, render, run) for users of the package.
 add_library(klimt_all INTERFACE)
 add_library(klimt::klimt ALIAS klimt_all)
-target_link_libraries(klimt_all INTERFACE klimt::core klimt::sim klimt::render klimt::run)
+target_link_libraries(klimt_all INTERFACE klimt::core klimt::sim klimt::render klimt::run klimt_sweep)
 
 # cmake --install: libraries, public headers, the CLI, scenes and assets, CMake package, klimt.pc
 include(cmake/install.cmake)
