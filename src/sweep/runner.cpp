@@ -386,7 +386,7 @@ SweepResult run_sweep(const Sweep& sweep, const SweepOptions& options) {
       std::vector<json> done = local.poll();
       if (remote)
         for (json& r : remote->poll()) done.push_back(std::move(r));
-      if (done.empty()) detail::sleep_ms(3);
+      if (done.empty()) detail::sleep_ms(1);  // a finished run waits 0.5 ms on average
       take(std::move(done));
     }
   }
