@@ -147,6 +147,17 @@ TEST(SweepFile, GridZipAndRandomExpansions) {
   EXPECT_NE(a.variants[0].values, c.variants[0].values);
 }
 
+TEST(SweepFile, TheShippedSweepsAreValid) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(src("scenes/sweeps"))) {
+    SCOPED_TRACE(e.path().string());
+    const klimt::sweep::Sweep s = klimt::sweep::read_sweep(e.path().string());
+    EXPECT_FALSE(s.variants.empty());
+    ++n;
+  }
+  EXPECT_GE(n, 3);
+}
+
 // ---- Running -----------------------------------------------------------------------------
 
 // The metrics of every variant (everything but the wall time) and each trajectory.csv.
