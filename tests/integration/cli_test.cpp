@@ -25,8 +25,8 @@ struct CliRun {
 
 // Runs the CLI with a time limit; stdout and stderr are captured separately.
 CliRun klimt_cli(const std::string& args) {
-  const fs::path dir = fs::temp_directory_path() / ("klimt_cli_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  // This test process's own folder (mkdtemp), removed when the process ends.
+  static const klimt::test::TempDir dir("klimt_cli");
   const std::string out = (dir / "out").string(), err = (dir / "err").string();
   const std::string cmd = "timeout 60 " + std::string(KLIMT_CLI) + " " + args + " >" + out + " 2>" + err;
   const int status = std::system(cmd.c_str());
@@ -328,8 +328,7 @@ TEST(Cli, IkBenchReportsTheProtocolFigures) {
 }
 
 TEST(Cli, RenderWritesAPictureAndAnOrbitVideo) {
-  const fs::path dir = fs::temp_directory_path() / ("klimt_cli_render_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const klimt::test::TempDir dir("klimt_cli_render");
   const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
   const std::string png = (dir / "ur5.png").string();
   CliRun r = klimt_cli("render " + ur5 +
@@ -357,7 +356,6 @@ TEST(Cli, RenderWritesAPictureAndAnOrbitVideo) {
   std::string head(6, '\0');
   f.read(head.data(), 6);
   EXPECT_EQ(head, "GIF89a");
-  fs::remove_all(dir);
 }
 
 TEST(Cli, RenderRejectsBadInputWithOneMessage) {

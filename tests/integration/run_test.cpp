@@ -29,10 +29,10 @@ struct CliRun {
   std::string out, err;
 };
 
+// This test process's own folder (mkdtemp), removed with everything in it when the process ends.
 fs::path scratch() {
-  static const fs::path dir = fs::temp_directory_path() / ("klimt_run_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir;
+  static const klimt::test::TempDir dir("klimt_run_test");
+  return dir.path();
 }
 
 std::string slurp(const fs::path& p) {
