@@ -111,11 +111,22 @@ struct Dependency {
   bool is_linear_form() const { return fn.empty(); }
 };
 
+/// An elastic joint (a compliant gearbox, a series-elastic actuator): the motor is a coordinate
+/// of its own behind a spring, and the link follows it through the spring (Spong's model: the
+/// rotor's kinetic energy is that of its own spin alone). Values on the joint side of the
+/// gearbox: the motor inertia is the rotor's reflected inertia N^2 J_rotor.
+struct Elastic {
+  double stiffness = 0;      ///< N m/rad (prismatic: N/m); positive
+  double damping = 0;        ///< N m s/rad (N s/m) in parallel with the spring; not negative
+  double motor_inertia = 0;  ///< kg m^2 (prismatic: kg); positive
+};
+
 /// The joint of a link.
 struct Joint {
   JointType type = JointType::Fixed;
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
   std::string name;  ///< joint name where it differs from the link's (URDF); empty: the link's
+  std::optional<Elastic> elastic;  ///< absent: the joint is rigid
 };
 
 /// One successor (n_i, a_i) of a link or, for bases, the attachment itself.

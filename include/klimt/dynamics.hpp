@@ -59,4 +59,28 @@ void forward_dynamics(const Model& model, Data& data, const Eigen::Ref<const Eig
                       const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& tau,
                       Eigen::Ref<Eigen::VectorXd> a, const Eigen::Vector3d& gravity = kGravity);
 
+// ---- Elastic joints (JointInfo::elastic) ------------------------------------------------------
+// Each elastic joint has a motor coordinate theta behind its spring (Model::motors order; vectors
+// of motor coordinates have model.motors.size() entries). Spong's model of the flexible-joint
+// robot: the links feel the springs, the motors their own inertia, their actuators' torque and
+// the springs:
+//   M(q) q'' + h(q, q') = tau_link + tau_spring      (tau_spring on the elastic joints only)
+//   J_m theta''         = tau_motor - tau_spring,    tau_spring = k (theta - q) + d (theta' - q')
+// The actuator of a rigid joint drives its link, that of an elastic joint its motor.
+
+/// The spring torques (size model.motors.size()) at link state (q, v) and motor state
+/// (theta, theta_dot). No allocation.
+void spring_torques(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
+                    const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& theta,
+                    const Eigen::Ref<const Eigen::VectorXd>& theta_dot, Eigen::Ref<Eigen::VectorXd> tau_spring);
+
+/// Forward dynamics of a robot with elastic joints: link accelerations `a` (nv) and motor
+/// accelerations `theta_ddot` (motors) from the actuator torques `tau` (nv: each independent
+/// joint's actuator, which drives the motor of an elastic joint). No allocation.
+void elastic_forward_dynamics(const Model& model, Data& data, const Eigen::Ref<const Eigen::VectorXd>& q,
+                              const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& theta,
+                              const Eigen::Ref<const Eigen::VectorXd>& theta_dot,
+                              const Eigen::Ref<const Eigen::VectorXd>& tau, Eigen::Ref<Eigen::VectorXd> a,
+                              Eigen::Ref<Eigen::VectorXd> theta_ddot, const Eigen::Vector3d& gravity = kGravity);
+
 }  // namespace klimt

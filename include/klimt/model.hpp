@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,10 @@ struct JointInfo {
   double lower = -kInf, upper = kInf, velocity = kInf, acceleration = kInf, jerk = kInf,
          effort = kInf;     ///< limits; infinite where not given
   double initial = 0;       ///< j_value
+  /// Elastic joints only: the spring and the motor behind it (chain.hpp), and the index of the
+  /// motor coordinate (into Model::motors and every motor-sized vector); -1 for a rigid joint.
+  std::optional<Elastic> elastic;
+  int motor = -1;
 };
 
 /// A dependent joint: q_all[target] = f(q_all[inputs...]).
@@ -91,6 +96,9 @@ struct Model {
   int nq_all = 0, nv_all = 0;  ///< all coordinates, dependent ones included
   int nq = 0, nv = 0;          ///< independent coordinates
   std::vector<int> independent;  ///< joints with independent coordinates, in order
+  /// Elastic joints (independent scalar joints only), in joint order: motor coordinate k belongs
+  /// to joint motors[k]. Empty for a rigid robot.
+  std::vector<int> motors;
   Eigen::VectorXd q_initial;     ///< independent coordinates from the j_values
   Classification classification;
   std::vector<OpenChain> open_chains;
@@ -150,6 +158,8 @@ struct Data {
   std::vector<Eigen::Matrix<double, 6, 6>> I_W, Ic;
   Eigen::VectorXd v_all, a_all, tau_all, h, rhs;
   Eigen::MatrixXd M_all, GtM, M;
+  /// Elastic joints' workspace: joint forces on the links (nv).
+  Eigen::VectorXd tau_link;
   Eigen::LLT<Eigen::MatrixXd> llt;
   /// Coupling derivatives d f / d input, one vector per coupling.
   std::vector<Eigen::VectorXd> coupling_gradient;

@@ -13,6 +13,13 @@
 // applied to its Bullet joint, and the constraints carry it to the joints that depend on it,
 // which is exactly the projection tau = G' tau_all of dynamics.hpp.
 //
+// An elastic joint (JointInfo::elastic) gets one more Bullet link, its motor: a rotor hung from
+// the fixed base, so that its kinetic energy is that of its own spin (Spong's model, as in
+// dynamics.hpp), with the joint's motor inertia. The spring between motor and link is an explicit
+// pair of joint torques, evaluated at the start of each step; semi-implicit Euler keeps it stable
+// while omega dt < 2 (the World refuses a spring stiffer than omega dt = 1 at its step). The
+// actuator torque of an elastic joint drives its motor, and the controllers see the motor.
+//
 // The entry points check what they are given against the model (integer compares, no
 // allocation): a vector of the wrong size, or an index of a body or object that does not exist,
 // throws klimt::Error naming the function, the argument and both sizes, e.g.
@@ -22,6 +29,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -140,8 +148,16 @@ class World {
   /// Sets positions and velocities in independent coordinates; dependent joints are set from
   /// their couplings, so that every constraint starts satisfied. Sizes model.nq and model.nv.
   void set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v);
-  /// Independent joint forces (size model.nv) for the following steps.
+  /// Motor positions and velocities of the elastic joints (size model.motors.size()). set_state
+  /// puts every motor where its link is (springs relaxed); this puts them elsewhere, e.g. where
+  /// the springs hold the links against gravity.
+  void set_motor_state(const Eigen::Ref<const Eigen::VectorXd>& theta, const Eigen::Ref<const Eigen::VectorXd>& theta_dot);
+  /// Independent joint forces (size model.nv) for the following steps; an elastic joint's goes
+  /// to its motor.
   void set_torque(const Eigen::Ref<const Eigen::VectorXd>& tau);
+  /// Joint forces on the links besides the actuators' (size model.nv), for the following steps:
+  /// an external load. On a rigid joint it adds to set_torque's.
+  void set_link_torque(const Eigen::Ref<const Eigen::VectorXd>& tau);
 
   /// Advances one step of options().dt. Throws DivergenceError naming the step, time and body.
   void step();
@@ -154,6 +170,9 @@ class World {
   const Eigen::VectorXd& v_all() const;
   Eigen::VectorXd q() const;
   Eigen::VectorXd v() const;
+  /// Motor positions and velocities of the elastic joints after the last step (model.motors).
+  const Eigen::VectorXd& motor_q() const;
+  const Eigen::VectorXd& motor_v() const;
   /// World pose of a body (an index into model.bodies) as Bullet has it (its Model body frame,
   /// not Bullet's inertia frame).
   Eigen::Isometry3d body_pose(int body) const;
@@ -171,6 +190,7 @@ class World {
   struct Stats {
     int links = 0, colliders = 0, gear_constraints = 0, coupling_constraints = 0,
         closure_constraints = 0, limit_constraints = 0;
+    int motors = 0;  ///< links added for the motors of elastic joints
   };
   Stats stats() const;
 
@@ -231,6 +251,8 @@ struct Gains {
 Gains default_gains(const Model& model, const ControllerOptions& options, const Eigen::Ref<const Eigen::VectorXd>& q);
 
 /// A feedback controller in independent coordinates. Saturates at each joint's effort limit.
+/// For an elastic joint it measures and drives the motor: q and v carry the motor's position and
+/// velocity there, and computed torque adds the motor inertia times the commanded acceleration.
 class Controller {
  public:
   Controller(const Model& model, const ControllerOptions& options);
@@ -262,6 +284,9 @@ struct Recording {
   std::vector<std::string> joints;    ///< names
   std::vector<double> t;              ///< s
   std::vector<Eigen::VectorXd> q, qd, tau, qref;  ///< one vector (size joints) per sample
+  /// Elastic joints: their names (model.motors order) and the motor positions at each sample.
+  std::vector<std::string> motors;
+  std::vector<Eigen::VectorXd> q_motor;
   std::vector<double> energy;         ///< J
   std::vector<double> coupling_residual, closure_residual;
   /// Contacts at each sample (the full list only at recorded samples).
@@ -275,7 +300,8 @@ struct Recording {
   /// event per joint while it stays saturated.
   std::vector<Saturation> saturations;
 
-  /// CSV: t, q.NAME..., qd.NAME..., tau.NAME..., qref.NAME..., energy.
+  /// CSV: t, q.NAME..., qd.NAME..., tau.NAME..., qref.NAME..., energy, and qm.NAME... for the
+  /// motors of elastic joints.
   std::string csv() const;
 };
 
@@ -323,6 +349,19 @@ class Simulation {
   /// another size than the model's.
   void follow(const Trajectory* trajectory);
   void follow(const JointInput* input);
+  /// A reference computed from time: fills q (nq), v and a (nv) for time t (excitation
+  /// signals). Called once a step; it must not allocate.
+  using ReferenceFunction = std::function<void(double t, Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> v,
+                                               Eigen::Ref<Eigen::VectorXd> a)>;
+  void follow(const ReferenceFunction* reference);
+  /// External joint forces, every step: `actuator` (nv) is added to the controller's torques
+  /// after their saturation (a disturbance of the drive: on the motor of an elastic joint),
+  /// `link` (nv) acts on the links (a load, e.g. J' F of a force at the TCP). Both are zero when
+  /// it is called, with the time and the link state (q: nq, v: nv). Kept by pointer (null:
+  /// none); it must not allocate.
+  using ExternalForce = std::function<void(double t, const Eigen::VectorXd& q, const Eigen::VectorXd& v,
+                                           Eigen::Ref<Eigen::VectorXd> actuator, Eigen::Ref<Eigen::VectorXd> link)>;
+  void set_external_force(const ExternalForce* force);
   /// One control step and one world step. Throws DivergenceError.
   void step();
   /// Steps until `duration` seconds of simulated time have passed since construction.

@@ -119,6 +119,11 @@ bool equal_link_content(const Link& a, const Link& b) {
   if (a.name != b.name || a.joint.type != b.joint.type || a.joint_name() != b.joint_name())
     return false;
   if (!near(a.joint.axis, b.joint.axis) || !near(a.value, b.value)) return false;
+  if (a.joint.elastic.has_value() != b.joint.elastic.has_value()) return false;
+  if (a.joint.elastic && (!near(a.joint.elastic->stiffness, b.joint.elastic->stiffness) ||
+                          !near(a.joint.elastic->damping, b.joint.elastic->damping) ||
+                          !near(a.joint.elastic->motor_inertia, b.joint.elastic->motor_inertia)))
+    return false;
   if (!equal_dependency(a.depends, b.depends)) return false;
   const Limits &la = a.ext.limits, &lb = b.ext.limits;
   if (!near(la.lower, lb.lower) || !near(la.upper, lb.upper) || !near(la.velocity, lb.velocity) ||

@@ -246,4 +246,51 @@ void forward_dynamics(const Model& model, Data& d, const Eigen::Ref<const Eigen:
   a = d.llt.solve(d.rhs);
 }
 
+namespace {
+
+// A vector of motor coordinates (one per elastic joint).
+void check_motors(const char* function, const char* argument, Eigen::Index size, const Model& model) {
+  if (size != static_cast<Eigen::Index>(model.motors.size())) [[unlikely]]
+    throw Error(std::string(function) + ": " + argument + " has " + std::to_string(size) + " entries, the model '" +
+                model.name + "' has " + std::to_string(model.motors.size()) + " elastic joints");
+}
+
+}  // namespace
+
+void spring_torques(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& q,
+                    const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& theta,
+                    const Eigen::Ref<const Eigen::VectorXd>& theta_dot, Eigen::Ref<Eigen::VectorXd> tau_spring) {
+  using detail::Dim;
+  detail::check_size("spring_torques", "q", q.size(), model, Dim::nq);
+  detail::check_size("spring_torques", "v", v.size(), model, Dim::nv);
+  check_motors("spring_torques", "theta", theta.size(), model);
+  check_motors("spring_torques", "theta_dot", theta_dot.size(), model);
+  check_motors("spring_torques", "tau_spring", tau_spring.size(), model);
+  for (size_t k = 0; k < model.motors.size(); ++k) {
+    const JointInfo& j = model.joints[model.motors[k]];
+    tau_spring[k] = j.elastic->stiffness * (theta[k] - q[j.iq]) + j.elastic->damping * (theta_dot[k] - v[j.iv]);
+  }
+}
+
+void elastic_forward_dynamics(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
+                              const Eigen::Ref<const Eigen::VectorXd>& v, const Eigen::Ref<const Eigen::VectorXd>& theta,
+                              const Eigen::Ref<const Eigen::VectorXd>& theta_dot,
+                              const Eigen::Ref<const Eigen::VectorXd>& tau, Eigen::Ref<Eigen::VectorXd> a,
+                              Eigen::Ref<Eigen::VectorXd> theta_ddot, const Eigen::Vector3d& gravity) {
+  detail::check_size("elastic_forward_dynamics", "tau", tau.size(), model, detail::Dim::nv);
+  check_motors("elastic_forward_dynamics", "theta_ddot", theta_ddot.size(), model);
+  // theta_ddot holds the spring torques until the link dynamics are solved.
+  spring_torques(model, q, v, theta, theta_dot, theta_ddot);
+  d.tau_link = tau;
+  for (size_t k = 0; k < model.motors.size(); ++k) {
+    const JointInfo& j = model.joints[model.motors[k]];
+    d.tau_link[j.iv] = theta_ddot[k];
+  }
+  forward_dynamics(model, d, q, v, d.tau_link, a, gravity);
+  for (size_t k = 0; k < model.motors.size(); ++k) {
+    const JointInfo& j = model.joints[model.motors[k]];
+    theta_ddot[k] = (tau[j.iv] - theta_ddot[k]) / j.elastic->motor_inertia;
+  }
+}
+
 }  // namespace klimt

@@ -277,6 +277,9 @@ class Writer {
       warn(label_ + ": " + what + ": the joint value " + format_number(link.value) +
            " cannot be written to URDF; dropped");
     }
+    if (link.joint.elastic)
+      warn(label_ + ": joint " + quoted(link.joint_name()) + ": its elasticity (stiffness, damping, motor inertia) "
+           "cannot be written to URDF; dropped");
     const bool empty = !link.ext.inertial && link.ext.visual.empty() && link.ext.collision.empty();
     out_ << "  <link name=\"" << xml_escape(link.name) << "\"" << (empty ? "/>\n" : ">\n");
     if (empty) return;

@@ -139,6 +139,17 @@ class Reader {
     return l;
   }
 
+  // Checked for its values by compile(), like every other number of the chain.
+  Elastic elastic(const YAML::Node& n, const std::string& ctx) const {
+    keys(n, ctx + " elastic", {"stiffness", "damping", "motor_inertia"});
+    if (!n["stiffness"] || !n["motor_inertia"]) fail(n, ctx + ": elastic needs 'stiffness' and 'motor_inertia'");
+    Elastic e;
+    e.stiffness = num(n["stiffness"], ctx, "stiffness");
+    e.motor_inertia = num(n["motor_inertia"], ctx, "motor_inertia");
+    if (n["damping"]) e.damping = num(n["damping"], ctx, "damping");
+    return e;
+  }
+
   Inertial inertial(const YAML::Node& n, const std::string& ctx) const {
     keys(n, ctx + " inertial", {"mass", "com", "rpy", "inertia"});
     Inertial in;
@@ -229,7 +240,7 @@ class Reader {
     keys(n, ctx, {"name", "joint", "value", "depends", "limits", "inertial", "visual", "collision", "extras", "successors"});
     if (n["joint"]) {
       const YAML::Node& j = n["joint"];
-      keys(j, ctx + " joint", {"type", "axis", "name"});
+      keys(j, ctx + " joint", {"type", "axis", "name", "elastic"});
       if (!j["type"]) fail(j, ctx + ": joint needs a 'type'");
       try {
         l.joint.type = joint_type_from_string(str(j["type"], ctx, "type"), ctx);
@@ -238,6 +249,7 @@ class Reader {
       }
       if (j["axis"]) l.joint.axis = vec3(j["axis"], ctx, "axis");
       if (j["name"]) l.joint.name = str(j["name"], ctx, "joint name");
+      if (j["elastic"]) l.joint.elastic = elastic(j["elastic"], ctx);
     }
     if (n["value"]) l.value = num(n["value"], ctx, "value");
     if (n["depends"]) {

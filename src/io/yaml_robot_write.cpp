@@ -115,6 +115,16 @@ void emit_link(YAML::Emitter& e, const Link& l, const std::string& out_dir) {
     emit_vec(e, l.joint.axis);
   }
   if (!l.joint.name.empty()) e << YAML::Key << "name" << YAML::Value << l.joint.name;
+  if (l.joint.elastic) {
+    e << YAML::Key << "elastic" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    e << YAML::Key << "stiffness" << YAML::Value;
+    emit_num(e, l.joint.elastic->stiffness);
+    e << YAML::Key << "damping" << YAML::Value;
+    emit_num(e, l.joint.elastic->damping);
+    e << YAML::Key << "motor_inertia" << YAML::Value;
+    emit_num(e, l.joint.elastic->motor_inertia);
+    e << YAML::EndMap;
+  }
   e << YAML::EndMap;
   if (l.value != 0) {
     e << YAML::Key << "value" << YAML::Value;

@@ -75,6 +75,22 @@ void check_link(const Context& ctx, const Link& l) {
   if (l.joint.type != JointType::Fixed && l.joint.type != JointType::Floating &&
       l.joint.axis.norm() < 1e-12)
     ctx.fail(l.line, el + ": joint axis is zero");
+  if (l.joint.elastic) {
+    // A spring needs a joint with one coordinate to act along, and a motor with inertia behind it.
+    const Elastic& e = *l.joint.elastic;
+    if (!is_scalar(l.joint.type))
+      ctx.fail(l.line, el + ": elastic: a " + to_string(l.joint.type) + " joint cannot be elastic (only revolute, continuous or prismatic)");
+    if (!l.depends.empty())
+      ctx.fail(l.line, el + ": elastic: a dependent joint cannot be elastic (its motion comes from the joints it depends on)");
+    check_finite(ctx, l.line, el, "elastic stiffness", e.stiffness);
+    check_finite(ctx, l.line, el, "elastic damping", e.damping);
+    check_finite(ctx, l.line, el, "elastic motor_inertia", e.motor_inertia);
+    if (!(e.stiffness > 0))
+      ctx.fail(l.line, el + ": elastic: stiffness is " + format_number(e.stiffness) + " (must be positive)");
+    if (!(e.motor_inertia > 0))
+      ctx.fail(l.line, el + ": elastic: motor_inertia is " + format_number(e.motor_inertia) + " (must be positive)");
+    if (e.damping < 0) ctx.fail(l.line, el + ": elastic: damping is " + format_number(e.damping) + " (must not be negative)");
+  }
   const Limits& lim = l.ext.limits;
   auto fin = [&](const std::optional<double>& v, const char* name, bool positive) {
     if (!v) return;
@@ -257,6 +273,7 @@ void add_joints(const Context& ctx, const Chain& chain, Model& m) {
     j.jerk = lim.jerk.value_or(kInf);
     j.effort = lim.effort.value_or(kInf);
     j.initial = l.value;
+    j.elastic = l.joint.elastic;
     if (l.depends.empty() && (l.value < j.lower || l.value > j.upper))
       warn(ctx.where(l.line) + ": link '" + l.name + "': value " + format_number(l.value) +
            " is outside its limits [" + format_number(j.lower) + ", " + format_number(j.upper) + "]");
@@ -382,6 +399,11 @@ void number_coordinates(Model& m) {
     m.nv += j.nv;
     m.independent.push_back(ji);
   }
+  for (int ji = 0; ji < static_cast<int>(m.joints.size()); ++ji)
+    if (m.joints[ji].elastic) {
+      m.joints[ji].motor = static_cast<int>(m.motors.size());
+      m.motors.push_back(ji);
+    }
   m.q_initial = Eigen::VectorXd::Zero(m.nq);
   for (int ji : m.independent) {
     const JointInfo& j = m.joints[ji];

@@ -102,6 +102,7 @@ Data::Data(const Model& model)
       M_all(Eigen::MatrixXd::Zero(model.nv_all, model.nv_all)),
       GtM(Eigen::MatrixXd::Zero(model.nv, model.nv_all)),
       M(Eigen::MatrixXd::Zero(model.nv, model.nv)),
+      tau_link(Eigen::VectorXd::Zero(model.nv)),
       evaluators(new detail::CouplingEvaluators) {
   llt.compute(Eigen::MatrixXd::Identity(model.nv, model.nv));  // sized once (no allocation later)
   for (const Coupling& c : model.couplings) {

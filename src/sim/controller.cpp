@@ -37,8 +37,11 @@ Gains default_gains(const Model& m, const ControllerOptions& options, const Eige
     Data d(m);
     Eigen::MatrixXd M(m.nv, m.nv);
     crba(m, d, q, M);
-    g.kp = M.diagonal() * w * w;
-    g.kd = M.diagonal() * 2 * z * w;
+    // An elastic joint's controller drives its motor, which carries the link through the spring.
+    Eigen::VectorXd inertia = M.diagonal();
+    for (int k : m.motors) inertia[m.joints[k].iv] += m.joints[k].elastic->motor_inertia;
+    g.kp = inertia * w * w;
+    g.kd = inertia * 2 * z * w;
   }
   auto valid = [](double v) { return std::isfinite(v) && v >= 0; };
   auto take = [&](const Eigen::VectorXd& given, Eigen::VectorXd& gain, const char* name) {
@@ -66,11 +69,14 @@ Gains default_gains(const Model& m, const ControllerOptions& options, const Eige
 
 struct Controller::Impl {
   Impl(const Model& plant, const ControllerOptions& o)
-      : options(o), model(o.model ? *o.model : plant), data(model), a_cmd(model.nv), effort(model.nv) {}
+      : options(o), model(o.model ? *o.model : plant), data(model), a_cmd(model.nv), effort(model.nv),
+        motor_inertia(Eigen::VectorXd::Zero(model.nv)) {}
   ControllerOptions options;
   const Model& model;  // the dynamics the controller believes in
   Data data;
   Eigen::VectorXd kp, kd, a_cmd, effort;
+  Eigen::VectorXd motor_inertia;  // per independent joint; 0 for a rigid one
+  bool elastic = false;
 };
 
 Controller::Controller(const Model& model, const ControllerOptions& options)
@@ -83,7 +89,12 @@ Controller::Controller(const Model& model, const ControllerOptions& options)
   if (!(options.omega > 0) || !(options.zeta >= 0))
     throw Error("controller: omega must be positive and zeta not negative, got " + format_number(options.omega) +
                 " and " + format_number(options.zeta));
-  for (int k = 0; k < m.nv; ++k) s.effort[k] = m.joints[m.independent[k]].effort;
+  for (int k = 0; k < m.nv; ++k) {
+    const JointInfo& j = m.joints[m.independent[k]];
+    s.effort[k] = j.effort;
+    if (j.elastic) s.motor_inertia[k] = j.elastic->motor_inertia;
+  }
+  s.elastic = !m.motors.empty();
   Gains g = default_gains(m, options, options.q_gains.size() ? options.q_gains : m.q_initial);
   s.kp = std::move(g.kp);
   s.kd = std::move(g.kd);
@@ -116,6 +127,8 @@ void Controller::compute(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen
     case ControllerKind::ComputedTorque:
       s.a_cmd = a_ref + s.kp.cwiseProduct(q_ref - q) + s.kd.cwiseProduct(v_ref - v);
       rnea(s.model, s.data, q, v, s.a_cmd, tau, s.options.gravity);
+      // The motors of elastic joints are accelerated too (the links, through their springs).
+      if (s.elastic) tau += s.motor_inertia.cwiseProduct(s.a_cmd);
       break;
   }
   for (int k = 0; k < tau.size(); ++k) {

@@ -48,7 +48,10 @@ struct Simulation::Impl {
   Data ref_data;  // the reference expanded to every joint
   const Trajectory* trajectory = nullptr;
   const JointInput* input = nullptr;
-  Eigen::VectorXd q, v, q_hold, q_ref, v_ref, a_ref, tau, tau_all;
+  const ReferenceFunction* function = nullptr;
+  const ExternalForce* external = nullptr;
+  // q, v: the link state; q_meas, v_meas: what the controller measures (an elastic joint's motor).
+  Eigen::VectorXd q, v, q_meas, v_meas, q_hold, q_ref, v_ref, a_ref, tau, tau_all, tau_ext, tau_link;
   Eigen::VectorXi saturated, was_saturated;
   Recording recording;
   // Per joint (all movable joints, model.joints order), over every step.
@@ -71,6 +74,11 @@ Simulation::Simulation(World& world, const SimulationOptions& options)
     throw Error("simulation: record rate must not be negative, got " + format_number(options.record_rate));
   s.q = world.q();
   s.v = world.v();
+  s.q_meas = s.q;
+  s.v_meas = s.v;
+  s.tau_ext = Eigen::VectorXd::Zero(m.nv);
+  s.tau_link = Eigen::VectorXd::Zero(m.nv);
+  for (int k : m.motors) s.recording.motors.push_back(m.joints[k].name);
   s.q_hold = s.q;
   s.q_ref = s.q_hold;
   s.v_ref = Eigen::VectorXd::Zero(m.nv);
@@ -96,6 +104,7 @@ void Simulation::follow(const Trajectory* trajectory) {
                        detail::Dim::nq, "coordinates");
   impl_->trajectory = trajectory;
   impl_->input = nullptr;
+  impl_->function = nullptr;
   impl_->reference(impl_->world.time());
 }
 void Simulation::follow(const JointInput* input) {
@@ -111,13 +120,28 @@ void Simulation::follow(const JointInput* input) {
   }
   impl_->input = input;
   impl_->trajectory = nullptr;
+  impl_->function = nullptr;
   impl_->reference(impl_->world.time());
+}
+
+void Simulation::follow(const ReferenceFunction* reference) {
+  impl_->function = reference;
+  impl_->trajectory = nullptr;
+  impl_->input = nullptr;
+  impl_->reference(impl_->world.time());
+}
+
+void Simulation::set_external_force(const ExternalForce* force) {
+  impl_->external = force;
+  if (!force) impl_->world.set_link_torque(Eigen::VectorXd::Zero(impl_->model.nv));
 }
 
 void Simulation::Impl::reference(double t) {
   v_ref.setZero();
   a_ref.setZero();
-  if (trajectory) {
+  if (function) {
+    (*function)(t, q_ref, v_ref, a_ref);
+  } else if (trajectory) {
     if (t < trajectory->duration()) {
       trajectory->sample(t, q_ref, v_ref, a_ref);
     } else {
@@ -146,11 +170,25 @@ void Simulation::step() {
     s.q[k] = q_all[j.iq_all];
     s.v[k] = v_all[j.iv_all];
   }
+  s.q_meas = s.q;
+  s.v_meas = s.v;
+  for (int k = 0; k < static_cast<int>(m.motors.size()); ++k) {
+    const JointInfo& j = m.joints[m.motors[k]];
+    s.q_meas[j.iq] = s.world.motor_q()[k];
+    s.v_meas[j.iv] = s.world.motor_v()[k];
+  }
   if (s.input && s.input->kind == JointInput::Kind::Torque) {
     interpolate(*s.input, t, s.tau, nullptr);
     s.saturated.setZero();
   } else {
-    s.controller.compute(s.q, s.v, s.q_ref, s.v_ref, s.a_ref, s.tau, s.saturated);
+    s.controller.compute(s.q_meas, s.v_meas, s.q_ref, s.v_ref, s.a_ref, s.tau, s.saturated);
+  }
+  if (s.external) {
+    s.tau_ext.setZero();
+    s.tau_link.setZero();
+    (*s.external)(t, s.q, s.v, s.tau_ext, s.tau_link);
+    s.tau += s.tau_ext;
+    s.world.set_link_torque(s.tau_link);
   }
   // Saturation events: one per joint while it stays saturated.
   for (int k = 0; k < m.nv; ++k) {
@@ -200,6 +238,7 @@ void Simulation::Impl::record() {
   r.qd.push_back(qd);
   r.tau.push_back(tq);
   r.qref.push_back(qr);
+  if (!m.motors.empty()) r.q_motor.push_back(world.motor_q());
   const double e = world.energy();
   r.energy.push_back(e);
   if (std::abs(energy_start) > 0) max_drift = std::max(max_drift, std::abs(e - energy_start) / std::abs(energy_start));
@@ -254,12 +293,17 @@ std::string Recording::csv() const {
   out << "t";
   for (const char* prefix : {"q.", "qd.", "tau.", "qref."})
     for (const std::string& name : joints) out << ',' << prefix << name;
-  out << ",energy\n";
+  out << ",energy";
+  for (const std::string& name : motors) out << ",qm." << name;
+  out << '\n';
   for (size_t k = 0; k < t.size(); ++k) {
     out << t[k];
     for (const std::vector<Eigen::VectorXd>* column : {&q, &qd, &tau, &qref})
       for (Eigen::Index i = 0; i < (*column)[k].size(); ++i) out << ',' << (*column)[k][i];
-    out << ',' << energy[k] << '\n';
+    out << ',' << energy[k];
+    if (!motors.empty())
+      for (Eigen::Index i = 0; i < q_motor[k].size(); ++i) out << ',' << q_motor[k][i];
+    out << '\n';
   }
   return out.str();
 }

@@ -98,7 +98,9 @@ struct World::Impl {
   };
   std::vector<PointClosure> point_closures;  // added after compile (add_point_closure)
 
-  Eigen::VectorXd q_all, v_all, tau;  // tau: independent
+  Eigen::VectorXd q_all, v_all, tau, tau_link;  // tau, tau_link: independent
+  // Elastic joints: motor k is Bullet link (bodies + k); its state and inertia.
+  Eigen::VectorXd motor_q, motor_v, motor_inertia;
   double time = 0;
   long steps = 0;
   std::vector<Contact> contacts;
@@ -122,6 +124,8 @@ struct World::Impl {
   }
 
   void build_multibody();
+  void add_motors(int first_link);
+  void check_springs() const;
   void add_colliders();
   void add_constraints();
   void add_ground();
@@ -138,8 +142,10 @@ void World::Impl::build_multibody() {
       throw Error(model.source + ": joint '" + j.name +
                   "': floating joints cannot be simulated yet (mount the robot on a fixed base, or "
                   "give the base prismatic and revolute joints)");
-  // A fixed, massless base at the world origin: every root body hangs from it by its b_att.
-  mb = std::make_unique<btMultiBody>(n, 0.0, btVector3(0, 0, 0), /*fixedBase=*/true, /*canSleep=*/false);
+  // A fixed, massless base at the world origin: every root body hangs from it by its b_att; so do
+  // the motors of elastic joints, after the bodies.
+  const int motors = static_cast<int>(model.motors.size());
+  mb = std::make_unique<btMultiBody>(n + motors, 0.0, btVector3(0, 0, 0), /*fixedBase=*/true, /*canSleep=*/false);
   mb->setBaseWorldTransform(btTransform::getIdentity());
   X_BC.assign(n, Eigen::Isometry3d::Identity());
   mass.assign(n, 0);
@@ -193,6 +199,7 @@ void World::Impl::build_multibody() {
                           pivot_to_com, true);
     }
   }
+  add_motors(n);
   // Bullet's defaults are not physical: no damping, no speed clamp below the divergence check.
   mb->setLinearDamping(0);
   mb->setAngularDamping(0);
@@ -203,7 +210,60 @@ void World::Impl::build_multibody() {
   mb->setHasSelfCollision(options.self_collision);
   mb->finalizeMultiDof();
   world->addMultiBody(mb.get());
-  stats.links = n;
+  stats.links = n + motors;
+  stats.motors = motors;
+}
+
+// Each motor is a rotor on the fixed base (a slider for a prismatic joint) carrying the motor
+// inertia about (along) its own axis: its kinetic energy is that of its own spin alone, as in
+// Spong's model, and gravity does no work on it (the rotor's centre of mass is on its axis, the
+// slider moves across gravity).
+void World::Impl::add_motors(int first_link) {
+  motor_inertia = Eigen::VectorXd::Zero(static_cast<int>(model.motors.size()));
+  for (size_t k = 0; k < model.motors.size(); ++k) {
+    const JointInfo& j = model.joints[model.motors[k]];
+    const int link = first_link + static_cast<int>(k);
+    const double J = j.elastic->motor_inertia;
+    motor_inertia[static_cast<int>(k)] = J;
+    const btQuaternion identity(0, 0, 0, 1);
+    const btVector3 zero(0, 0, 0);
+    if (j.type == JointType::Prismatic) {
+      const Eigen::Vector3d g = options.gravity;
+      // Any direction across gravity (x when there is none).
+      Eigen::Vector3d axis = g.norm() > 0 ? g.unitOrthogonal() : Eigen::Vector3d::UnitX();
+      const double i = options.min_inertia;
+      mb->setupPrismatic(link, J, btVector3(i, i, i), -1, identity, to_bt(axis), zero, zero, true);
+    } else {
+      const double i = options.min_inertia;
+      mb->setupRevolute(link, options.min_mass, btVector3(i, i, J), -1, identity, btVector3(0, 0, 1), zero, zero,
+                        true);
+    }
+  }
+}
+
+// The explicit spring is stable under semi-implicit Euler while omega dt < 2; klimt asks for
+// omega dt <= 1 (a frequency warp below 5 %) at the stiffest estimate: the motor against its
+// link's own inertia at the initial pose.
+void World::Impl::check_springs() const {
+  if (model.motors.empty()) return;
+  Data d(model);
+  Eigen::MatrixXd M(model.nv, model.nv);
+  crba(model, d, model.q_initial, M);
+  const double dt = options.dt;
+  for (int k : model.motors) {
+    const JointInfo& j = model.joints[k];
+    const Elastic& e = *j.elastic;
+    const double inv = 1 / e.motor_inertia + 1 / std::max(M(j.iv, j.iv), options.min_inertia);
+    const double omega = std::sqrt(e.stiffness * inv);
+    if (omega * dt > 1)
+      throw Error(model.source + ": joint '" + j.name + "': elastic: the spring (stiffness " +
+                  format_number(e.stiffness) + ", motor inertia " + format_number(e.motor_inertia) + ") rings at " +
+                  format_number(omega) + " rad/s, too fast for the step " + format_number(dt) + " s (omega dt = " +
+                  format_number(omega * dt) + " > 1): take a step of at most " + format_number(1 / omega) + " s");
+    if (e.damping * inv * dt > 1)
+      throw Error(model.source + ": joint '" + j.name + "': elastic: the damping " + format_number(e.damping) +
+                  " is too strong for the step " + format_number(dt) + " s (explicit, it needs damping * dt * (1/J_motor + 1/J_link) <= 1)");
+  }
 }
 
 void World::Impl::add_colliders() {
@@ -233,7 +293,19 @@ void World::Impl::add_colliders() {
     mb->getLink(i).m_collider = collider.get();
     colliders[i] = std::move(collider);
   }
-  stats.colliders = n;
+  // The motors touch nothing.
+  for (int k = 0; k < static_cast<int>(model.motors.size()); ++k) {
+    btCompoundShape* compound = shapes.compound();
+    compound->addChildShape(btTransform::getIdentity(), shapes.placeholder());
+    auto collider = std::make_unique<btMultiBodyLinkCollider>(mb.get(), n + k);
+    collider->setCollisionShape(compound);
+    collider->setUserIndex(n + k);
+    collider->setUserIndex2(0);  // not a body of the model (it collides with nothing anyway)
+    world->addCollisionObject(collider.get(), kRobotGroup, 0);
+    mb->getLink(n + k).m_collider = collider.get();
+    colliders.push_back(std::move(collider));
+  }
+  stats.colliders = static_cast<int>(colliders.size());
 }
 
 void World::Impl::add_constraints() {
@@ -326,6 +398,7 @@ World::World(const Model& model, const WorldOptions& options) : impl_(std::make_
   info.m_erp = options.constraint_erp;
   info.m_erp2 = options.constraint_erp;
   info.m_timeStep = options.dt;
+  s.check_springs();
   s.build_multibody();
   s.add_colliders();
   s.add_constraints();
@@ -333,8 +406,11 @@ World::World(const Model& model, const WorldOptions& options) : impl_(std::make_
   s.q_all = Eigen::VectorXd::Zero(model.nq_all);
   s.v_all = Eigen::VectorXd::Zero(model.nv_all);
   s.tau = Eigen::VectorXd::Zero(model.nv);
-  s.scratch_omega.resize(model.bodies.size() + 1);
-  s.scratch_vel.resize(model.bodies.size() + 1);
+  s.tau_link = Eigen::VectorXd::Zero(model.nv);
+  s.motor_q = Eigen::VectorXd::Zero(static_cast<int>(model.motors.size()));
+  s.motor_v = s.motor_q;
+  s.scratch_omega.resize(model.bodies.size() + model.motors.size() + 1);
+  s.scratch_vel.resize(model.bodies.size() + model.motors.size() + 1);
   set_state(model.q_initial, Eigen::VectorXd::Zero(model.nv));
 }
 
@@ -458,6 +534,31 @@ void World::set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
     s.mb->setJointPos(j.body, s.data.q_all[j.iq_all]);
     s.mb->setJointVel(j.body, v_all[j.iv_all]);
   }
+  // Springs relaxed: each motor where its link is.
+  const int n = static_cast<int>(m.bodies.size());
+  for (size_t k = 0; k < m.motors.size(); ++k) {
+    const JointInfo& j = m.joints[m.motors[k]];
+    s.mb->setJointPos(n + static_cast<int>(k), s.data.q_all[j.iq_all]);
+    s.mb->setJointVel(n + static_cast<int>(k), v_all[j.iv_all]);
+  }
+  s.mb->forwardKinematics(s.scratch_q, s.scratch_m);
+  s.mb->updateCollisionObjectWorldTransforms(s.scratch_q, s.scratch_m);
+  s.read_state();
+}
+
+void World::set_motor_state(const Eigen::Ref<const Eigen::VectorXd>& theta, const Eigen::Ref<const Eigen::VectorXd>& theta_dot) {
+  Impl& s = *impl_;
+  const long motors = static_cast<long>(s.model.motors.size());
+  if (theta.size() != motors || theta_dot.size() != motors)
+    throw Error("World::set_motor_state: theta has " + std::to_string(theta.size()) + " and theta_dot " +
+                std::to_string(theta_dot.size()) + " entries, the model '" + s.model.name + "' has " +
+                std::to_string(motors) + " elastic joints");
+  if (!theta.allFinite() || !theta_dot.allFinite()) throw Error("simulation: the motor state is not finite");
+  const int n = static_cast<int>(s.model.bodies.size());
+  for (int k = 0; k < motors; ++k) {
+    s.mb->setJointPos(n + k, theta[k]);
+    s.mb->setJointVel(n + k, theta_dot[k]);
+  }
   s.mb->forwardKinematics(s.scratch_q, s.scratch_m);
   s.mb->updateCollisionObjectWorldTransforms(s.scratch_q, s.scratch_m);
   s.read_state();
@@ -469,10 +570,21 @@ void World::set_torque(const Eigen::Ref<const Eigen::VectorXd>& tau) {
   s.tau = tau;
 }
 
+void World::set_link_torque(const Eigen::Ref<const Eigen::VectorXd>& tau) {
+  Impl& s = *impl_;
+  detail::check_size("World::set_link_torque", "tau", tau.size(), s.model, detail::Dim::nv);
+  s.tau_link = tau;
+}
+
 void World::Impl::read_state() {
   for (const JointInfo& j : model.joints) {
     q_all[j.iq_all] = mb->getJointPos(j.body);
     v_all[j.iv_all] = mb->getJointVel(j.body);
+  }
+  const int n = static_cast<int>(model.bodies.size());
+  for (int k = 0; k < motor_q.size(); ++k) {
+    motor_q[k] = mb->getJointPos(n + k);
+    motor_v[k] = mb->getJointVel(n + k);
   }
 }
 
@@ -495,6 +607,11 @@ void World::Impl::check_divergence() {
     if (!std::isfinite(q) || !std::isfinite(v)) fail("link '" + model.bodies[j.body].name + "'", "has no finite state");
     if (std::abs(v) > options.divergence_speed)
       fail("link '" + model.bodies[j.body].name + "'", "moves at " + format_number(v) + " (joint '" + j.name + "')");
+  }
+  for (int k = 0; k < motor_q.size(); ++k) {
+    const std::string name = "the motor of joint '" + model.joints[model.motors[k]].name + "'";
+    if (!std::isfinite(motor_q[k]) || !std::isfinite(motor_v[k])) fail(name, "has no finite state");
+    if (std::abs(motor_v[k]) > options.divergence_speed) fail(name, "moves at " + format_number(motor_v[k]));
   }
   for (const auto& o : objects) {
     const btVector3 v = o->body->getLinearVelocity();
@@ -531,7 +648,17 @@ void World::step() {
   s.mb->clearForcesAndTorques();
   for (int k = 0; k < m.nv; ++k) {
     const JointInfo& j = m.joints[m.independent[k]];
-    s.mb->addJointTorque(j.body, s.tau[k]);
+    s.mb->addJointTorque(j.body, (j.motor < 0 ? s.tau[k] : 0.0) + s.tau_link[k]);
+  }
+  // The springs of elastic joints at the start of the step: on the link, and back on the motor
+  // with the actuator's torque.
+  const int n = static_cast<int>(m.bodies.size());
+  for (int k = 0; k < s.motor_q.size(); ++k) {
+    const JointInfo& j = m.joints[m.motors[k]];
+    const Elastic& e = *j.elastic;
+    const double spring = e.stiffness * (s.motor_q[k] - s.q_all[j.iq_all]) + e.damping * (s.motor_v[k] - s.v_all[j.iv_all]);
+    s.mb->addJointTorque(j.body, spring);
+    s.mb->addJointTorque(n + k, s.tau[j.iv] - spring);
   }
   if (s.options.joint_damping > 0)
     for (const JointInfo& j : m.joints) s.mb->addJointTorque(j.body, -s.options.joint_damping * s.v_all[j.iv_all]);
@@ -546,6 +673,8 @@ double World::time() const { return impl_->time; }
 long World::steps() const { return impl_->steps; }
 const Eigen::VectorXd& World::q_all() const { return impl_->q_all; }
 const Eigen::VectorXd& World::v_all() const { return impl_->v_all; }
+const Eigen::VectorXd& World::motor_q() const { return impl_->motor_q; }
+const Eigen::VectorXd& World::motor_v() const { return impl_->motor_v; }
 
 Eigen::VectorXd World::q() const {
   const Model& m = impl_->model;
@@ -603,6 +732,12 @@ double World::energy() const {
     const Eigen::Vector3d w = to_eigen(s.scratch_omega[i + 1]), v = to_eigen(s.scratch_vel[i + 1]);
     const Eigen::Vector3d p = to_eigen(s.mb->getLink(i).m_cachedWorldTransform.getOrigin());
     e += 0.5 * s.mass[i] * v.squaredNorm() + 0.5 * w.dot(s.inertia[i].cwiseProduct(w)) - s.mass[i] * g.dot(p);
+  }
+  // The motors spin (their centres stay put or move across gravity) and their springs store energy.
+  for (int k = 0; k < s.motor_q.size(); ++k) {
+    const JointInfo& j = s.model.joints[s.model.motors[k]];
+    const double stretch = s.motor_q[k] - s.q_all[j.iq_all];
+    e += 0.5 * s.motor_inertia[k] * s.motor_v[k] * s.motor_v[k] + 0.5 * j.elastic->stiffness * stretch * stretch;
   }
   for (const auto& o : s.objects) {
     if (o->spec.mass <= 0) continue;
