@@ -140,6 +140,15 @@ add_library(klimt_run
   src/run/metrics.cpp
   src/run/report.cpp
   src/run/plots.cpp
+  # Dynamic response testing (issue 13): `klimt response`, include/klimt/response.hpp.
+  src/response/excitation.cpp
+  src/response/time_domain.cpp
+  src/response/frequency.cpp
+  src/response/linearize.cpp
+  src/response/experiment.cpp
+  src/response/scene.cpp
+  src/response/report.cpp
+  src/response/plots.cpp
 )
 add_library(klimt::run ALIAS klimt_run)
 target_include_directories(klimt_run PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -148,7 +157,7 @@ target_link_libraries(klimt_run PUBLIC klimt::core klimt::sim
   PRIVATE klimt::render yaml-cpp PkgConfig::KLIMT_PLPLOT Threads::Threads
           # header-only: not needed to link the installed static library
           $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
-target_sources(klimt PRIVATE src/cli/cmd_run.cpp)
+target_sources(klimt PRIVATE src/cli/cmd_run.cpp src/cli/cmd_response.cpp)
 target_link_libraries(klimt PRIVATE klimt::run)
 target_compile_definitions(klimt PRIVATE KLIMT_DEFAULT_SCENE="${CMAKE_SOURCE_DIR}/scenes/demo.yaml")
 # The installed CLI finds the installed scenes relative to its own executable (bin/../share/klimt),

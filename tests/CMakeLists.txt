@@ -75,6 +75,10 @@ target_link_libraries(run_tests PRIVATE klimt::run PkgConfig::KLIMT_TEST_LIBAV)
 # The CLI test of `klimt render` reads the pictures back.
 target_link_libraries(integration_tests PRIVATE klimt::render)
 
+# Dynamic response testing (issue 13): closed forms of the response library, and `klimt response`.
+klimt_test(response_tests unit/response_test.cpp integration/response_cli_test.cpp)
+target_link_libraries(response_tests PRIVATE klimt::run)
+
 # The installed package (issue 15): cmake --install into a temporary prefix, examples/cpp built
 # against it with find_package(klimt) and run, the public headers only, pkg-config klimt.
 add_test(NAME package_install_consumer

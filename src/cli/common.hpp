@@ -75,5 +75,6 @@ void add_plan(CLI::App& app, Action& action);
 void add_simulate(CLI::App& app, Action& action);
 void add_run(CLI::App& app, Action& action);
 void add_render(CLI::App& app, Action& action);
+void add_response(CLI::App& app, Action& action);
 
 }  // namespace klimt::cli

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   klimt::cli::add_simulate(app, action);
   klimt::cli::add_run(app, action);
   klimt::cli::add_render(app, action);
+  klimt::cli::add_response(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -6,6 +6,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
+#include "klimt/response.hpp"
 #include "run/internal.hpp"
 
 namespace klimt::run {
@@ -133,42 +134,16 @@ json interval(const RunData& d, double t0, double t1, double wall, const std::ve
           {"contacts", {{"samples", contact_samples}, {"max_normal_force", max_force}, {"pairs", pj}}}};
 }
 
-// The textbook figures of a step of y at t0 (the response runs until t1), against its final
-// value y_end (the mean of the last 10 %): rise time from 10 to 90 % of the change, overshoot
-// beyond y_end in % of the change, settling time into the 2 % band around y_end (null when the
-// last sample is still outside it), and the steady-state error target - y_end.
+// The textbook figures of a step of y at t0 (the response runs until t1) against its final value:
+// response::step_metrics, the one computation of them.
 json response(const std::vector<double>& t, const std::vector<double>& y, double t0, double t1, double target) {
-  size_t k0 = 0;  // the last sample at or before the step
-  while (k0 + 1 < t.size() && t[k0 + 1] <= t0 + 1e-12) ++k0;
-  const double y0 = y[k0];
-  double sum = 0;
-  int count = 0;
-  for (size_t k = k0; k < t.size() && t[k] <= t1 + 1e-12; ++k)
-    if (t[k] >= t1 - 0.1 * (t1 - t0)) {
-      sum += y[k];
-      ++count;
-    }
-  const double y_end = count ? sum / count : y.back();
-  const double change = y_end - y0;
-  json out = {{"from", y0}, {"to", target}, {"final", y_end}, {"steady_state_error", target - y_end}};
-  if (std::abs(change) < 1e-12) {
-    out["rise_time"] = out["overshoot"] = out["settling_time"] = nullptr;
-    return out;
-  }
-  double t10 = -1, t90 = -1, peak = 0, settled = 0;
-  bool outside = false;
-  for (size_t k = k0 + 1; k < t.size() && t[k] <= t1 + 1e-12; ++k) {
-    const double s = (y[k] - y0) / change;
-    if (t10 < 0 && s >= 0.1) t10 = t[k];
-    if (t90 < 0 && s >= 0.9) t90 = t[k];
-    peak = std::max(peak, s);
-    outside = std::abs(s - 1) > 0.02;
-    if (outside) settled = (k + 1 < t.size() ? t[k + 1] : t1) - t0;
-  }
-  out["rise_time"] = t10 >= 0 && t90 >= 0 ? json(t90 - t10) : json(nullptr);
-  out["overshoot"] = std::max(0.0, peak - 1) * 100;
-  out["settling_time"] = outside ? json(nullptr) : json(settled);
-  return out;
+  const klimt::response::StepMetrics m = klimt::response::step_metrics(t, y, t0, t1, target);
+  auto opt = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+  return {{"from", m.from},          {"to", m.to},
+          {"final", m.final},        {"steady_state_error", m.steady_state_error},
+          {"rise_time", opt(m.rise_time)}, {"peak_time", opt(m.peak_time)},
+          {"overshoot", std::abs(m.final - m.from) < 1e-12 ? json(nullptr) : opt(m.overshoot)},
+          {"settling_time", opt(m.settling_time)}};
 }
 
 json step_responses(const RunData& d) {

@@ -1,0 +1,134 @@
+// `klimt response` end to end: the outputs of a run and of a sweep, and every bad input as exit 1
+// with one message line that names the value.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "test_support.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct CliRun {
+  int code = -1;
+  std::string out, err;
+};
+
+CliRun klimt_cli(const klimt::test::TempDir& dir, const std::string& args) {
+  const std::string out = (dir / "stdout").string(), err = (dir / "stderr").string();
+  const std::string cmd = "timeout 120 " + std::string(KLIMT_CLI) + " " + args + " >" + out + " 2>" + err;
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  auto slurp = [](const std::string& p) {
+    std::ifstream f(p);
+    std::stringstream s;
+    s << f.rdbuf();
+    return s.str();
+  };
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+std::string src(const std::string& rel) { return klimt::test::source_path(rel); }
+
+// A one-joint robot file in the test's folder: a disk about z with a tip, elastic if asked.
+std::string disk_file(const klimt::test::TempDir& dir, const std::string& name, const std::string& elastic = "") {
+  const std::string path = (dir / name).string();
+  std::ofstream(path) << "name: disk\nlinks:\n  - {name: disk, joint: {type: revolute, axis: [0, 0, 1]" << elastic
+                      << "}, inertial: {mass: 1, com: [0, 0, 0], inertia: [0.3, 0.3, 0.4, 0, 0, 0]},"
+                         " successors: [{name: tip, origin: {xyz: [0.5, 0, 0]}}]}\n"
+                         "  - {name: follower, joint: {type: revolute, axis: [0, 0, 1]}, depends: {on: disk, multiplier: 1},"
+                         " inertial: {mass: 0.1, inertia: [0.001, 0.001, 0.001, 0, 0, 0]}}\n"
+                         "bases: [{name: disk}, {name: follower, origin: {xyz: [0, 0, 0.5]}}]\n"
+                         "end_effectors: [{name: tip, kind: RTCP}]\n";
+  return path;
+}
+
+TEST(ResponseCli, StepRunWritesReportCsvAndPlots) {
+  klimt::test::TempDir dir("klimt_response");
+  const std::string model = disk_file(dir, "disk.yaml");
+  const CliRun r = klimt_cli(dir, "response " + model + " --joint disk --kp 40 --kd 1.6 --excite step:0.1 --duration 2 -o " +
+                                      (dir / "out").string() + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["loop"]["controller"], "pd");
+  EXPECT_NEAR(j["modes"][0]["f_hz"].get<double>(), std::sqrt(40 / 0.401) / (2 * M_PI), 1e-9);  // the follower turns with it
+  EXPECT_TRUE(j["time_domain"]["step"]["overshoot"].is_number());
+  EXPECT_TRUE(j["frequency_response"].is_array());
+  for (const char* f : {"response.json", "response.csv", "frequency_response.csv", "bode.png", "time_response.png"})
+    EXPECT_TRUE(fs::exists(dir / "out" / f)) << f;
+}
+
+TEST(ResponseCli, ModesSweepOverPayloadsAndPoses) {
+  klimt::test::TempDir dir("klimt_response");
+  const std::string out = (dir / "out").string();
+  CliRun r = klimt_cli(dir, "response " + src("assets/robots/industrial6.yaml") + " --joint a2 --modes --payload 0,5,10 -o " + out +
+                                " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  json j = json::parse(r.out);
+  ASSERT_EQ(j["sweep"].size(), 3u);
+  // A heavier payload lowers the first mode.
+  EXPECT_GT(j["sweep"][0]["modes"][0]["f_hz"].get<double>(), j["sweep"][2]["modes"][0]["f_hz"].get<double>());
+  EXPECT_TRUE(fs::exists(dir / "out" / "modes_sweep.png"));
+  r = klimt_cli(dir, "response " + src("assets/robots/industrial6.yaml") +
+                         " --joint a2 --modes --q0 'a2=0,a3=0;a2=0.5,a3=0.5;a2=1,a3=-0.5' -o " + out + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  j = json::parse(r.out);
+  EXPECT_EQ(j["sweep"].size(), 3u);
+  EXPECT_EQ(j["modes"].size(), 6u);
+}
+
+TEST(ResponseCli, BadInputIsExit1WithOneLineNamingTheValue) {
+  klimt::test::TempDir dir("klimt_response");
+  const std::string model = disk_file(dir, "disk.yaml");
+  const std::string out = " -o " + (dir / "out").string();
+  struct Case {
+    std::string args;
+    std::vector<std::string> says;
+  };
+  const std::vector<Case> cases = {
+      {"--joint disk --excite chirp:1:600:0.01 --duration 20", {"600 Hz", "Nyquist frequency 500 Hz"}},
+      {"--joint disk --excite sine:800:0.01 --duration 20", {"800 Hz", "Nyquist"}},
+      {"--joint follower --excite step:0.1", {"joint 'follower' depends on others"}},
+      {"--joint dsk --excite step:0.1", {"no joint named 'dsk'", "nearest: disk"}},
+      {"--joint disk --excite chirp:0.5:10:0.01 --duration 4", {"--duration 4 s is too short for 0.5 Hz", "16 s"}},
+      {"--joint disk --excite sine:0.2:0.01 --duration 10", {"too short for 0.2 Hz"}},
+      {"--joint disk --kp -5 --excite step:0.1", {"--kp", "-5"}},
+      {"--tcp nowhere --excite step:0.1", {"--tcp", "nowhere"}},
+      {"--joint disk --excite wobble:1", {"unknown excitation 'wobble'"}},
+      {"--tcp tip --direction q --excite step:0.1", {"unknown direction 'q'"}},
+      {"--joint disk --input push --excite step:0.1", {"unknown input 'push'"}},
+      {"--joint disk --excite step:0.1 --gravity sideways", {"--gravity", "sideways"}},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.args);
+    const CliRun r = klimt_cli(dir, "response " + model + " " + c.args + out);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    for (const std::string& s : c.says) EXPECT_NE(r.err.find(s), std::string::npos) << "'" << s << "' not in " << r.err;
+  }
+  // A non-positive stiffness or motor inertia in the file.
+  for (const auto& [elastic, says] : std::vector<std::pair<std::string, std::string>>{
+           {", elastic: {stiffness: 0, motor_inertia: 0.1}", "stiffness is 0 (must be positive)"},
+           {", elastic: {stiffness: -3, motor_inertia: 0.1}", "stiffness is -3 (must be positive)"},
+           {", elastic: {stiffness: 100, motor_inertia: 0}", "motor_inertia is 0 (must be positive)"}}) {
+    const std::string bad = disk_file(dir, "bad.yaml", elastic);
+    const CliRun r = klimt_cli(dir, "response " + bad + " --joint disk --modes" + out);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find("bad.yaml:"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(says), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+}
+
+}  // namespace
