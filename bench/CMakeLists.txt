@@ -43,3 +43,10 @@ add_executable(bench_render bench_render.cpp)
 target_compile_options(bench_render PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(bench_render PRIVATE klimt::render benchmark::benchmark)
 target_compile_definitions(bench_render PRIVATE KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
+
+# Dynamic response testing (issue 13): --modes per operating point of a 7-DoF arm, a 10 s chirp of the Panda.
+add_executable(bench_response bench_response.cpp)
+target_compile_options(bench_response PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(bench_response PRIVATE klimt::run benchmark::benchmark)
+target_compile_definitions(bench_response PRIVATE KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")

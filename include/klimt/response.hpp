@@ -304,6 +304,8 @@ struct Result {
   double shaper_f_hz = 0, shaper_zeta = 0;
   std::optional<ResidualVibration> residual_unshaped, residual_output_unshaped;
   std::vector<double> y_unshaped;
+  /// Where an actuator hit its effort limit (the response is then not that of the linear loop).
+  std::vector<sim::Recording::Saturation> saturations;
   double wall_time = 0, simulated = 0;
   long steps = 0;
 };

@@ -80,6 +80,7 @@ int fft_size_at_most(int n) {
 struct Record {
   std::vector<double> t, u, y;
   std::vector<Eigen::Vector3d> tcp;
+  std::vector<sim::Recording::Saturation> saturations;
   double wall = 0;
   long steps = 0;
 };
@@ -187,6 +188,7 @@ Record simulate(const Model& m, const LinearModel& L, const Options& o, const Ta
     out.y.push_back(y);
     out.tcp.push_back(dp);
   }
+  out.saturations = r.saturations;
   out.steps = world.steps();
   out.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;
@@ -209,10 +211,11 @@ void estimate(Result& res, const Signal& signal) {
     }
     case Kind::Chirp:
     case Kind::Prbs: {
+      // The whole record: the response to the sweep's last frequencies comes after it ends.
       const int nseg = fft_size_at_most(n_exc / 4);
       res.f_lo = std::max({0.2, 2 * fs / nseg, e.kind == Kind::Chirp ? e.f0 : 0.0});
       if (e.kind == Kind::Chirp) res.f_hi = std::min(res.f_hi, e.f1);
-      res.frequency = h1_welch(u, y, fs, nseg, res.f_lo, res.f_hi);
+      res.frequency = h1_welch(res.u, res.y, fs, nseg, res.f_lo, res.f_hi);
       break;
     }
     case Kind::Multisine: {
@@ -333,6 +336,13 @@ Result run(const Model& model, const Options& options) {
   res.tcp = std::move(rec.tcp);
   res.wall_time += rec.wall;
   res.steps = rec.steps;
+  res.saturations = rec.saturations;
+  if (!res.saturations.empty()) {
+    const sim::Recording::Saturation& s = res.saturations.front();
+    warn(detail::context(model, options) + "the actuator of joint '" + s.joint + "' saturated at its effort limit " +
+         format_number(s.limit) + " at t = " + format_number(std::round(s.t * 1e6) / 1e6) + " s (" +
+         std::to_string(res.saturations.size()) + " times in all): the response is not that of the linear loop; lower the amplitude");
+  }
   res.simulated = res.t.empty() ? 0 : res.t.back();
 
   const Kind kind = options.excitation.kind;

@@ -23,12 +23,24 @@ Eigen::VectorXd operating_point(const Model& model, const Options& options) {
   for (const JointInfo& j : model.joints)
     if (j.type == JointType::Floating)
       throw Error(context(model, options) + "joint '" + j.name + "' is floating: response tests need a fixed base");
-  if (options.q0.size() == 0) return model.q_initial;
-  if (options.q0.size() != model.nq)
+  const Eigen::VectorXd q0 = options.q0.size() == 0 ? model.q_initial : options.q0;
+  if (q0.size() != model.nq)
     throw Error(context(model, options) + "--q0 has " + std::to_string(options.q0.size()) + " values, the model " +
                 std::to_string(model.nq) + " independent joints");
-  if (!options.q0.allFinite()) throw Error(context(model, options) + "--q0 must be finite");
-  return options.q0;
+  if (!q0.allFinite()) throw Error(context(model, options) + "--q0 must be finite");
+  // Bullet's limit rows act from the limit on: the loop is linear only inside the limits.
+  for (int ji : model.independent) {
+    const JointInfo& j = model.joints[ji];
+    const double q = q0[j.iq];
+    if (q < j.lower - 1e-12 || q > j.upper + 1e-12)
+      throw Error(context(model, options) + "the operating point puts joint '" + j.name + "' at " + format_number(q) +
+                  ", outside its limits [" + format_number(j.lower) + ", " + format_number(j.upper) +
+                  "]: give --q0 inside them");
+    if (q <= j.lower + 1e-9 || q >= j.upper - 1e-9)
+      warn(context(model, options) + "the operating point puts joint '" + j.name + "' on its limit " + format_number(q) +
+           ": the limit acts there and the loop is not linear");
+  }
+  return q0;
 }
 
 Target resolve_target(const Model& model, const Options& options) {

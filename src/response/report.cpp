@@ -128,6 +128,10 @@ std::string to_json(const Result& r, const std::vector<SweepPoint>& sweep) {
                             {"steps", r.steps},
                             {"wall_time", r.wall_time},
                             {"real_time_factor", r.wall_time > 0 ? json(r.simulated / r.wall_time) : json(nullptr)}};
+    json sat = json::array();
+    for (const sim::Recording::Saturation& e : r.saturations)
+      sat.push_back({{"t", e.t}, {"joint", e.joint}, {"tau_wanted", e.tau_wanted}, {"limit", e.limit}});
+    report["simulation"]["saturations"] = sat;
     json td = json::object();
     td["step"] = r.step ? step_json(*r.step) : json(nullptr);
     td["residual_vibration"] = r.residual ? residual_json(*r.residual) : json(nullptr);

@@ -609,9 +609,10 @@ void World::Impl::check_divergence() {
       fail("link '" + model.bodies[j.body].name + "'", "moves at " + format_number(v) + " (joint '" + j.name + "')");
   }
   for (int k = 0; k < motor_q.size(); ++k) {
-    const std::string name = "the motor of joint '" + model.joints[model.motors[k]].name + "'";
-    if (!std::isfinite(motor_q[k]) || !std::isfinite(motor_v[k])) fail(name, "has no finite state");
-    if (std::abs(motor_v[k]) > options.divergence_speed) fail(name, "moves at " + format_number(motor_v[k]));
+    // The name only when it fails: this runs every step and must not allocate.
+    auto name = [&] { return "the motor of joint '" + model.joints[model.motors[k]].name + "'"; };
+    if (!std::isfinite(motor_q[k]) || !std::isfinite(motor_v[k])) fail(name(), "has no finite state");
+    if (std::abs(motor_v[k]) > options.divergence_speed) fail(name(), "moves at " + format_number(motor_v[k]));
   }
   for (const auto& o : objects) {
     const btVector3 v = o->body->getLinearVelocity();

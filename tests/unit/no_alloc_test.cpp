@@ -198,5 +198,57 @@ TEST(NoAlloc, SimulationStepOfThePanda) {
   EXPECT_EQ(allocations() - before, 0);
 }
 
+// The loop of a response test: an elastic joint (a motor link and its spring pair), computed
+// torque measuring the motor, a reference computed from time and an external force J' F at the
+// TCP every step.
+TEST(NoAlloc, SimulationStepOfAnElasticLoopWithReferenceFunctionAndExternalForce) {
+  const Model m = compile(read_yaml_robot(R"(
+name: elastic_arm
+links:
+  - {name: upper, joint: {type: revolute, axis: [0, 1, 0], elastic: {stiffness: 3000, damping: 2, motor_inertia: 0.2}},
+     inertial: {mass: 3, com: [0.3, 0, 0], inertia: [0.05, 0.09, 0.09, 0, 0, 0]}, successors: [{name: fore, origin: {xyz: [0.6, 0, 0]}}]}
+  - {name: fore, joint: {type: revolute, axis: [0, 1, 0]}, inertial: {mass: 2, com: [0.25, 0, 0], inertia: [0.02, 0.04, 0.04, 0, 0, 0]},
+     successors: [{name: hand, origin: {xyz: [0.5, 0, 0]}}]}
+bases: [{name: upper, origin: {xyz: [0, 0, 1]}}]
+end_effectors: [{name: hand, kind: RTCP}]
+)", "elastic_arm.yaml"));
+  sim::WorldOptions wo;
+  wo.ground = false;
+  sim::World w(m, wo);
+  sim::SimulationOptions so;
+  so.record_rate = 0.5;
+  so.controller.kind = sim::ControllerKind::ComputedTorque;
+  sim::Simulation s(w, so);
+  const sim::Simulation::ReferenceFunction reference = [](double t, Eigen::Ref<Eigen::VectorXd> q,
+                                                           Eigen::Ref<Eigen::VectorXd> v, Eigen::Ref<Eigen::VectorXd> a) {
+    q.setConstant(0.01 * std::sin(10 * t));
+    v.setConstant(0.1 * std::cos(10 * t));
+    a.setConstant(-std::sin(10 * t));
+  };
+  Data d(m);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, m.nv);
+  const FrameId hand = find_frame(m, "hand");
+  const sim::Simulation::ExternalForce force = [&](double t, const Eigen::VectorXd& q, const Eigen::VectorXd&,
+                                                    Eigen::Ref<Eigen::VectorXd> actuator, Eigen::Ref<Eigen::VectorXd> link) {
+    fk(m, d, q);
+    jacobian(m, d, hand, Expressed::World, J);
+    link = std::sin(3 * t) * J.row(2).transpose();
+    actuator[0] = 0.5;
+  };
+  s.follow(&reference);
+  s.set_external_force(&force);
+  for (int i = 0; i < 50; ++i) s.step();
+  const long before = allocations();
+  for (int i = 0; i < 500; ++i) s.step();
+  EXPECT_EQ(allocations() - before, 0);
+  // Klimt's own elastic dynamics too.
+  const Eigen::VectorXd q = w.q(), v = w.v(), theta = w.motor_q(), theta_dot = w.motor_v(), tau = Eigen::VectorXd::Ones(m.nv);
+  Eigen::VectorXd a(m.nv), th(1);
+  elastic_forward_dynamics(m, d, q, v, theta, theta_dot, tau, a, th);
+  const long before2 = allocations();
+  for (int i = 0; i < 100; ++i) elastic_forward_dynamics(m, d, q, v, theta, theta_dot, tau, a, th);
+  EXPECT_EQ(allocations() - before2, 0);
+}
+
 }  // namespace
 }  // namespace klimt
