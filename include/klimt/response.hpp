@@ -318,8 +318,14 @@ struct Result {
 /// unknown frame; sim::DivergenceError when the loop is unstable.
 Result run(const Model& model, const Options& options);
 
-/// Only the linearisation and the modes (`klimt response --modes`): no simulation.
+/// Only the linearisation and the modes (`klimt response --modes`): no simulation. Without a
+/// joint or TCP in the options, the first independent joint is the input and the output.
 Result analyse(const Model& model, const Options& options);
+
+/// Makes an independent scalar joint of a compiled model elastic (or changes its spring), as
+/// `elastic:` in its file would: "what does a gearbox of this stiffness cost". Throws klimt::Error
+/// for an unknown, dependent or floating joint and for a non-positive stiffness or motor inertia.
+void make_elastic(Model& model, const std::string& joint, const Elastic& elastic);
 
 /// The model with the payload of `options` added (a point mass at its frame).
 Model with_payload(const Model& model, const Options& options);

@@ -16,7 +16,7 @@ namespace {
 struct ResponseArgs {
   Globals globals;
   std::string model, controller, kp, kd, q0, gravity, payload, payload_frame, joint, tcp, direction = "x",
-                                                input = "reference", measure = "link", excite, shape, output_dir;
+                                                input = "reference", measure = "link", excite, shape, output_dir, elastic;
   double omega = 0, zeta = -1, duration = -1, settle = -1, dt = 0, joint_damping = -1, shape_freq = 0, shape_zeta = -1;
   bool modes = false, json = false;
 };
@@ -77,6 +77,7 @@ void print_summary(const response::Result& r, const std::vector<response::SweepP
   if (!sweep.empty()) std::printf("  sweep: %zu operating points\n", sweep.size());
   std::printf("  wrote %s:", dir.c_str());
   for (const std::string& f : files) std::printf(" %s", f.c_str());
+  if (!r.saturations.empty()) std::printf("\n  %zu actuator saturations (see the warning)", r.saturations.size());
   std::printf("\n");
 }
 
@@ -95,6 +96,19 @@ int run_response(const ResponseArgs& a) {
     model = compile(load_chain(a.model, a.globals));
     o.source = a.model;
   }
+  // Gearbox compliance added on the command line: NAME=STIFFNESS:DAMPING:MOTOR_INERTIA,...
+  if (!a.elastic.empty())
+    for (const std::string& item : split(a.elastic, ',')) {
+      const auto eq = item.find('=');
+      const std::vector<std::string> v = eq == std::string::npos ? std::vector<std::string>{} : split(item.substr(eq + 1), ':');
+      if (v.size() != 3) throw Error("--elastic: '" + item + "' is not NAME=STIFFNESS:DAMPING:MOTOR_INERTIA");
+      const std::string name = item.substr(0, eq);
+      Elastic e;
+      e.stiffness = parse_finite(v[0], "--elastic " + name + " stiffness");
+      e.damping = parse_finite(v[1], "--elastic " + name + " damping");
+      e.motor_inertia = parse_finite(v[2], "--elastic " + name + " motor inertia");
+      response::make_elastic(model, name, e);
+    }
   if (!a.controller.empty()) o.controller = sim::parse_controller(a.controller);
   if (o.controller == sim::ControllerKind::Passive) throw Error("--controller: the loop needs pd or computed-torque");
   if (a.omega > 0) o.omega = a.omega;
@@ -161,6 +175,8 @@ void add_response(CLI::App& app, Action& action) {
   sub->add_option("--input", a->input, "reference (default), torque or force (an external load)");
   sub->add_option("--measure", a->measure, "link (default) or motor: which side of an elastic joint is measured");
   sub->add_flag("--modes", a->modes, "Only linearise the loop and report its modes (no simulation)");
+  sub->add_option("--elastic", a->elastic,
+                  "Make joints elastic: NAME=STIFFNESS:DAMPING:MOTOR_INERTIA,... (N m/rad, N m s/rad, kg m^2 at the joint)");
   sub->add_option("--controller", a->controller, "pd (default) or computed-torque");
   sub->add_option("--kp", a->kp, "Stiffness gain: one value for every joint, or NAME=V,...");
   sub->add_option("--kd", a->kd, "Damping gain: one value for every joint, or NAME=V,...");

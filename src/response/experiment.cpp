@@ -266,6 +266,24 @@ void estimate(Result& res, const Signal& signal) {
 
 }  // namespace
 
+void make_elastic(Model& model, const std::string& joint, const Elastic& e) {
+  const int iv = require_coordinate(model, joint, "--elastic");
+  JointInfo& j = model.joints[model.independent[iv]];
+  const std::string what = "--elastic " + joint + ": ";
+  if (!(e.stiffness > 0) || !std::isfinite(e.stiffness))
+    throw Error(what + "stiffness " + format_number(e.stiffness) + " (must be positive)");
+  if (!(e.motor_inertia > 0) || !std::isfinite(e.motor_inertia))
+    throw Error(what + "motor inertia " + format_number(e.motor_inertia) + " (must be positive)");
+  if (!(e.damping >= 0) || !std::isfinite(e.damping)) throw Error(what + "damping " + format_number(e.damping) + " (must not be negative)");
+  j.elastic = e;
+  // Motor coordinates in joint order, as compile() numbers them.
+  model.motors.clear();
+  for (int k = 0; k < static_cast<int>(model.joints.size()); ++k) {
+    model.joints[k].motor = model.joints[k].elastic ? static_cast<int>(model.motors.size()) : -1;
+    if (model.joints[k].elastic) model.motors.push_back(k);
+  }
+}
+
 Model with_payload(const Model& model, const Options& options) {
   Model m = model;
   if (options.payload == 0) return m;
@@ -287,7 +305,14 @@ Model with_payload(const Model& model, const Options& options) {
   return m;
 }
 
-Result analyse(const Model& model, const Options& options) {
+// The modes need no excitation: without one, the first joint's actuator and position stand for it.
+static Options with_target(const Model& model, Options options) {
+  if (options.joint.empty() && options.tcp.empty() && model.nv > 0) options.joint = model.joints[model.independent[0]].name;
+  return options;
+}
+
+Result analyse(const Model& model, const Options& given) {
+  const Options options = with_target(model, given);
   Result res;
   res.model_name = model.name;
   res.source = options.source.empty() ? model.source : options.source;
@@ -303,6 +328,7 @@ Result analyse(const Model& model, const Options& options) {
 
 Result run(const Model& model, const Options& options) {
   check_timing(options);
+  detail::resolve_target(model, options);
   Result res = analyse(model, options);
   const Model m = with_payload(model, options);
   const Target target = detail::resolve_target(m, options);
@@ -365,7 +391,7 @@ std::vector<SweepPoint> sweep(const Model& model, const Options& options, const 
   const std::vector<double> ms = payloads.empty() ? std::vector<double>{options.payload} : payloads;
   for (const Eigen::VectorXd& q : qs)
     for (double mass : ms) {
-      Options o = options;
+      Options o = with_target(model, options);
       o.q0 = q;
       o.payload = mass;
       const Model m = with_payload(model, o);

@@ -162,18 +162,25 @@ void bode(const Result& r, const std::string& path) {
   line(mf, cm, kModel, 2.0);
   line(mf, dm, kDiscrete, 1.0, 2);
   line(lf, mag, kMeasured, 1.3);
-  // The modes, and the resonances found in the estimate.
+  // The modes (labels stepped down where they would overlap), and the resonances of the estimate.
+  double last_label = -1e9;
+  int row = 0;
   for (const Mode& m : r.modes)
     if (m.f_hz > 0 && std::log10(m.f_hz) >= a && std::log10(m.f_hz) <= b) {
-      vline(std::log10(m.f_hz), m0 - 0.06 * (m1 - m0), m1 + 0.06 * (m1 - m0), kMark, 3);
+      const double x = std::log10(m.f_hz);
+      vline(x, m0 - 0.06 * (m1 - m0), m1 + 0.06 * (m1 - m0), kMark, 3);
+      row = x - last_label < 0.09 * (b - a) ? (row + 1) % 5 : 0;
+      last_label = row == 0 ? x : last_label;
       plcol0(kMark);
-      plptex(std::log10(m.f_hz), m1 - 0.04 * (m1 - m0), 1, 0, -0.05, hz(m.f_hz).c_str());
+      plptex(x, m1 - (0.04 + 0.06 * row) * (m1 - m0), 1, 0, -0.05, hz(m.f_hz).c_str());
     }
-  for (const Peak& p : r.resonances) {
-    const double x = std::log10(p.f_hz), y = p.magnitude_db;
-    plcol0(kMeasured);
-    plpoin(1, &x, &y, 4);
-  }
+  // Peaks as circles, dips (antiresonances) as triangles.
+  for (const auto& [peaks, glyph] : {std::pair{&r.resonances, 4}, std::pair{&r.dips, 7}})
+    for (const Peak& p : *peaks) {
+      const double x = std::log10(p.f_hz), y = p.magnitude_db;
+      plcol0(kMeasured);
+      plpoin(1, &x, &y, glyph);
+    }
   legend({{"simulated (Bullet)", kMeasured}, {"linearised, continuous", kModel}, {"linearised, discrete", kDiscrete},
           {"modes", kMark}},
          {1, 1, 2, 3});

@@ -87,6 +87,38 @@ TEST(ResponseCli, ModesSweepOverPayloadsAndPoses) {
   EXPECT_EQ(j["modes"].size(), 6u);
 }
 
+TEST(ResponseCli, TheResponseSceneRunsAndCarriesItsPayload) {
+  // `klimt run` holds the arm still with the block; `klimt response` carries the block as a payload.
+  klimt::test::TempDir dir("klimt_response");
+  const std::string scene = src("scenes/response_industrial.yaml");
+  CliRun r = klimt_cli(dir, "run " + scene + " --no-video --no-plots --quiet -o " + (dir / "run").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = klimt_cli(dir, "response " + scene + " --modes --json -o " + (dir / "modes").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json loaded = json::parse(r.out);
+  EXPECT_EQ(loaded["loop"]["controller"], "pd");
+  EXPECT_EQ(loaded["modes"].size(), 7u);  // six arm joints and the gripper's
+  // The same without the block: the payload lowers the first mode.
+  const std::string bare = (dir / "bare.yaml").string();
+  {
+    std::ifstream in(scene);
+    std::stringstream text;
+    text << in.rdbuf();
+    std::string s = text.str();
+    s.replace(s.find("  - attach: {object: block, to: hand}\n"), std::string("  - attach: {object: block, to: hand}\n").size(), "");
+    for (size_t p; (p = s.find("../assets/")) != std::string::npos;) s.replace(p, 10, src("assets/"));
+    std::ofstream(bare) << s;
+  }
+  r = klimt_cli(dir, "response " + bare + " --modes --json -o " + (dir / "bare").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json unloaded = json::parse(r.out);
+  EXPECT_LT(loaded["modes"][0]["f_hz"].get<double>(), unloaded["modes"][0]["f_hz"].get<double>());
+  // Gearbox compliance from the command line: one motor mode more per elastic joint.
+  r = klimt_cli(dir, "response " + scene + " --modes --json --elastic a2=3e5:100:3,a3=1.5e5:50:1.5 -o " + (dir / "elastic").string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["modes"].size(), 9u);
+}
+
 TEST(ResponseCli, BadInputIsExit1WithOneLineNamingTheValue) {
   klimt::test::TempDir dir("klimt_response");
   const std::string model = disk_file(dir, "disk.yaml");
@@ -108,6 +140,10 @@ TEST(ResponseCli, BadInputIsExit1WithOneLineNamingTheValue) {
       {"--tcp tip --direction q --excite step:0.1", {"unknown direction 'q'"}},
       {"--joint disk --input push --excite step:0.1", {"unknown input 'push'"}},
       {"--joint disk --excite step:0.1 --gravity sideways", {"--gravity", "sideways"}},
+      {"--joint disk --modes --elastic disk=0:1:0.1", {"--elastic disk", "stiffness 0 (must be positive)"}},
+      {"--joint disk --modes --elastic disk=100:1:-0.1", {"motor inertia -0.1 (must be positive)"}},
+      {"--joint disk --modes --elastic follower=100:1:0.1", {"follower", "depends on others"}},
+      {"--joint disk --modes --q0 'disk=0;disk=1' --payload 0,1", {"sweep one of them at a time"}},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);
