@@ -223,7 +223,7 @@ struct Options {
   double dt = 1e-3;
   // Input shaping.
   Shaper shaper = Shaper::None;
-  std::optional<double> shape_f_hz;  ///< the mode to shape against; absent: the first mode
+  std::optional<double> shape_f_hz;  ///< the mode to shape against; absent: the one of largest |participation|
   std::optional<double> shape_zeta;  ///< its damping ratio; absent: the mode's
   std::string source;  ///< names the model in messages (the file)
 };
@@ -258,6 +258,9 @@ struct Mode {
   std::optional<double> damping_ratio; ///< by modal projection (exact for classical damping); absent at f = 0
   bool unstable = false;               ///< a negative stiffness: the loop diverges along it (f_hz of |omega^2|)
   double f_discrete_hz = 0;            ///< where the discrete (integrated) system rings
+  /// Its share of the static response y/u: (c phi)(psi' b) / (psi' M phi omega^2). The mode the
+  /// excitation drives and the output sees most has the largest |participation|.
+  double participation = 0;
   std::vector<std::pair<std::string, double>> shape;  ///< by coordinate, largest entry 1
 };
 /// The modes of the linearised loop, sorted by frequency: the generalized eigenproblem

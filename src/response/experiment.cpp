@@ -336,12 +336,13 @@ Result run(const Model& model, const Options& options) {
 
   std::vector<Impulse> shaper{{0, 1}};
   if (options.shaper != Shaper::None) {
-    // Against the chosen mode: the frequency given, else the lowest one that rings.
+    // Against the chosen mode: the one nearest the frequency given, else the one this input
+    // drives and this output sees most.
     const Mode* mode = nullptr;
     for (const Mode& md : res.modes)
-      if (md.f_hz > 0 && !md.unstable && md.damping_ratio &&
+      if (md.f_hz > 0 && !md.unstable && md.damping_ratio && *md.damping_ratio < 1 &&
           (!mode || (options.shape_f_hz ? std::abs(md.f_hz - *options.shape_f_hz) < std::abs(mode->f_hz - *options.shape_f_hz)
-                                        : md.f_hz < mode->f_hz)))
+                                        : std::abs(md.participation) > std::abs(mode->participation))))
         mode = &md;
     if (!mode && !options.shape_f_hz) throw Error("--shape: the loop has no mode that rings to shape against");
     res.shaper_f_hz = options.shape_f_hz ? *options.shape_f_hz : mode->f_hz;

@@ -375,7 +375,10 @@ std::vector<Mode> modes(const LinearModel& L) {
     const Eigen::VectorXd phi = right.col(i), psi = left.col(i);
     if (!zero && !m.unstable) {
       const double mass = psi.dot(L.M * phi);
-      if (std::abs(mass) > 0) m.damping_ratio = psi.dot(L.D * phi) / (2 * w * mass);
+      if (std::abs(mass) > 0) {
+        m.damping_ratio = psi.dot(L.D * phi) / (2 * w * mass);
+        if (L.c.size() == n && L.b0.size() == n) m.participation = L.c.dot(phi) * psi.dot(L.b0) / (mass * l);
+      }
       // Semi-implicit Euler rings an undamped mode at (2/dt) asin(w dt / 2).
       const double x = w * L.dt / 2;
       m.f_discrete_hz = x < 1 ? 2 / L.dt * std::asin(x) / (2 * M_PI) : std::nan("");

@@ -41,7 +41,7 @@ json modes_json(const std::vector<Mode>& modes) {
   for (const Mode& m : modes) {
     json shape = json::object();
     for (const auto& [name, value] : m.shape) shape[name] = value;
-    json mj = {{"f_hz", m.f_hz}, {"damping_ratio", number(m.damping_ratio)}, {"shape", shape}};
+    json mj = {{"f_hz", m.f_hz}, {"damping_ratio", number(m.damping_ratio)}, {"participation", m.participation}, {"shape", shape}};
     if (m.unstable) mj["unstable"] = true;
     if (m.f_hz > 0 && !m.unstable) {
       mj["f_discrete_hz"] = number(m.f_discrete_hz);
