@@ -76,5 +76,6 @@ void add_simulate(CLI::App& app, Action& action);
 void add_run(CLI::App& app, Action& action);
 void add_render(CLI::App& app, Action& action);
 void add_sweep(CLI::App& app, Action& action);  // sweep and compare
+void add_response(CLI::App& app, Action& action);
 
 }  // namespace klimt::cli

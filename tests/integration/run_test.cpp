@@ -290,18 +290,6 @@ TEST(Run, StepResponseReportsRiseOvershootSettling) {
   const double omega = 20, zeta = 0.6;
   const double overshoot = 100 * std::exp(-M_PI * zeta / std::sqrt(1 - zeta * zeta));
   const double rise = second_order_rise_time(omega, zeta);
-  // The payload drop is that system: once the payload is gone the controller's model is the
-  // robot, and each joint's error returns from where the payload held it to zero. Measured:
-  // overshoot 9.30, 9.27, 9.47 % (a2, a3, a5), rise 0.093, 0.093, 0.091 s (1 ms samples).
-  const json& drop = r["step_response"][1];
-  EXPECT_EQ(drop["kind"], "payload_drop");
-  ASSERT_EQ(drop["joints"].size(), 3u);
-  for (const json& j : drop["joints"]) {
-    SCOPED_TRACE(j["joint"].get<std::string>());
-    EXPECT_NEAR(j["overshoot"].get<double>(), overshoot, 0.3);
-    EXPECT_NEAR(j["rise_time"].get<double>(), rise, 0.002);
-    EXPECT_LT(std::abs(j["steady_state_error"].get<double>()), 1e-7);  // measured 1.1e-9 at most
-  }
   // The step itself is taken holding 5 kg the controller does not know, so it is not that
   // system; what can be asserted in closed form is where it comes to rest: M^ Kp e = delta tau,
   // the payload's gravity torque, so omega^2 M^(q) e = delta tau(q) at q = q_ref - e. The
@@ -322,6 +310,20 @@ TEST(Run, StepResponseReportsRiseOvershootSettling) {
   ASSERT_FALSE(held.empty());
   const json& step = held["step_response"][0];
   ASSERT_EQ(step["joints"].size(), 2u);
+  // The payload drop is that system: once the payload is gone the controller's model is the
+  // robot, and each joint's error returns from where the payload held it to zero (taken from the
+  // long hold: after 1.5 s the wrist still swings, and a step from a moving start is not a
+  // step response). Measured on all three joints (a2, a3, a5): overshoot 9.268 % (the
+  // semi-implicit Euler step at omega dt = 0.02 takes 0.21 points off), rise 0.09258 s.
+  const json& drop = held["step_response"][1];
+  EXPECT_EQ(drop["kind"], "payload_drop");
+  ASSERT_EQ(drop["joints"].size(), 3u);
+  for (const json& j : drop["joints"]) {
+    SCOPED_TRACE(j["joint"].get<std::string>());
+    EXPECT_NEAR(j["overshoot"].get<double>(), overshoot, 0.3);
+    EXPECT_NEAR(j["rise_time"].get<double>(), rise, 1e-3);
+    EXPECT_LT(std::abs(j["steady_state_error"].get<double>()), 1e-7);  // measured 1.1e-9 at most
+  }
   const klimt::Model robot = klimt::compile(klimt::load_robot(klimt::test::source_path("assets/robots/industrial6.yaml")));
   klimt::Model loaded = robot;
   klimt::Payload payload;
