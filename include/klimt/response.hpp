@@ -237,6 +237,9 @@ struct LinearModel {
   /// The same for a piecewise-constant reference (step, impulse, PRBS), which feeds no derivatives.
   bool derivatives = true;
   Eigen::RowVectorXd c;  ///< the output y = c x
+  /// What the reference commands at the output per unit of excitation: 1 for a joint, J_d J+ d for a
+  /// TCP direction d (below 1 where an arm of fewer than six joints cannot move along d alone).
+  double commanded = 1;
   double dt = 0;
   int input_coordinate = -1, output_coordinate = -1;  ///< when one coordinate each (else -1)
   Eigen::VectorXd q0, r0, x0;  ///< operating point: link values, reference, all coordinates

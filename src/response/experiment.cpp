@@ -374,7 +374,8 @@ Result run(const Model& model, const Options& options) {
 
   const Kind kind = options.excitation.kind;
   if (kind == Kind::Step) {
-    const double target_value = options.input == Input::Reference ? options.excitation.amplitude : std::nan("");
+    const double target_value =
+        options.input == Input::Reference ? options.excitation.amplitude * res.linear.commanded : std::nan("");
     res.step = step_metrics(res.t, res.y, options.excitation.start, res.t.back(), target_value);
   }
   // The residual vibration of the TCP and of the measured output after the stop (the shaped

@@ -252,6 +252,7 @@ LinearModel linearise(const Model& model, const Options& options) {
   } else {
     const Eigen::VectorXd d = Eigen::VectorXd::Unit(6, target.row);
     dr = J.completeOrthogonalDecomposition().pseudoInverse() * d;
+    L.commanded = J.row(target.row).dot(dr);
   }
   L.b0 = L.b1 = L.b2 = Eigen::VectorXd::Zero(n);
   // The inertia the controller accelerates (computed torque): the links' and the motors'.

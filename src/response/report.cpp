@@ -109,6 +109,7 @@ std::string to_json(const Result& r, const std::vector<SweepPoint>& sweep) {
   where["output"] = o.joint.empty() ? "tcp " + std::string(to_string(o.direction)) : (o.measure_motor ? "motor" : "link");
   where["excitation"] = to_string(o.excitation);
   where["reference_derivatives"] = L.derivatives;
+  where["commanded"] = L.commanded;
   report["excitation"] = where;
   report["modes"] = modes_json(r.modes);
   json anti = json::array();

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "klimt/io.hpp"
+#include "klimt/kinematics.hpp"
 #include "klimt/response.hpp"
 #include "test_support.hpp"
 
@@ -251,6 +252,44 @@ TEST_F(Response, TwoLinkModesAreTheEigenvaluesOfMinvKp) {
       EXPECT_NEAR(*md.damping_ratio, 0.5, 1e-9);
     }
   }
+}
+
+TEST_F(Response, TcpForceAndReferenceAlongADirection) {
+  // The planar arm without gravity under PD: a step force F along y at the hand moves it by the
+  // static compliance J_y Kp^-1 J_y' F; a step of the TCP reference along y moves it by the step.
+  const Model m = two_link();
+  const Eigen::Vector2d q0(0.3, 1.1);
+  response::Options o;
+  o.tcp = "hand";
+  o.direction = response::Direction::Y;
+  o.gravity = false;
+  o.q0 = q0;
+  o.kp = {{"upper", 400}, {"fore", 150}};
+  o.kd = {{"upper", 40}, {"fore", 12}};
+  o.input = Input::Force;
+  o.excitation = response::parse_excitation("step:0.2");
+  o.duration = 4;
+  const response::Result r = response::run(m, o);
+  Data d(m);
+  fk(m, d, q0);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, 2);
+  jacobian(m, d, find_frame(m, "hand"), Expressed::World, J);
+  const Eigen::Vector2d Jy = J.row(1).transpose();
+  const double compliance = Jy.dot(Eigen::Vector2d(Jy[0] / 400, Jy[1] / 150));
+  ASSERT_TRUE(r.step);
+  EXPECT_NEAR(r.step->final / (0.2 * compliance), 1, 2e-3) << r.step->final;
+  // The same from the linearisation's static answer, exactly.
+  EXPECT_NEAR(r.linear.c.dot(r.linear.K.lu().solve(r.linear.b0)) / compliance, 1, 1e-12);
+  o.input = Input::Reference;
+  o.excitation = response::parse_excitation("step:0.001");  // small: J and the direction hold
+  const response::Result ref = response::run(m, o);
+  // Two joints cannot move the hand along y alone: J+ d commands J_y J+ e_y of it (least squares
+  // over translation and rotation), and the arm gets there.
+  const double commanded = J.row(1).dot(J.completeOrthogonalDecomposition().pseudoInverse() * Eigen::VectorXd::Unit(6, 1));
+  EXPECT_NEAR(ref.linear.commanded, commanded, 1e-12);
+  EXPECT_NEAR(ref.step->to, 0.001 * commanded, 1e-15);
+  EXPECT_NEAR(ref.step->final / (0.001 * commanded), 1, 1e-3);
+  EXPECT_NEAR(ref.step->steady_state_error, 0, 1e-6);
 }
 
 TEST_F(Response, GravityStiffnessIsTheDerivativeOfTheGravityTorques) {
