@@ -234,7 +234,8 @@ struct LinearModel {
   Eigen::MatrixXd M, D, K;  ///< n x n
   /// The input: B(s) = b0 + s b1 + s^2 b2 (a reference with its derivatives; a force is b0 alone).
   Eigen::VectorXd b0, b1, b2;
-  /// The same for a piecewise-constant reference (step, impulse, PRBS), which feeds no derivatives.
+  /// False where b1 and b2 are zero: a force, or a piecewise-constant reference (step, impulse,
+  /// PRBS), which feeds no derivatives.
   bool derivatives = true;
   Eigen::RowVectorXd c;  ///< the output y = c x
   /// What the reference commands at the output per unit of excitation: 1 for a joint, J_d J+ d for a
@@ -243,6 +244,7 @@ struct LinearModel {
   double dt = 0;
   int input_coordinate = -1, output_coordinate = -1;  ///< when one coordinate each (else -1)
   Eigen::VectorXd q0, r0, x0;  ///< operating point: link values, reference, all coordinates
+  Eigen::VectorXd dr;          ///< the reference's direction (nv): e_j, or J+ d for a TCP direction d
   Eigen::VectorXd kp, kd;      ///< the controller's gains (nv)
 };
 

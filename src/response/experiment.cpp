@@ -85,6 +85,43 @@ struct Record {
   long steps = 0;
 };
 
+// The record of a run relative to the operating point: the excitation, the output (a joint, its
+// motor, or the TCP along the direction) and the TCP's displacement at every step.
+Record measure(const Model& m, const LinearModel& L, const Options& o, const Target& target, const Shaped& s,
+               const sim::Recording& r) {
+  const int nv = m.nv;
+  Record out;
+  Data d(m);
+  fk(m, d, L.q0);
+  const Eigen::Isometry3d X0 = frame_pose(d, target.frame);
+  Eigen::VectorXd q(nv);
+  for (size_t k = 0; k < r.t.size(); ++k) {
+    for (int iv = 0; iv < nv; ++iv) q[iv] = r.q[k][m.independent[iv]];
+    fk(m, d, q);
+    const Eigen::Isometry3d& X = frame_pose(d, target.frame);
+    const Eigen::Vector3d dp = X.translation() - X0.translation();
+    double y = 0;
+    if (target.tcp) {
+      if (target.row < 3) {
+        y = dp[target.row];
+      } else {
+        const Eigen::AngleAxisd rot(X.linear() * X0.linear().transpose());
+        y = (rot.angle() * rot.axis())[target.row - 3];
+      }
+    } else if (o.measure_motor) {
+      const int motor = m.joints[target.joint].motor;
+      y = r.q_motor[k][motor] - L.x0[nv + motor];
+    } else {
+      y = r.q[k][target.joint] - L.q0[target.iv];
+    }
+    out.t.push_back(r.t[k]);
+    out.u.push_back(s.value(r.t[k]));
+    out.y.push_back(y);
+    out.tcp.push_back(dp);
+  }
+  return out;
+}
+
 // One simulated run of the loop under the (shaped) excitation.
 Record simulate(const Model& m, const LinearModel& L, const Options& o, const Target& target, const Shaped& s) {
   const auto wall0 = std::chrono::steady_clock::now();
@@ -104,21 +141,9 @@ Record simulate(const Model& m, const LinearModel& L, const Options& o, const Ta
   so.controller = detail::controller_options(m, o, L.q0);
   sim::Simulation sim(world, so);
 
-  // The reference moves along dr (the input's direction in the reference's coordinates); a force
-  // goes on the joint's actuator or on the links as J' d.
+  // The reference moves along dr; a force goes on the joint's actuator or on the links as J' d.
   const bool force = o.input != Input::Reference;
-  Eigen::VectorXd dr = Eigen::VectorXd::Zero(nv);
-  if (!force) {
-    if (target.iv >= 0) {
-      dr[target.iv] = 1;
-    } else {
-      Data d(m);
-      Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, nv);
-      fk(m, d, L.q0);
-      jacobian(m, d, target.frame, Expressed::World, J);
-      dr = J.completeOrthogonalDecomposition().pseudoInverse() * Eigen::VectorXd::Unit(6, target.row);
-    }
-  }
+  const Eigen::VectorXd dr = L.dr;
   const Eigen::VectorXd r0 = L.r0;
   const bool smooth = L.derivatives;
   const sim::Simulation::ReferenceFunction reference = [&](double t, Eigen::Ref<Eigen::VectorXd> q,
@@ -157,38 +182,8 @@ Record simulate(const Model& m, const LinearModel& L, const Options& o, const Ta
   if (settle < 0) settle = o.excitation.kind == Kind::Step || o.excitation.kind == Kind::Impulse ? 0.0 : 1.0;
   sim.run_until(std::max(o.duration, s.stop_time()) + settle);
 
-  // The record, relative to the operating point.
-  const sim::Recording& r = sim.recording();
-  Record out;
-  Data d(m);
-  fk(m, d, L.q0);
-  const Eigen::Isometry3d X0 = frame_pose(d, target.frame);
-  Eigen::VectorXd q(nv);
-  for (size_t k = 0; k < r.t.size(); ++k) {
-    for (int iv = 0; iv < nv; ++iv) q[iv] = r.q[k][m.independent[iv]];
-    fk(m, d, q);
-    const Eigen::Isometry3d& X = frame_pose(d, target.frame);
-    const Eigen::Vector3d dp = X.translation() - X0.translation();
-    double y = 0;
-    if (target.tcp) {
-      if (target.row < 3) {
-        y = dp[target.row];
-      } else {
-        const Eigen::AngleAxisd rot(X.linear() * X0.linear().transpose());
-        y = (rot.angle() * rot.axis())[target.row - 3];
-      }
-    } else if (o.measure_motor) {
-      const int motor = m.joints[target.joint].motor;
-      y = r.q_motor[k][motor] - L.x0[nv + motor];
-    } else {
-      y = r.q[k][target.joint] - L.q0[target.iv];
-    }
-    out.t.push_back(r.t[k]);
-    out.u.push_back(s.value(r.t[k]));
-    out.y.push_back(y);
-    out.tcp.push_back(dp);
-  }
-  out.saturations = r.saturations;
+  Record out = measure(m, L, o, target, s, sim.recording());
+  out.saturations = sim.recording().saturations;
   out.steps = world.steps();
   out.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return out;

@@ -173,52 +173,52 @@ Eigen::MatrixXd gravity_stiffness(const Model& model, const Eigen::VectorXd& q, 
   return d.dqall_dq.transpose() * K_all * d.dqall_dq;
 }
 
-LinearModel linearise(const Model& model, const Options& options) {
-  const std::string ctx = detail::context(model, options);
-  const Eigen::VectorXd q0 = detail::operating_point(model, options);
-  const Target target = detail::resolve_target(model, options);
-  if (!(options.dt > 0) || !std::isfinite(options.dt)) throw Error("--dt: must be positive, got " + format_number(options.dt));
+namespace {
+
+// The loop at rest at q0, as the steps of linearise() share it.
+struct Rest {
+  Eigen::VectorXd q0;
+  Eigen::Vector3d gravity;
+  Eigen::MatrixXd M;        // of the links
+  Eigen::VectorXd g;        // gravity torques at q0
+  Eigen::VectorXd x_meas;   // what each joint's controller measures at rest (a motor for an elastic joint)
+  std::vector<int> own;     // the coordinate each joint's controller measures and drives
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J;  // of the TCP, for TCP targets
+};
+
+// The robot: mass, gravity stiffness, springs and joint damping in x = [q; theta]; at rest the
+// springs hold the links against gravity, the motors sit ahead of them by g / k.
+Rest plant(const Model& model, const Options& options, const Target& target, const std::string& ctx, LinearModel& L) {
   const int nv = model.nv, nm = static_cast<int>(model.motors.size()), n = nv + nm;
-  const Eigen::Vector3d gravity = options.gravity ? kGravity : Eigen::Vector3d::Zero();
-  LinearModel L;
-  L.dt = options.dt;
-  L.q0 = q0;
-  for (int iv = 0; iv < nv; ++iv) L.coordinates.push_back(model.joints[model.independent[iv]].name);
-  for (int k : model.motors) L.coordinates.push_back(model.joints[k].name + ":motor");
-
+  Rest r;
+  r.q0 = L.q0;
+  r.gravity = options.gravity ? kGravity : Eigen::Vector3d::Zero();
   Data data(model);
-  Eigen::MatrixXd M(nv, nv);
-  crba(model, data, q0, M);
-  if (Eigen::LLT<Eigen::MatrixXd>(M).info() != Eigen::Success || M.diagonal().minCoeff() <= 0)
+  r.M.resize(nv, nv);
+  crba(model, data, r.q0, r.M);
+  if (Eigen::LLT<Eigen::MatrixXd>(r.M).info() != Eigen::Success || r.M.diagonal().minCoeff() <= 0)
     throw Error(ctx + "the mass matrix at the operating point is not positive definite: a moving body has no mass or inertia");
-  Eigen::VectorXd g(nv);
-  rnea(model, data, q0, Eigen::VectorXd::Zero(nv), Eigen::VectorXd::Zero(nv), g, gravity);
-  const Eigen::MatrixXd Gs = gravity_stiffness(model, q0, gravity);
-
-  // Each joint's controller measures and drives its own coordinate: the motor of an elastic joint.
-  std::vector<int> own(nv);
+  r.g.resize(nv);
+  rnea(model, data, r.q0, Eigen::VectorXd::Zero(nv), Eigen::VectorXd::Zero(nv), r.g, r.gravity);
+  r.own.resize(nv);
   for (int iv = 0; iv < nv; ++iv) {
     const JointInfo& j = model.joints[model.independent[iv]];
-    own[iv] = j.motor >= 0 ? nv + j.motor : iv;
+    r.own[iv] = j.motor >= 0 ? nv + j.motor : iv;
   }
-  // The rest: the springs hold the links against gravity, the motors sit ahead by g / k.
   L.x0 = Eigen::VectorXd::Zero(n);
-  L.x0.head(nv) = q0;
-  Eigen::VectorXd x_meas0 = q0;
+  L.x0.head(nv) = r.q0;
+  r.x_meas = r.q0;
   for (int m = 0; m < nm; ++m) {
     const JointInfo& j = model.joints[model.motors[m]];
-    L.x0[nv + m] = q0[j.iq] + g[j.iv] / j.elastic->stiffness;
-    x_meas0[j.iq] = L.x0[nv + m];
+    L.x0[nv + m] = r.q0[j.iq] + r.g[j.iv] / j.elastic->stiffness;
+    r.x_meas[j.iq] = L.x0[nv + m];
   }
-
-  L.M = Eigen::MatrixXd::Zero(n, n);
-  L.D = Eigen::MatrixXd::Zero(n, n);
-  L.K = Eigen::MatrixXd::Zero(n, n);
-  L.M.topLeftCorner(nv, nv) = M;
-  L.K.topLeftCorner(nv, nv) = Gs;
+  L.M = L.D = L.K = Eigen::MatrixXd::Zero(n, n);
+  L.M.topLeftCorner(nv, nv) = r.M;
+  L.K.topLeftCorner(nv, nv) = gravity_stiffness(model, r.q0, r.gravity);
   if (options.joint_damping > 0) {
     // The damping acts on every joint, dependent ones too: G' c G in independent coordinates.
-    expand_dependent(model, data, q0);
+    expand_dependent(model, data, r.q0);
     coupling_jacobian(model, data);
     L.D.topLeftCorner(nv, nv) += options.joint_damping * data.dqall_dq.transpose() * data.dqall_dq;
   }
@@ -234,31 +234,25 @@ LinearModel linearise(const Model& model, const Options& options) {
       (*A)(b, a) -= value;
     }
   }
+  r.J.resize(6, nv);
+  if (target.tcp) {
+    fk(model, data, r.q0);
+    jacobian(model, data, target.frame, Expressed::World, r.J);
+  }
+  return r;
+}
 
-  // The controller.
-  const sim::ControllerOptions co = detail::controller_options(model, options, q0);
-  const sim::Gains gains = sim::default_gains(model, co, q0);
+// The controller closes the loop: its stiffness and damping, the reference input vectors along
+// dr (b0 + s b1 + s^2 b2), and the reference at rest.
+void close_loop(const Model& model, const Options& options, const Rest& r, const Eigen::VectorXd& dr, const std::string& ctx,
+                LinearModel& L) {
+  const int nv = model.nv, n = static_cast<int>(L.M.rows());
+  const sim::Gains gains = sim::default_gains(model, detail::controller_options(model, options, r.q0), r.q0);
   L.kp = gains.kp;
   L.kd = gains.kd;
-  // The reference's direction dr in the independent coordinates.
-  Eigen::VectorXd dr = Eigen::VectorXd::Zero(nv);
-  Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, nv);
-  if (target.tcp) {
-    fk(model, data, q0);
-    jacobian(model, data, target.frame, Expressed::World, J);
-  }
-  if (target.iv >= 0) {
-    dr[target.iv] = 1;
-  } else {
-    const Eigen::VectorXd d = Eigen::VectorXd::Unit(6, target.row);
-    dr = J.completeOrthogonalDecomposition().pseudoInverse() * d;
-    L.commanded = J.row(target.row).dot(dr);
-  }
   L.b0 = L.b1 = L.b2 = Eigen::VectorXd::Zero(n);
-  // The inertia the controller accelerates (computed torque): the links' and the motors'.
-  Eigen::MatrixXd Mc = M;
-  for (int k : model.motors) Mc(model.joints[k].iv, model.joints[k].iv) += model.joints[k].elastic->motor_inertia;
-  Eigen::VectorXd r0 = x_meas0;
+  const std::vector<int>& own = r.own;
+  Eigen::VectorXd r0 = r.x_meas;
   if (options.controller == sim::ControllerKind::Pd) {
     for (int iv = 0; iv < nv; ++iv) {
       L.K(own[iv], own[iv]) += L.kp[iv];
@@ -266,33 +260,36 @@ LinearModel linearise(const Model& model, const Options& options) {
       L.b0[own[iv]] += L.kp[iv] * dr[iv];
       L.b1[own[iv]] += L.kd[iv] * dr[iv];
       // Held against gravity by kp (r0 - x) = g.
-      if (std::abs(g[iv]) > 1e-12) {
+      if (std::abs(r.g[iv]) > 1e-12) {
         if (!(L.kp[iv] > 0))
           throw Error(ctx + "joint '" + L.coordinates[iv] + "' has kp = 0 and cannot hold the operating point against gravity (" +
-                      format_number(g[iv]) + " N m): give it a gain or --gravity off");
-        r0[iv] += g[iv] / L.kp[iv];
+                      format_number(r.g[iv]) + " N m): give it a gain or --gravity off");
+        r0[iv] += r.g[iv] / L.kp[iv];
       }
     }
   } else if (options.controller == sim::ControllerKind::ComputedTorque) {
-    // tau = Mc (r'' + Kp (r - x) + Kd (r' - x')) + g(x): its stiffness Mc Kp - dg/dx at the
-    // measured coordinates (the gravity feed-forward's own derivative).
-    const Eigen::MatrixXd Gc = gravity_stiffness(model, x_meas0, gravity);
+    // tau = Mc (r'' + Kp (r - x) + Kd (r' - x')) + g(x), Mc the links' and the motors' inertia:
+    // its stiffness Mc Kp - dg/dx at the measured coordinates (the feed-forward's own derivative).
+    Eigen::MatrixXd Mc = r.M;
+    for (int k : model.motors) Mc(model.joints[k].iv, model.joints[k].iv) += model.joints[k].elastic->motor_inertia;
+    const Eigen::MatrixXd Gc = gravity_stiffness(model, r.x_meas, r.gravity);
+    Data data(model);
     Eigen::VectorXd g_meas(nv);
-    rnea(model, data, x_meas0, Eigen::VectorXd::Zero(nv), Eigen::VectorXd::Zero(nv), g_meas, gravity);
+    rnea(model, data, r.x_meas, Eigen::VectorXd::Zero(nv), Eigen::VectorXd::Zero(nv), g_meas, r.gravity);
     for (int k = 0; k < nv; ++k)
       for (int l = 0; l < nv; ++l) {
         L.K(own[k], own[l]) += Mc(k, l) * L.kp[l] - Gc(k, l);
         L.D(own[k], own[l]) += Mc(k, l) * L.kd[l];
       }
-    const Eigen::VectorXd Mdr = Mc * dr;
+    const Eigen::VectorXd b0 = Mc * L.kp.cwiseProduct(dr), b1 = Mc * L.kd.cwiseProduct(dr), b2 = Mc * dr;
     for (int k = 0; k < nv; ++k) {
-      L.b0[own[k]] = (Mc * L.kp.cwiseProduct(dr))[k];
-      L.b1[own[k]] = (Mc * L.kd.cwiseProduct(dr))[k];
-      L.b2[own[k]] = Mdr[k];
+      L.b0[own[k]] = b0[k];
+      L.b1[own[k]] = b1[k];
+      L.b2[own[k]] = b2[k];
     }
     // The feed-forward holds the links where the controller believes them; what is left over
     // (the springs' windup) is held by Kp.
-    const Eigen::VectorXd rest = g - g_meas;
+    const Eigen::VectorXd rest = r.g - g_meas;
     if (rest.cwiseAbs().maxCoeff() > 1e-12) {
       if ((L.kp.array() <= 0).any())
         throw Error(ctx + "computed torque with kp = 0 cannot hold the elastic joints against gravity: give gains or --gravity off");
@@ -302,33 +299,55 @@ LinearModel linearise(const Model& model, const Options& options) {
     throw Error(ctx + "the loop needs a controller: pd or computed-torque");
   }
   L.r0 = r0;
+}
 
-  // A force instead of the reference: on the joint's actuator, or J' d at the TCP.
+}  // namespace
+
+LinearModel linearise(const Model& model, const Options& options) {
+  const std::string ctx = detail::context(model, options);
+  const Target target = detail::resolve_target(model, options);
+  if (!(options.dt > 0) || !std::isfinite(options.dt)) throw Error("--dt: must be positive, got " + format_number(options.dt));
+  const int nv = model.nv, n = nv + static_cast<int>(model.motors.size());
+  LinearModel L;
+  L.dt = options.dt;
+  L.q0 = detail::operating_point(model, options);
+  for (int iv = 0; iv < nv; ++iv) L.coordinates.push_back(model.joints[model.independent[iv]].name);
+  for (int k : model.motors) L.coordinates.push_back(model.joints[k].name + ":motor");
+  const Rest rest = plant(model, options, target, ctx, L);
+
+  // The reference's direction in the independent coordinates: the joint, or J+ d for a TCP.
+  Eigen::VectorXd dr = Eigen::VectorXd::Zero(nv);
+  if (target.iv >= 0) {
+    dr[target.iv] = 1;
+  } else {
+    dr = rest.J.completeOrthogonalDecomposition().pseudoInverse() * Eigen::VectorXd::Unit(6, target.row);
+    L.commanded = rest.J.row(target.row).dot(dr);
+  }
+  L.dr = dr;
+  close_loop(model, options, rest, dr, ctx, L);
+
+  // A force instead of the reference: on the joint's actuator, or J' d at the TCP. Only the
+  // smooth excitations feed the reference's derivatives.
   const bool force = options.input != Input::Reference;
-  L.derivatives = !force && (options.excitation.kind == Excitation::Kind::Sine ||
-                             options.excitation.kind == Excitation::Kind::Chirp ||
-                             options.excitation.kind == Excitation::Kind::Multisine);
+  const Excitation::Kind kind = options.excitation.kind;
+  L.derivatives = !force && (kind == Excitation::Kind::Sine || kind == Excitation::Kind::Chirp || kind == Excitation::Kind::Multisine);
   if (force) {
     L.b0.setZero();
-    L.b1.setZero();
-    L.b2.setZero();
     if (target.iv >= 0) {
-      L.b0[own[target.iv]] = 1;
-      L.input_coordinate = own[target.iv];
+      L.b0[rest.own[target.iv]] = 1;
+      L.input_coordinate = rest.own[target.iv];
     } else {
-      L.b0.head(nv) = J.row(target.row).transpose();
+      L.b0.head(nv) = rest.J.row(target.row).transpose();
     }
   }
-  if (!L.derivatives) {
-    L.b1.setZero();
-    L.b2.setZero();
-  }
+  if (!L.derivatives) L.b1.setZero(), L.b2.setZero();
+  // The output: the joint (its link or its motor) or the TCP along d.
   L.c = Eigen::RowVectorXd::Zero(n);
   if (target.iv >= 0) {
-    L.output_coordinate = options.measure_motor ? own[target.iv] : target.iv;
+    L.output_coordinate = options.measure_motor ? rest.own[target.iv] : target.iv;
     L.c[L.output_coordinate] = 1;
   } else {
-    L.c.head(nv) = J.row(target.row);
+    L.c.head(nv) = rest.J.row(target.row);
   }
   return L;
 }

@@ -419,10 +419,10 @@ TEST_F(Response, ZvdShapingRemovesTheResidualVibration) {
   EXPECT_NEAR(nominal.shaper_zeta, zeta, 1e-9);
   const double removed = 1 - nominal.residual_output->peak_amplitude / nominal.residual_output_unshaped->peak_amplitude;
   EXPECT_GE(removed, 0.99) << removed;
-  // Shaped against a mode 15 % off, either way.
+  // The mode 15 % off the shaper's frequency, either way.
   for (double error : {0.85, 1.15}) {
     response::Options off = o;
-    off.shape_f_hz = 2 * error;
+    off.shape_f_hz = 2 / error;
     off.shape_zeta = zeta;
     const response::Result r = response::run(m, off);
     const double gone = 1 - r.residual_output->peak_amplitude / r.residual_output_unshaped->peak_amplitude;
@@ -431,7 +431,7 @@ TEST_F(Response, ZvdShapingRemovesTheResidualVibration) {
   // ZV is less robust than ZVD.
   response::Options zv = o;
   zv.shaper = response::Shaper::Zv;
-  zv.shape_f_hz = 2 * 1.15;
+  zv.shape_f_hz = 2 / 1.15;
   zv.shape_zeta = zeta;
   const response::Result rz = response::run(m, zv);
   EXPECT_LT(1 - rz.residual_output->peak_amplitude / rz.residual_output_unshaped->peak_amplitude, 0.9);
