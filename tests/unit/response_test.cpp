@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "klimt/io.hpp"
+#include "klimt/kinematics.hpp"
 #include "klimt/response.hpp"
 #include "test_support.hpp"
 
@@ -253,6 +254,44 @@ TEST_F(Response, TwoLinkModesAreTheEigenvaluesOfMinvKp) {
   }
 }
 
+TEST_F(Response, TcpForceAndReferenceAlongADirection) {
+  // The planar arm without gravity under PD: a step force F along y at the hand moves it by the
+  // static compliance J_y Kp^-1 J_y' F; a step of the TCP reference along y moves it by the step.
+  const Model m = two_link();
+  const Eigen::Vector2d q0(0.3, 1.1);
+  response::Options o;
+  o.tcp = "hand";
+  o.direction = response::Direction::Y;
+  o.gravity = false;
+  o.q0 = q0;
+  o.kp = {{"upper", 400}, {"fore", 150}};
+  o.kd = {{"upper", 40}, {"fore", 12}};
+  o.input = Input::Force;
+  o.excitation = response::parse_excitation("step:0.2");
+  o.duration = 4;
+  const response::Result r = response::run(m, o);
+  Data d(m);
+  fk(m, d, q0);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, 2);
+  jacobian(m, d, find_frame(m, "hand"), Expressed::World, J);
+  const Eigen::Vector2d Jy = J.row(1).transpose();
+  const double compliance = Jy.dot(Eigen::Vector2d(Jy[0] / 400, Jy[1] / 150));
+  ASSERT_TRUE(r.step);
+  EXPECT_NEAR(r.step->final / (0.2 * compliance), 1, 2e-3) << r.step->final;
+  // The same from the linearisation's static answer, exactly.
+  EXPECT_NEAR(r.linear.c.dot(r.linear.K.lu().solve(r.linear.b0)) / compliance, 1, 1e-12);
+  o.input = Input::Reference;
+  o.excitation = response::parse_excitation("step:0.001");  // small: J and the direction hold
+  const response::Result ref = response::run(m, o);
+  // Two joints cannot move the hand along y alone: J+ d commands J_y J+ e_y of it (least squares
+  // over translation and rotation), and the arm gets there.
+  const double commanded = J.row(1).dot(J.completeOrthogonalDecomposition().pseudoInverse() * Eigen::VectorXd::Unit(6, 1));
+  EXPECT_NEAR(ref.linear.commanded, commanded, 1e-12);
+  EXPECT_NEAR(ref.step->to, 0.001 * commanded, 1e-15);
+  EXPECT_NEAR(ref.step->final / (0.001 * commanded), 1, 1e-3);
+  EXPECT_NEAR(ref.step->steady_state_error, 0, 1e-6);
+}
+
 TEST_F(Response, GravityStiffnessIsTheDerivativeOfTheGravityTorques) {
   // A vertical arm (axes along y) and the industrial arm: analytic against central differences.
   for (const Model& m : {two_link("[0, 1, 0]"), compile(load_robot(test::source_path("assets/robots/industrial6.yaml")))}) {
@@ -380,10 +419,10 @@ TEST_F(Response, ZvdShapingRemovesTheResidualVibration) {
   EXPECT_NEAR(nominal.shaper_zeta, zeta, 1e-9);
   const double removed = 1 - nominal.residual_output->peak_amplitude / nominal.residual_output_unshaped->peak_amplitude;
   EXPECT_GE(removed, 0.99) << removed;
-  // Shaped against a mode 15 % off, either way.
+  // The mode 15 % off the shaper's frequency, either way.
   for (double error : {0.85, 1.15}) {
     response::Options off = o;
-    off.shape_f_hz = 2 * error;
+    off.shape_f_hz = 2 / error;
     off.shape_zeta = zeta;
     const response::Result r = response::run(m, off);
     const double gone = 1 - r.residual_output->peak_amplitude / r.residual_output_unshaped->peak_amplitude;
@@ -392,7 +431,7 @@ TEST_F(Response, ZvdShapingRemovesTheResidualVibration) {
   // ZV is less robust than ZVD.
   response::Options zv = o;
   zv.shaper = response::Shaper::Zv;
-  zv.shape_f_hz = 2 * 1.15;
+  zv.shape_f_hz = 2 / 1.15;
   zv.shape_zeta = zeta;
   const response::Result rz = response::run(m, zv);
   EXPECT_LT(1 - rz.residual_output->peak_amplitude / rz.residual_output_unshaped->peak_amplitude, 0.9);
