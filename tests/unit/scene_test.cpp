@@ -111,10 +111,16 @@ TEST_F(SceneTest, ExpandsVariablesInModelPaths) {
   ::unsetenv("KLIMT_TEST_ASSETS");
   test::expect_error([&] { scene("robots:\n  - {name: arm, model: \"${KLIMT_TEST_ASSETS}/x.yaml\"}\n"); },
                      {"inline_test.yaml:2", "${KLIMT_TEST_ASSETS} is not set"});
-  // The shared robots default to a shared/robots folder above the scene.
+  // The shared robots default to a shared/robots folder above the scene: a layout of the test's
+  // own, so that the lookup is checked wherever the checkout lies.
   ::unsetenv("KLIMT_SHARED_ROBOTS");
-  const std::string found = expand_path_variables("${KLIMT_SHARED_ROBOTS}", test::source_path("scenes"), "here");
-  EXPECT_TRUE(fs::exists(found + "/README.md")) << found << ": the shared robots are needed";
+  const test::TempDir tmp("klimt_shared_lookup");
+  fs::create_directories(tmp / "shared/robots");
+  std::ofstream(tmp / "shared/robots/README.md") << "robots\n";
+  fs::create_directories(tmp / "project/scenes");
+  std::string found;
+  EXPECT_NO_THROW(found = expand_path_variables("${KLIMT_SHARED_ROBOTS}", (tmp / "project/scenes").string(), "here"));
+  EXPECT_TRUE(fs::exists(found + "/README.md")) << found;
   ::setenv("KLIMT_SHARED_ROBOTS", KLIMT_SHARED_ROBOTS, 1);
 }
 
