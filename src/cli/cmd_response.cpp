@@ -4,6 +4,7 @@
 //                [--measure link|motor] [--duration S] [--settle S] [--dt S] [--shape zv|zvd] [-o DIR] [--json]
 #include <cmath>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include "cli/common.hpp"
@@ -17,7 +18,10 @@ struct ResponseArgs {
   Globals globals;
   std::string model, controller, kp, kd, q0, gravity, payload, payload_frame, joint, tcp, direction = "x",
                                                 input = "reference", measure = "link", excite, shape, output_dir, elastic;
-  double omega = 0, zeta = -1, duration = -1, settle = -1, dt = 0, joint_damping = -1, shape_freq = 0, shape_zeta = -1;
+  // NaN: not given (the model's, scene's or library's default); any value given is checked.
+  static constexpr double unset = std::numeric_limits<double>::quiet_NaN();
+  double omega = unset, zeta = unset, duration = unset, settle = unset, dt = unset, joint_damping = unset,
+         shape_freq = unset, shape_zeta = unset;
   bool modes = false, json = false;
 };
 
@@ -111,14 +115,19 @@ int run_response(const ResponseArgs& a) {
     }
   if (!a.controller.empty()) o.controller = sim::parse_controller(a.controller);
   if (o.controller == sim::ControllerKind::Passive) throw Error("--controller: the loop needs pd or computed-torque");
-  if (a.omega > 0) o.omega = a.omega;
-  if (a.zeta >= 0) o.zeta = a.zeta;
+  auto given = [](double v) { return !std::isnan(v); };
+  if (given(a.omega)) o.omega = a.omega;
+  if (given(a.zeta)) o.zeta = a.zeta;
   if (!a.kp.empty()) o.kp = parse_gains(a.kp, "--kp");
   if (!a.kd.empty()) o.kd = parse_gains(a.kd, "--kd");
   if (!a.gravity.empty() && a.gravity != "on" && a.gravity != "off") throw Error("--gravity: expected on or off, got '" + a.gravity + "'");
   if (!a.gravity.empty()) o.gravity = a.gravity == "on";
-  if (a.dt > 0) o.dt = a.dt;
-  if (a.joint_damping >= 0) o.joint_damping = a.joint_damping;
+  if (given(a.dt)) o.dt = a.dt;
+  if (given(a.joint_damping)) {
+    if (!(a.joint_damping >= 0) || !std::isfinite(a.joint_damping))
+      throw Error("--joint-damping: " + format_number(a.joint_damping) + " (must be finite and not negative)");
+    o.joint_damping = a.joint_damping;
+  }
   o.joint = a.joint;
   o.tcp = a.tcp;
   o.direction = response::parse_direction(a.direction);
@@ -126,11 +135,16 @@ int run_response(const ResponseArgs& a) {
   if (a.measure != "link" && a.measure != "motor") throw Error("--measure: expected link or motor, got '" + a.measure + "'");
   o.measure_motor = a.measure == "motor";
   o.payload_frame = a.payload_frame;
-  if (a.duration >= 0) o.duration = a.duration;
-  o.settle = a.settle;
+  if (given(a.duration)) o.duration = a.duration;
+  if (given(a.settle)) {
+    if (!(a.settle >= 0)) throw Error("--settle: " + format_number(a.settle) + " s (must not be negative)");
+    o.settle = a.settle;
+  }
   if (!a.shape.empty()) o.shaper = response::parse_shaper(a.shape);
-  if (a.shape_freq > 0) o.shape_f_hz = a.shape_freq;
-  if (a.shape_zeta >= 0) o.shape_zeta = a.shape_zeta;
+  if (given(a.shape_freq)) o.shape_f_hz = a.shape_freq;
+  if (given(a.shape_zeta)) o.shape_zeta = a.shape_zeta;
+  if ((given(a.shape_freq) || given(a.shape_zeta)) && o.shaper == response::Shaper::None)
+    throw Error("--shape-freq and --shape-zeta need --shape zv or --shape zvd");
   // Operating points: one pose or a list of them (a sweep), one payload or a list.
   std::vector<Eigen::VectorXd> poses;
   if (!a.q0.empty())
@@ -190,8 +204,8 @@ void add_response(CLI::App& app, Action& action) {
   sub->add_option("--settle", a->settle, "Seconds simulated after the excitation (default 1; 0 for step and impulse)");
   sub->add_option("--dt", a->dt, "Simulation step in seconds (default 0.001)");
   sub->add_option("--joint-damping", a->joint_damping, "Viscous damping on every joint, N m s/rad");
-  sub->add_option("--shape", a->shape, "Input-shape the excitation: zv or zvd (against the first mode)");
-  sub->add_option("--shape-freq", a->shape_freq, "The mode to shape against, Hz (default: the first mode)");
+  sub->add_option("--shape", a->shape, "Input-shape the excitation: zv or zvd (against the mode of largest participation)");
+  sub->add_option("--shape-freq", a->shape_freq, "The mode to shape against, Hz (default: the mode of largest participation)");
   sub->add_option("--shape-zeta", a->shape_zeta, "Its damping ratio (default: the mode's)");
   sub->add_option("-o,--output-dir", a->output_dir, "Output folder (default out/response)");
   sub->add_flag("--json", a->json, "Print response.json");
