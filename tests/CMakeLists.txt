@@ -27,6 +27,7 @@ klimt_test(unit_tests
   unit/trajectory_test.cpp
   unit/dynamics_test.cpp
   unit/checks_test.cpp
+  unit/reader_errors_test.cpp
 )
 # The Bullet simulation against closed-form answers (physical validation).
 klimt_test(sim_tests unit/sim_test.cpp)
@@ -37,9 +38,10 @@ if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   if(NOT KLIMT_HAVE_KDL)
     message(FATAL_ERROR "The tests need Orocos KDL and kdl_parser: apt-get install liborocos-kdl-dev libkdl-parser-dev")
   endif()
-  klimt_test(kdl_tests conformance/kdl_dynamics_test.cpp)
+  # And the simulator's dynamics open loop against klimt's, and klimt's mass matrix against KDL's.
+  klimt_test(kdl_tests conformance/kdl_dynamics_test.cpp conformance/sim_dynamics_test.cpp)
   target_include_directories(kdl_tests SYSTEM PRIVATE ${KDL_PARSER_INCLUDE_DIR} ${KLIMT_TINYXML2_INCLUDE_DIR})
-  target_link_libraries(kdl_tests PRIVATE PkgConfig::OROCOS_KDL ${KDL_PARSER_LIBRARY})
+  target_link_libraries(kdl_tests PRIVATE klimt::sim PkgConfig::OROCOS_KDL ${KDL_PARSER_LIBRARY})
 else()
   # Not skipped: without the real robots the test run fails and says why.
   message(WARNING "No shared robots at ${KLIMT_SHARED_ROBOTS}: the conformance tests will fail "
@@ -70,7 +72,7 @@ gtest_discover_tests(render_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "render.")
 # Scene runs (issue 7): the scene reader, assembly and planning, and `klimt run` end to end on
 # every shipped scene at low resolution; the MP4 is read back with libavformat.
 pkg_check_modules(KLIMT_TEST_LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libavutil)
-klimt_test(run_tests unit/scene_test.cpp unit/stages_test.cpp integration/run_test.cpp)
+klimt_test(run_tests unit/scene_test.cpp unit/scene_errors_test.cpp unit/stages_test.cpp integration/run_test.cpp)
 target_link_libraries(run_tests PRIVATE klimt::run PkgConfig::KLIMT_TEST_LIBAV)
 # The CLI test of `klimt render` reads the pictures back.
 target_link_libraries(integration_tests PRIVATE klimt::render)
@@ -92,3 +94,16 @@ if(KLIMT_BUILD_PYTHON)
   set_tests_properties(python_tests PROPERTIES TIMEOUT 900 ENVIRONMENT
     "PYTHONPATH=${CMAKE_BINARY_DIR}/python;KLIMT_CLI=$<TARGET_FILE:klimt>;KLIMT_SHARED_ROBOTS=${KLIMT_SHARED_ROBOTS};PYTHONDONTWRITEBYTECODE=1")
 endif()
+
+# Sweeps (issue 14): the sweep file, `klimt sweep` and `klimt compare` end to end (worker
+# counts, mpirun -n 2 where klimt has MPI, failures, crashes, --resume after kill -9, Ctrl-C).
+klimt_test(sweep_tests integration/sweep_test.cpp)
+target_link_libraries(sweep_tests PRIVATE klimt_sweep)
+if(KLIMT_HAVE_MPI)
+  target_compile_definitions(sweep_tests PRIVATE KLIMT_TEST_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
+# report.html in headless Chromium (Debian's chromium, over the DevTools pipe): no console
+# errors, one table row per variant, a screenshot that is not blank; a run's page too.
+add_test(NAME sweep_report_browser
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sweep/browser_test.sh $<TARGET_FILE:klimt> ${CMAKE_SOURCE_DIR})
+set_tests_properties(sweep_report_browser PROPERTIES TIMEOUT 300)

@@ -2,9 +2,11 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -23,8 +25,8 @@ struct CliRun {
 
 // Runs the CLI with a time limit; stdout and stderr are captured separately.
 CliRun klimt_cli(const std::string& args) {
-  const fs::path dir = fs::temp_directory_path() / ("klimt_cli_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  // This test process's own folder (mkdtemp), removed when the process ends.
+  static const klimt::test::TempDir dir("klimt_cli");
   const std::string out = (dir / "out").string(), err = (dir / "err").string();
   const std::string cmd = "timeout 60 " + std::string(KLIMT_CLI) + " " + args + " >" + out + " 2>" + err;
   const int status = std::system(cmd.c_str());
@@ -44,15 +46,23 @@ CliRun klimt_cli(const std::string& args) {
 
 std::string src(const std::string& rel) { return klimt::test::source_path(rel); }
 
+// A refused input: exit 1 and exactly one line on stderr, "error: ...", nothing on stdout.
+void expect_one_message(const CliRun& r) {
+  EXPECT_FALSE(r.signaled);
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "not one line: " << r.err;
+  EXPECT_EQ(r.err.back(), '\n') << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
 TEST(Cli, EveryMalformedFileGivesExit1AndOneMessageNamingTheFile) {
   int files = 0;
   for (const auto& entry : fs::directory_iterator(src("tests/data/bad"))) {
     const std::string path = entry.path().string();
     SCOPED_TRACE(path);
     const CliRun r = klimt_cli("check " + path);
-    EXPECT_FALSE(r.signaled);
-    EXPECT_EQ(r.code, 1) << r.err;
-    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    expect_one_message(r);
     EXPECT_NE(r.err.find(entry.path().filename().string()), std::string::npos) << r.err;
     ++files;
   }
@@ -296,13 +306,13 @@ TEST(Cli, SimulateFollowsAProgramAndWritesTheRecording) {
 
 TEST(Cli, SimulateRejectsBadInputWithOneMessage) {
   const CliRun dt = klimt_cli("simulate " + src("assets/robots/industrial6.yaml") + " --dt -1");
-  EXPECT_EQ(dt.code, 1);
+  expect_one_message(dt);
   EXPECT_NE(dt.err.find("--dt"), std::string::npos) << dt.err;
   const klimt::test::TempDir tmp("klimt_cli_simulate_bad");
   const fs::path bad = tmp / "klimt_bad_torque.csv";
   std::ofstream(bad) << "t,a1\n0,1\n0.5,abc\n";
   const CliRun input = klimt_cli("simulate " + src("assets/robots/industrial6.yaml") + " --torque-input " + bad.string());
-  EXPECT_EQ(input.code, 1);
+  expect_one_message(input);
   EXPECT_NE(input.err.find("klimt_bad_torque.csv:3: column 2: 'abc'"), std::string::npos) << input.err;
   fs::remove(bad);
 }
@@ -318,8 +328,7 @@ TEST(Cli, IkBenchReportsTheProtocolFigures) {
 }
 
 TEST(Cli, RenderWritesAPictureAndAnOrbitVideo) {
-  const fs::path dir = fs::temp_directory_path() / ("klimt_cli_render_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
+  const klimt::test::TempDir dir("klimt_cli_render");
   const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
   const std::string png = (dir / "ur5.png").string();
   CliRun r = klimt_cli("render " + ur5 +
@@ -347,7 +356,6 @@ TEST(Cli, RenderWritesAPictureAndAnOrbitVideo) {
   std::string head(6, '\0');
   f.read(head.data(), 6);
   EXPECT_EQ(head, "GIF89a");
-  fs::remove_all(dir);
 }
 
 TEST(Cli, RenderRejectsBadInputWithOneMessage) {
@@ -371,13 +379,250 @@ TEST(Cli, RenderRejectsBadInputWithOneMessage) {
   for (const Case& c : cases) {
     SCOPED_TRACE(c.args);
     const CliRun r = klimt_cli(c.args);
-    EXPECT_FALSE(r.signaled);
-    EXPECT_EQ(r.code, 1) << r.err;
-    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    expect_one_message(r);
     EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
   }
   EXPECT_FALSE(fs::exists(out));
   EXPECT_EQ(klimt_cli("render " + ur5).code, 2);  // no -o: usage
+}
+
+// A passive double pendulum: no torque, RK4 by default, its energy kept.
+const char* const kPendulum = R"(
+name: double_pendulum
+links:
+  - {name: upper, joint: {type: revolute, axis: [0, 1, 0]}, successors: [{name: lower, origin: {xyz: [0.5, 0, 0]}}],
+     inertial: {mass: 1, com: [0.25, 0, 0], inertia: [0.001, 0.021, 0.021, 0, 0, 0]}}
+  - {name: lower, joint: {type: revolute, axis: [0, 1, 0]},
+     inertial: {mass: 1, com: [0.25, 0, 0], inertia: [0.001, 0.021, 0.021, 0, 0, 0]}}
+bases: [{name: upper, origin: {xyz: [0, 0, 2]}}]
+)";
+
+TEST(Cli, SimulatePassiveSwingsFreelyAndKeepsItsEnergy) {
+  const klimt::test::TempDir tmp("klimt_cli_passive");
+  const fs::path model = tmp / "pendulum.yaml";
+  std::ofstream(model) << kPendulum;
+  const CliRun r = klimt_cli("simulate " + model.string() + " --passive --q0 0.3,0.8 --duration 2 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["controller"], "passive");
+  EXPECT_EQ(j["integrator"], "rk4");
+  EXPECT_EQ(j["steps"].get<long>(), 2000);
+  for (const char* joint : {"upper", "lower"}) {
+    EXPECT_EQ(j["joints"][joint]["max_torque"].get<double>(), 0.0) << joint;
+    EXPECT_GT(j["joints"][joint]["max_tracking_error"].get<double>(), 1.0) << joint;  // it swung away from q0
+  }
+  EXPECT_LT(j["energy"]["max_relative_drift"].get<double>(), 1e-9);  // measured 4e-11
+}
+
+TEST(Cli, SimulateFollowsAPositionInput) {
+  const klimt::test::TempDir tmp("klimt_cli_position");
+  const fs::path model = tmp / "pendulum.yaml", input = tmp / "positions.csv", csv = tmp / "out.csv";
+  std::ofstream(model) << kPendulum;
+  std::ofstream(input) << "t,upper,lower\n0,0.3,0.8\n1,0.6,0.2\n";
+  const CliRun r = klimt_cli("simulate " + model.string() + " --position-input " + input.string() +
+                             " --q0 0.3,0.8 --duration 2 --json --csv " + csv.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_LT(j["joints"]["upper"]["max_tracking_error"].get<double>(), 0.02);  // measured 1.9e-3
+  EXPECT_LT(j["joints"]["lower"]["max_tracking_error"].get<double>(), 0.04);  // measured 3.7e-3
+  // The last sample (t = 2) stands at the input's last row, held after its end.
+  std::ifstream in(csv);
+  std::string line, last;
+  while (std::getline(in, line)) last = line;
+  double t = 0, q1 = 0, q2 = 0;
+  ASSERT_EQ(std::sscanf(last.c_str(), "%lf,%lf,%lf", &t, &q1, &q2), 3) << last;
+  EXPECT_DOUBLE_EQ(t, 2.0);
+  EXPECT_NEAR(q1, 0.6, 1e-6);
+  EXPECT_NEAR(q2, 0.2, 1e-6);
+}
+
+TEST(Cli, CheckStrictFailsOnAWarningWithOneMessage) {
+  const klimt::test::TempDir tmp("klimt_cli_strict");
+  const fs::path urdf = tmp / "no_inertial.urdf";
+  std::ofstream(urdf) << "<robot name=\"r\"><link name=\"a\"/><link name=\"b\"/><joint name=\"j\" type=\"revolute\">"
+                         "<parent link=\"a\"/><child link=\"b\"/><axis xyz=\"0 0 1\"/>"
+                         "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint></robot>";
+  const CliRun plain = klimt_cli("check " + urdf.string());
+  EXPECT_EQ(plain.code, 0) << plain.err;
+  EXPECT_EQ(plain.err.rfind("warning: ", 0), 0u) << plain.err;
+  EXPECT_NE(plain.err.find("no <inertial>"), std::string::npos) << plain.err;
+  const CliRun strict = klimt_cli("check --strict " + urdf.string());
+  expect_one_message(strict);
+  EXPECT_NE(strict.err.find("no_inertial.urdf"), std::string::npos) << strict.err;
+  EXPECT_NE(strict.err.find("(--strict)"), std::string::npos) << strict.err;
+}
+
+TEST(Cli, RunWritesAGifAndEveryFrame) {
+  const klimt::test::TempDir tmp("klimt_cli_run_frames");
+  const fs::path dir = tmp / "out";
+  const CliRun r = klimt_cli("run " + src("scenes/paper_m1_on_m2.yaml") + " --size 64x48 --fps 5 --gif --frames --no-plots --quiet -o " +
+                             dir.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto report = nlohmann::json::parse(std::ifstream(dir / "report.json"));
+  const int frames = report["video"]["frames"].get<int>();
+  EXPECT_GT(frames, 20);
+  int pngs = 0;
+  for (const auto& e : fs::directory_iterator(dir / "frames")) pngs += e.path().extension() == ".png";
+  EXPECT_EQ(pngs, frames);
+  const klimt::render::Image first = klimt::render::read_png((dir / "frames" / "frame_00000.png").string());
+  EXPECT_EQ(first.width, 64);
+  EXPECT_EQ(first.height, 48);
+  std::ifstream gif(dir / "video.gif", std::ios::binary);
+  std::string head(6, '\0');
+  gif.read(head.data(), 6);
+  EXPECT_EQ(head, "GIF89a");
+  EXPECT_GT(fs::file_size(dir / "video.gif"), 1000u);
+}
+
+// fk --json of `q` at `frame`: "X,Y,Z,QW,QX,QY,QZ" for --target.
+std::string fk_target(const std::string& model, const std::string& q, const std::string& frame) {
+  const CliRun f = klimt_cli("fk " + model + " --q " + q + " --frame " + frame + " --json");
+  EXPECT_EQ(f.code, 0) << f.err;
+  const auto j = nlohmann::json::parse(f.out);
+  std::ostringstream t;
+  t.precision(17);
+  for (const auto& v : j["xyz"]) t << v.get<double>() << ",";
+  for (int i = 0; i < 4; ++i) t << j["quat_wxyz"][i].get<double>() << (i < 3 ? "," : "");
+  return t.str();
+}
+
+TEST(Cli, IkOptionsSeedTolerancesBudgetPositionOnlyAndNullSpace) {
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  const std::string target = fk_target(ur5, "0.1,-1.0,1.2,-0.3,0.8,0.2", "tool0");
+  // A seed next to the configuration that made the target lands on it (the same branch), to the
+  // tolerances asked.
+  CliRun r = klimt_cli("ik " + ur5 + " --frame tool0 --target " + target +
+                       " --seed 0.12,-0.98,1.18,-0.32,0.82,0.18 --tol-pos 1e-9 --tol-rot 1e-8 --budget-ms 200 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "solved");
+  EXPECT_LT(j["pos_error"].get<double>(), 1e-9);
+  EXPECT_LT(j["rot_error"].get<double>(), 1e-8);
+  const double expected[6] = {0.1, -1.0, 1.2, -0.3, 0.8, 0.2};
+  int k = 0;
+  for (const char* name : {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"})
+    EXPECT_NEAR(j["q"][name].get<double>(), expected[k++], 1e-6) << name;
+  // Position only: an orientation no pose of the arm has there is ignored.
+  r = klimt_cli("ik " + ur5 + " --frame tool0 --target 0.3,0.2,0.4,1,0,0,0 --position-only --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "solved");
+  EXPECT_LT(j["pos_error"].get<double>(), 1e-6);
+  // Every redundancy resolution of the 7-DoF arm reaches the target.
+  const std::string seven = src("assets/robots/seven_dof.yaml");
+  const std::string t7 = fk_target(seven, "0.3,0.4,-0.5,0.9,0.2,0.6,0.1", "tool0");
+  for (const char* ns : {"none", "seed", "mid-range"}) {
+    SCOPED_TRACE(ns);
+    r = klimt_cli("ik " + seven + " --frame tool0 --target " + t7 + " --null-space " + ns + " --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["status"], "solved");
+    EXPECT_LT(j["pos_error"].get<double>(), 1e-5);
+  }
+  r = klimt_cli("ik-bench " + src("assets/robots/puma560.yaml") + " --frame tool0 --samples 50 --seed 3 --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["samples"], 50);
+}
+
+// The planned duration of a JointTrajectory JSON.
+double duration_of(const nlohmann::json& trajectory) {
+  const auto& t = trajectory["points"].back()["time_from_start"];
+  return t["sec"].get<double>() + 1e-9 * t["nanosec"].get<double>();
+}
+
+TEST(Cli, PlanProfilesEndAtTheSamePoseInTheirOwnTime) {
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  std::vector<double> durations;
+  nlohmann::json first_end;
+  for (const char* profile : {"trapezoidal", "double-s", "quintic"}) {
+    SCOPED_TRACE(profile);
+    const CliRun r = klimt_cli("plan " + ur5 + " " + src("scenes/programs/ur5_demo.yaml") + " --frame tool0 --rate 10 --json --profile " + profile);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    durations.push_back(duration_of(j));
+    const auto& end = j["points"].back()["positions"];
+    if (first_end.is_null()) first_end = end;
+    for (size_t i = 0; i < end.size(); ++i) EXPECT_NEAR(end[i].get<double>(), first_end[i].get<double>(), 1e-9);
+  }
+  // A jerk-limited profile takes longer than the trapezoid under the same limits, and the
+  // quintic (no constant-velocity phase) longer still: measured 10.6, 11.1, 17.0 s.
+  EXPECT_LT(durations[0], durations[1]);
+  EXPECT_LT(durations[1], durations[2]);
+}
+
+TEST(Cli, SimulateControllerIntegratorAndGround) {
+  const klimt::test::TempDir tmp("klimt_cli_sim_options");
+  // The pendulum hung 0.6 m above the ground, with colliders along its links: 1 m of arm
+  // reaches below z = 0.
+  const fs::path model = tmp / "pendulum.yaml";
+  std::ofstream(model) << R"(
+name: low_pendulum
+links:
+  - {name: upper, joint: {type: revolute, axis: [0, 1, 0]}, successors: [{name: lower, origin: {xyz: [0.5, 0, 0]}}],
+     inertial: {mass: 1, com: [0.25, 0, 0], inertia: [0.001, 0.021, 0.021, 0, 0, 0]},
+     collision: [{box: [0.5, 0.04, 0.04], origin: {xyz: [0.25, 0, 0]}}]}
+  - {name: lower, joint: {type: revolute, axis: [0, 1, 0]},
+     inertial: {mass: 1, com: [0.25, 0, 0], inertia: [0.001, 0.021, 0.021, 0, 0, 0]},
+     collision: [{box: [0.5, 0.04, 0.04], origin: {xyz: [0.25, 0, 0]}}]}
+bases: [{name: upper, origin: {xyz: [0, 0, 0.6]}}]
+)";
+  auto run = [&](const std::string& options) {
+    const CliRun r = klimt_cli("simulate " + model.string() + " --q0 0.3,0.8 --duration 1.5 --json " + options);
+    EXPECT_EQ(r.code, 0) << r.err;
+    return r.code == 0 ? nlohmann::json::parse(r.out) : nlohmann::json::object();
+  };
+  const auto pd = run("--controller pd --integrator rk4");
+  EXPECT_EQ(pd["controller"], "pd");
+  EXPECT_EQ(pd["integrator"], "rk4");
+  EXPECT_LT(pd["joints"]["upper"]["max_tracking_error"].get<double>(), 0.1);  // PD holds q0 near
+  const auto euler = run("--passive --integrator euler");
+  EXPECT_EQ(euler["integrator"], "euler");
+  EXPECT_GT(euler["energy"]["max_relative_drift"].get<double>(), 1e-6);  // Euler drifts, RK4 does not
+  // Swinging down, the arm meets the ground only when there is one.
+  EXPECT_EQ(run("--passive")["contact_samples"].get<int>(), 0);
+  EXPECT_GT(run("--passive --ground")["contact_samples"].get<int>(), 0);
+}
+
+TEST(Cli, RenderGeometryKinds) {
+  const klimt::test::TempDir tmp("klimt_cli_geometry");
+  const std::string ur5 = klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf");
+  std::map<std::string, klimt::render::Image> pictures;
+  for (const char* kind : {"visual", "collision", "generated"}) {
+    const std::string png = (tmp / (std::string(kind) + ".png")).string();
+    const CliRun r = klimt_cli("render " + ur5 + " --q shoulder_lift_joint=-1.2,elbow_joint=1.3 --size 160x120 --geometry " + kind + " -o " + png);
+    ASSERT_EQ(r.code, 0) << kind << ": " << r.err;
+    pictures[kind] = klimt::render::read_png(png);
+  }
+  // Three different pictures of the same pose: the visual meshes, the collision meshes, and the
+  // paper's generated geometry from the kinematics.
+  EXPECT_GT(klimt::render::compare_images(pictures["visual"], pictures["collision"]).fraction_over, 0.001);
+  EXPECT_GT(klimt::render::compare_images(pictures["visual"], pictures["generated"]).fraction_over, 0.001);
+  EXPECT_GT(klimt::render::compare_images(pictures["collision"], pictures["generated"]).fraction_over, 0.001);
+}
+
+TEST(Cli, PackagePathResolvesPackageUris) {
+  const klimt::test::TempDir tmp("klimt_cli_package");
+  fs::create_directories(tmp / "root" / "mypkg" / "meshes");
+  std::ofstream(tmp / "root" / "mypkg" / "meshes" / "tri.stl")
+      << "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0.1 0\nendloop\nendfacet\nendsolid t\n";
+  const fs::path urdf = tmp / "robot" / "r.urdf";
+  fs::create_directories(urdf.parent_path());
+  std::ofstream(urdf) << "<robot name=\"r\"><link name=\"a\"><visual><geometry><mesh filename=\"package://mypkg/meshes/tri.stl\"/>"
+                         "</geometry></visual></link></robot>";
+  const CliRun missing = klimt_cli("check " + urdf.string());
+  expect_one_message(missing);
+  EXPECT_NE(missing.err.find("package://mypkg/meshes/tri.stl' not found"), std::string::npos) << missing.err;
+  const std::string root = (tmp / "root").string();
+  for (const char* command : {"check", "info", "fk"}) {
+    SCOPED_TRACE(command);
+    const CliRun r = klimt_cli(std::string(command) + " " + urdf.string() + " --package-path " + root);
+    EXPECT_EQ(r.code, 0) << r.err;
+  }
+  // The same folder from the environment.
+  ::setenv("KLIMT_PACKAGE_PATH", root.c_str(), 1);
+  const CliRun env = klimt_cli("check " + urdf.string());
+  ::unsetenv("KLIMT_PACKAGE_PATH");
+  EXPECT_EQ(env.code, 0) << env.err;
 }
 
 }  // namespace

@@ -15,6 +15,8 @@ extern "C" {
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "klimt/dynamics.hpp"
+#include "klimt/io.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -27,10 +29,10 @@ struct CliRun {
   std::string out, err;
 };
 
+// This test process's own folder (mkdtemp), removed with everything in it when the process ends.
 fs::path scratch() {
-  static const fs::path dir = fs::temp_directory_path() / ("klimt_run_test_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return dir;
+  static const klimt::test::TempDir dir("klimt_run_test");
+  return dir.path();
 }
 
 std::string slurp(const fs::path& p) {
@@ -127,8 +129,9 @@ TEST(Run, DemoGraspsCarriesAndPlacesTheBox) {
   const json& g = r["grasps"][0];
   EXPECT_EQ(g["mechanism"], "fingers");
   EXPECT_TRUE(g["held"].get<bool>());
+  EXPECT_EQ(g["gripped_by"].size(), 4u);  // the four distal links
   EXPECT_GT(g["max_lift"].get<double>(), 0.1);
-  EXPECT_LT(g["place_error"].get<double>(), 0.01);
+  EXPECT_LT(g["place_error"].get<double>(), 0.01);  // measured 9e-4
   EXPECT_TRUE(r["grasp_success"].get<bool>());
   // The arm tracks its plan; the fingers stop at the box (their error is the squeeze).
   expect_tracking(r, {"a1", "a2", "a3", "a4", "a5", "a6"}, 0.01);
@@ -156,12 +159,86 @@ TEST(Run, DemoGraspsCarriesAndPlacesTheBox) {
   EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 900);
 }
 
+// The demo scene with its program replaced by `program` (the model paths made absolute), written
+// into the test's scratch folder.
+fs::path demo_with_program(const std::string& name, const std::string& program) {
+  std::string text = slurp(klimt::test::source_path("scenes/demo.yaml"));
+  const size_t a = text.find("program:\n"), b = text.find("simulation:\n");
+  EXPECT_TRUE(a != std::string::npos && b != std::string::npos);
+  text = text.substr(0, a) + "program:\n" + program + text.substr(b);
+  for (size_t at; (at = text.find("../assets/")) != std::string::npos;)
+    text.replace(at, 10, klimt::test::source_path("assets/"));
+  const fs::path path = scratch() / (name + ".yaml");
+  std::ofstream(path) << text;
+  return path;
+}
+
+// Held means gripped and lifted: fingers closed on the box that never lift it, and fingers
+// closed short of it, are no hold (the report once counted any contact as held).
+TEST(Run, AGraspThatDoesNotLiftIsNotHeld) {
+  const std::string approach =
+      "  - ptp: {robot: arm, to: {xyz: [0.7, -0.35, 0.6], rpy: [3.14159, 0, 0]}, speed: 0.5}\n"
+      "  - lin: {robot: arm, to: {xyz: [0.7, -0.35, 0.445], rpy: [3.14159, 0, 0]}, speed: 0.15}\n";
+  fs::path dir;
+  const json squeezed = run_scene(demo_with_program("grip_no_lift", approach +
+                                      "  - grip: {robot: hand, close: 0.3, speed: 0.4}\n  - wait: 0.3\n"
+                                      "  - grip: {robot: hand, open: true, speed: 0.4}\n").string(),
+                                  "--no-video --no-plots", dir);
+  ASSERT_EQ(squeezed["grasps"].size(), 1u);
+  const json& g = squeezed["grasps"][0];
+  EXPECT_GE(g["gripped_by"].size(), 2u) << g.dump();  // the fingers did close on it
+  EXPECT_LT(g["max_lift"].get<double>(), 0.005);
+  EXPECT_FALSE(g["held"].get<bool>());
+  EXPECT_FALSE(squeezed["grasp_success"].get<bool>());
+  // Closed to 0.05 rad: the fingertips stop short of the box (they reach it at about 0.11).
+  const json short_of_it = run_scene(demo_with_program("grip_short", approach +
+                                         "  - grip: {robot: hand, close: 0.05, speed: 0.4}\n  - wait: 0.3\n"
+                                         "  - lin: {robot: arm, to: {xyz: [0.7, -0.35, 0.6], rpy: [3.14159, 0, 0]}, speed: 0.2}\n").string(),
+                                     "--no-video --no-plots", dir);
+  ASSERT_EQ(short_of_it["grasps"].size(), 1u);
+  EXPECT_TRUE(short_of_it["grasps"][0]["gripped_by"].empty());
+  EXPECT_FALSE(short_of_it["grasps"][0]["held"].get<bool>());
+  EXPECT_FALSE(short_of_it["grasp_success"].get<bool>());
+}
+
+// Removes every key that holds a wall-clock time or a figure made from one (real_time_factor):
+// they differ from run to run by nature.
+json without_wall_times(json j) {
+  if (j.is_object()) {
+    json out = json::object();
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (it.key().find("wall") == std::string::npos && it.key() != "real_time_factor")
+        out[it.key()] = without_wall_times(it.value());
+    return out;
+  }
+  if (j.is_array())
+    for (json& e : j) e = without_wall_times(e);
+  return j;
+}
+
+// A scene run twice gives the same trajectory.csv bytes and the same report, wall times apart.
+TEST(Run, TheSameSceneTwiceGivesTheSameBytes) {
+  fs::path first, second;
+  const json a = run_scene("scenes/demo.yaml", "--no-video --no-plots", first);
+  const fs::path kept = scratch() / "demo_first";
+  fs::remove_all(kept);
+  fs::rename(first, kept);
+  const json b = run_scene("scenes/demo.yaml", "--no-video --no-plots", second);
+  ASSERT_FALSE(a.empty() || b.empty());
+  const std::string csv = slurp(kept / "trajectory.csv");
+  ASSERT_GT(csv.size(), 100000u);
+  EXPECT_TRUE(csv == slurp(second / "trajectory.csv")) << "trajectory.csv differs";
+  EXPECT_TRUE(without_wall_times(a) == without_wall_times(b)) << json::diff(without_wall_times(a), without_wall_times(b)).dump();
+  EXPECT_NE(without_wall_times(a).dump().find("place_error"), std::string::npos);
+}
+
 TEST(Run, PaperM1OnM2OpensAndCloses) {
   fs::path dir;
   const json r = run_scene("scenes/paper_m1_on_m2.yaml", "--no-video --no-plots", dir);
   ASSERT_FALSE(r.empty());
-  expect_tracking(r, {"bottom", "right", "left"}, 0.005);
-  EXPECT_LT(r["residuals"]["coupling"].get<double>(), 1e-3);  // left = -right
+  expect_tracking(r, {"bottom", "right", "left"}, 2e-3);  // measured 1.7e-4 at most
+  // left = -right, a gear row: measured 0, as in the unit test (1e-12 there).
+  EXPECT_LT(r["residuals"]["coupling"].get<double>(), 1e-9);
   EXPECT_TRUE(r["video"].is_null());
   EXPECT_FALSE(fs::exists(dir / "video.mp4"));
 }
@@ -170,7 +247,8 @@ TEST(Run, SevenDofFollowsLinesAndArcs) {
   fs::path dir;
   const json r = run_scene("scenes/seven_dof.yaml", "--no-video --no-plots", dir);
   ASSERT_FALSE(r.empty());
-  expect_tracking(r, {"lift", "shoulder_yaw", "shoulder_pitch", "elbow_pitch", "wrist_roll", "wrist_pitch", "tool_roll"}, 0.005);
+  // Measured 1.5e-4 at most.
+  expect_tracking(r, {"lift", "shoulder_yaw", "shoulder_pitch", "elbow_pitch", "wrist_roll", "wrist_pitch", "tool_roll"}, 2e-3);
   EXPECT_EQ(r["motions"].size(), 6u);
   EXPECT_TRUE(r["overall"]["saturation_events"].empty());
 }
@@ -182,8 +260,23 @@ TEST(Run, MobileManipulatorDrivesPicksAndPlaces) {
   expect_tracking(r, {"base_x", "base_y", "base_yaw", "arm_j1", "arm_j2", "arm_j3"}, 0.01);
   ASSERT_EQ(r["grasps"].size(), 1u);
   EXPECT_EQ(r["grasps"][0]["mechanism"], "suction");
-  EXPECT_LT(r["grasps"][0]["place_error"].get<double>(), 0.01);
+  EXPECT_LT(r["grasps"][0]["place_error"].get<double>(), 3e-3);  // measured 2.5e-4
   EXPECT_TRUE(r["grasp_success"].get<bool>());
+}
+
+// 10-90 % rise time of the unit step of omega^2 / (s^2 + 2 zeta omega s + omega^2), by bisection
+// on its closed form over the first rise.
+double second_order_rise_time(double omega, double zeta) {
+  const double wd = omega * std::sqrt(1 - zeta * zeta);
+  auto y = [&](double t) {
+    return 1 - std::exp(-zeta * omega * t) * (std::cos(wd * t) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd * t));
+  };
+  auto crossing = [&](double level) {
+    double lo = 0, hi = M_PI / wd;  // y rises monotonically up to its first peak
+    for (int i = 0; i < 100; ++i) (y(0.5 * (lo + hi)) < level ? lo : hi) = 0.5 * (lo + hi);
+    return lo;
+  };
+  return crossing(0.9) - crossing(0.1);
 }
 
 TEST(Run, StepResponseReportsRiseOvershootSettling) {
@@ -191,26 +284,85 @@ TEST(Run, StepResponseReportsRiseOvershootSettling) {
   const json r = run_scene("scenes/step_response.yaml", "--no-video --no-plots", dir);
   ASSERT_FALSE(r.empty());
   ASSERT_EQ(r["step_response"].size(), 2u);
-  const json& step = r["step_response"][0];
-  EXPECT_EQ(step["kind"], "step");
+  // Computed torque with omega 20 rad/s, zeta 0.6: error dynamics e'' + 2 zeta omega e' +
+  // omega^2 e = 0 for a controller that knows the robot, overshoot exp(-pi zeta / sqrt(1 -
+  // zeta^2)) = 9.48 %, rise time 0.0927 s.
+  const double omega = 20, zeta = 0.6;
+  const double overshoot = 100 * std::exp(-M_PI * zeta / std::sqrt(1 - zeta * zeta));
+  const double rise = second_order_rise_time(omega, zeta);
+  // The step itself is taken holding 5 kg the controller does not know, so it is not that
+  // system; what can be asserted in closed form is where it comes to rest: M^ Kp e = delta tau,
+  // the payload's gravity torque, so omega^2 M^(q) e = delta tau(q) at q = q_ref - e. The
+  // payload: a 0.12 m cube of 5 kg, its centre 0.061 m out along the flange's z (the scene's
+  // pose). The scene's 1.5 s hold is too short for that: the wrist, whose controller stiffness
+  // the payload's gravity nearly cancels, still swings by 0.1 rad at 0.7 Hz when it ends (a2
+  // then reads 5% and a3 3% off the rest). The same scene held for 8 s settles.
+  EXPECT_EQ(r["step_response"][0]["kind"], "step");
+  std::string text = slurp(klimt::test::source_path("scenes/step_response.yaml"));
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"hold: 1.5", "hold: 8.0"},
+                                 {"../assets/", klimt::test::source_path("assets/")}}) {
+    ASSERT_NE(text.find(from), std::string::npos) << from;
+    text.replace(text.find(from), from.size(), to);
+  }
+  const fs::path long_hold = scratch() / "step_response_long_hold.yaml";
+  std::ofstream(long_hold) << text;
+  const json held = run_scene(long_hold.string(), "--no-video --no-plots", dir);
+  ASSERT_FALSE(held.empty());
+  const json& step = held["step_response"][0];
   ASSERT_EQ(step["joints"].size(), 2u);
-  // Computed torque with omega 20 rad/s, zeta 0.6: a second-order response, 9.5 % overshoot,
-  // 10-90 % rise time 1.85 / omega, settling (2 %) about 4 / (zeta omega).
-  const double overshoot = 100 * std::exp(-M_PI * 0.6 / std::sqrt(1 - 0.36));
-  const json& a2 = step["joints"][0];
-  EXPECT_EQ(a2["joint"], "a2");
-  EXPECT_NEAR(a2["overshoot"].get<double>(), overshoot, 2.0);
-  EXPECT_NEAR(a2["rise_time"].get<double>(), 1.85 / 20, 0.015);
-  EXPECT_LT(a2["settling_time"].get<double>(), 0.5);
-  // The payload is not in the controller's model: it leaves a steady-state error while held ...
-  EXPECT_GT(std::abs(step["joints"][1]["steady_state_error"].get<double>()), 0.005);
-  // ... that goes away when it drops, through the same second-order response.
-  const json& drop = r["step_response"][1];
+  // The payload drop is that system: once the payload is gone the controller's model is the
+  // robot, and each joint's error returns from where the payload held it to zero (taken from the
+  // long hold: after 1.5 s the wrist still swings, and a step from a moving start is not a
+  // step response). Measured on all three joints (a2, a3, a5): overshoot 9.268 % (the
+  // semi-implicit Euler step at omega dt = 0.02 takes 0.21 points off), rise 0.09258 s.
+  const json& drop = held["step_response"][1];
   EXPECT_EQ(drop["kind"], "payload_drop");
-  ASSERT_FALSE(drop["joints"].empty());
+  ASSERT_EQ(drop["joints"].size(), 3u);
   for (const json& j : drop["joints"]) {
-    EXPECT_NEAR(j["overshoot"].get<double>(), overshoot, 2.0) << j["joint"];
-    EXPECT_LT(std::abs(j["steady_state_error"].get<double>()), 1e-3) << j["joint"];
+    SCOPED_TRACE(j["joint"].get<std::string>());
+    EXPECT_NEAR(j["overshoot"].get<double>(), overshoot, 0.3);
+    EXPECT_NEAR(j["rise_time"].get<double>(), rise, 1e-3);
+    EXPECT_LT(std::abs(j["steady_state_error"].get<double>()), 1e-7);  // measured 1.1e-9 at most
+  }
+  const klimt::Model robot = klimt::compile(klimt::load_robot(klimt::test::source_path("assets/robots/industrial6.yaml")));
+  klimt::Model loaded = robot;
+  klimt::Payload payload;
+  payload.mass = 5;
+  payload.com = Eigen::Vector3d(0, 0, 0.061);
+  payload.inertia = Eigen::Matrix3d::Identity() * 5 * 0.12 * 0.12 / 6;
+  klimt::add_payload(loaded, "flange", payload);
+  Eigen::VectorXd q_ref(6), zero = Eigen::VectorXd::Zero(6), g(6), g_loaded(6), e = Eigen::VectorXd::Zero(6);
+  q_ref << 0, 0.4, 0.3, 0, 0.9, 0;
+  klimt::Data d(robot), d_loaded(loaded);
+  Eigen::MatrixXd M(6, 6);
+  // F(e) = omega^2 M^(q) e - delta tau(q) at q = q_ref - e, solved by Newton's method (a numerical
+  // Jacobian: this is the test's own arithmetic, not the code under test). A plain fixed-point
+  // iteration diverges: at the wrist the payload's gravity stiffness (m g r, about 3 N m/rad) is
+  // close to the controller's (M^55 omega^2).
+  auto residual = [&](const Eigen::VectorXd& err) {
+    const Eigen::VectorXd q = q_ref - err;
+    klimt::rnea(robot, d, q, zero, zero, g);
+    klimt::rnea(loaded, d_loaded, q, zero, zero, g_loaded);
+    klimt::crba(robot, d, q, M);
+    return Eigen::VectorXd(omega * omega * M * err - (g_loaded - g));
+  };
+  for (int it = 0; it < 20; ++it) {
+    const Eigen::VectorXd f = residual(e);
+    Eigen::MatrixXd J(6, 6);
+    for (int c = 0; c < 6; ++c) {
+      Eigen::VectorXd h = e;
+      h[c] += 1e-7;
+      J.col(c) = (residual(h) - f) / 1e-7;
+    }
+    e -= J.partialPivLu().solve(f);
+  }
+  ASSERT_LT(residual(e).norm(), 1e-9);
+  // Measured: a2 -2.05005e-3 against -2.05046e-3 (2e-4 relative), a3 -2.07882e-2 against
+  // -2.07868e-2 (7e-5).
+  for (const json& j : step["joints"]) {
+    const int k = j["joint"] == "a2" ? 1 : 2;
+    SCOPED_TRACE(j["joint"].get<std::string>());
+    EXPECT_NEAR(j["steady_state_error"].get<double>(), e[k], 2e-3 * std::abs(e[k]));
   }
 }
 

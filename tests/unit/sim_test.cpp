@@ -89,7 +89,8 @@ TEST_F(Sim, CompoundPendulumPeriod) {
   ASSERT_GE(crossings.size(), 5u);
   const double measured = (crossings.back() - crossings.front()) / (crossings.size() - 1);
   const double expected = 2 * M_PI * std::sqrt((2 * 0.25 + 0.01) / (2 * 9.80665 * 0.5));
-  EXPECT_NEAR(measured / expected, 1.0, 1e-3) << "measured " << measured << " s, expected " << expected << " s";
+  // Measured 1 + 5.4e-6 (the small-angle period at 0.01 rad is 6e-6 short of the true one).
+  EXPECT_NEAR(measured / expected, 1.0, 5e-5) << "measured " << measured << " s, expected " << expected << " s";
 }
 
 TEST_F(Sim, PassiveDoublePendulumKeepsItsEnergy) {
@@ -117,7 +118,18 @@ bases: [{name: upper, origin: {xyz: [0, 0, 2]}}]
     w.step();
     worst = std::max(worst, std::abs(w.energy() - e0) / (e0 - e_rest));
   }
-  EXPECT_LT(worst, 5e-3);
+  EXPECT_LT(worst, 5e-9);  // measured 3.5e-10
+  // Euler must drift on the same swing (the 3.6% of sim.hpp): a check that could not tell the
+  // integrators apart would pass either way.
+  options.integrator = sim::Integrator::Euler;
+  World euler(m, options);
+  euler.set_state(Eigen::Vector2d(0.3, 0.8), Eigen::Vector2d::Zero());
+  double drift = 0;
+  while (euler.time() < 10) {
+    euler.step();
+    drift = std::max(drift, std::abs(euler.energy() - e0) / (e0 - e_rest));
+  }
+  EXPECT_GT(drift, 1e-2);
 }
 
 // A planned PTP from q0 to q1 (independent coordinates).
@@ -162,7 +174,7 @@ double max_coupling_residual_along(const Model& m, const Eigen::VectorXd& q1, do
 TEST_F(Sim, GearConstraintHoldsAMimicPairThroughItsRange) {
   const Model m = compile(read_yaml_robot(coupled_pair("{on: [a], multiplier: -0.5, offset: 0.1}"), "pair.yaml"));
   ASSERT_TRUE(m.couplings[0].linear);
-  EXPECT_LT(max_coupling_residual_along(m, Eigen::VectorXd::Constant(1, 1.4), 1.0), 1e-6);
+  EXPECT_LT(max_coupling_residual_along(m, Eigen::VectorXd::Constant(1, 1.4), 1.0), 1e-12);  // measured 6.7e-16
   World w(m, no_ground());
   EXPECT_EQ(w.stats().gear_constraints, 1);
 }
@@ -170,7 +182,8 @@ TEST_F(Sim, GearConstraintHoldsAMimicPairThroughItsRange) {
 TEST_F(Sim, CouplingConstraintHoldsAnExpression) {
   const Model m = compile(read_yaml_robot(coupled_pair("{on: [a], fn: \"0.6*sin(x) + 0.2*x^2\"}"), "pair.yaml"));
   ASSERT_FALSE(m.couplings[0].linear);
-  EXPECT_LT(max_coupling_residual_along(m, Eigen::VectorXd::Constant(1, 1.4), 1.0), 1e-5);
+  // Measured 7.4e-6: the row is re-linearised once a step, the curvature acts within it.
+  EXPECT_LT(max_coupling_residual_along(m, Eigen::VectorXd::Constant(1, 1.4), 1.0), 2e-5);
   World w(m, no_ground());
   EXPECT_EQ(w.stats().coupling_constraints, 1);
 }
@@ -196,7 +209,7 @@ TEST_F(Sim, RobotiqInnerPadsKeepTheirOrientationWhileClosing) {
     closed = std::max(closed, w.q()[0]);
   }
   EXPECT_GT(closed, 0.79);
-  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(worst, 1e-12);  // measured 4.6e-16: the mimic chain keeps the pads parallel exactly
 }
 
 TEST_F(Sim, ComputedTorqueHoldsAPoseUnderGravity) {
@@ -208,7 +221,23 @@ TEST_F(Sim, ComputedTorqueHoldsAPoseUnderGravity) {
   sim::SimulationOptions options;
   sim::Simulation s(w, options);
   s.run_until(2.0);
-  EXPECT_LT((w.q() - q).cwiseAbs().maxCoeff(), 1e-4);
+  // Measured 1.4e-23. The controller's model is the simulated one, so the hold is exact: a
+  // gravity error of delta N m on joint 2 (M22 about 2.5 kg m^2, omega 60) would stand at
+  // delta / (2.5 * 3600) rad, so 1e-9 sees errors of 1e-5 N m.
+  EXPECT_LT((w.q() - q).cwiseAbs().maxCoeff(), 1e-9);
+  // What it sees: a controller that does not know of 10 g at the flange (5e-3 N m of gravity
+  // torque or less on each joint) lets the arm sag by far more.
+  Model believed = m;
+  Payload grams;
+  grams.mass = 0.01;
+  add_payload(believed, "panda_link8", grams);
+  World w2(m, no_ground());
+  w2.set_state(q, Eigen::VectorXd::Zero(m.nv));
+  sim::SimulationOptions off;
+  off.controller.model = &believed;
+  sim::Simulation s2(w2, off);
+  s2.run_until(2.0);
+  EXPECT_GT((w2.q() - q).cwiseAbs().maxCoeff(), 1e-7);
 }
 
 TEST_F(Sim, ComputedTorqueTracksAPtp) {
@@ -225,29 +254,38 @@ TEST_F(Sim, ComputedTorqueTracksAPtp) {
   s.run_until(t.duration() + 0.5);
   const sim::Summary summary = s.summary();
   for (size_t i = 0; i < summary.joints.size(); ++i)
-    EXPECT_LT(summary.max_tracking_error[i], 1e-3) << summary.joints[i];
-  EXPECT_LT((w.q() - q1).cwiseAbs().maxCoeff(), 1e-4);
+    EXPECT_LT(summary.max_tracking_error[i], 4e-4) << summary.joints[i];  // measured 4.2e-5 at most
+  EXPECT_LT((w.q() - q1).cwiseAbs().maxCoeff(), 1e-10);  // measured 3.6e-15
   EXPECT_EQ(summary.saturations, 0);
 }
 
 TEST_F(Sim, JointLimitStopsAJointDrivenAtFullEffort) {
   const Model m = compile(read_yaml_robot(coupled_pair("{on: [a], multiplier: 1}"), "pair.yaml"));
-  World w(m, no_ground());
-  sim::JointInput input;
-  input.kind = sim::JointInput::Kind::Torque;
-  input.t = {0.0, 2.0};
-  input.values = {Eigen::VectorXd::Constant(1, 50), Eigen::VectorXd::Constant(1, 50)};
-  sim::SimulationOptions options;
-  options.record_rate = 0;
-  sim::Simulation s(w, options);
-  s.follow(&input);
-  double highest = -1;
-  while (w.time() < 2.0) {
-    s.step();
-    highest = std::max(highest, w.q()[0]);
+  // Driven at +-50 N m into each stop (+-1.5 rad) for 2 s: the joint reaches the stop, does not
+  // pass it, and stays there.
+  for (const double effort : {50.0, -50.0}) {
+    SCOPED_TRACE(effort);
+    World w(m, no_ground());
+    sim::JointInput input;
+    input.kind = sim::JointInput::Kind::Torque;
+    input.t = {0.0, 2.0};
+    input.values = {Eigen::VectorXd::Constant(1, effort), Eigen::VectorXd::Constant(1, effort)};
+    sim::SimulationOptions options;
+    options.record_rate = 0;
+    sim::Simulation s(w, options);
+    s.follow(&input);
+    const double stop = effort > 0 ? 1.5 : -1.5;
+    double beyond = -1, away_late = 0;
+    while (w.time() < 2.0) {
+      s.step();
+      beyond = std::max(beyond, effort > 0 ? w.q()[0] - stop : stop - w.q()[0]);
+      if (w.time() > 1.0) away_late = std::max(away_late, std::abs(w.q()[0] - stop));
+    }
+    // Measured: 0 beyond the stop and 0 away from it over the last second (the limit row holds
+    // the joint exactly where it is); 1e-6 allows for rounding.
+    EXPECT_LT(beyond, 1e-6);
+    EXPECT_LT(away_late, 1e-6);
   }
-  EXPECT_GT(highest, 1.49);
-  EXPECT_LT(highest - 1.5, 0.01);
 }
 
 // A lift (prismatic z) carrying two fingers that close along y (left = -right, as the paper's
@@ -300,17 +338,19 @@ TEST_F(Sim, FingersGraspLiftAndReleaseACubeThroughContactAndFriction) {
   sim::Simulation s(w, options);
   s.follow(&t);
   s.run_until(spans[2].start + spans[2].duration);  // lifted, not yet opening
-  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02 + 0.1, 0.01) << "the cube was not carried";
-  EXPECT_NEAR(w.object_pose(box).translation().y(), 0.0, 0.005);
+  // Measured 3.2e-4 below the lift (the cube slips that much as it is taken up) and 3e-8 aside.
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02 + 0.1, 3e-3) << "the cube was not carried";
+  EXPECT_NEAR(w.object_pose(box).translation().y(), 0.0, 1e-5);
   // Held by the squeeze: the finger stands at the cube's face (0.02 + half its 0.01 width), short
   // of its target, pressing with the force that carries the cube by friction.
-  EXPECT_NEAR(w.q()[1], 0.025, 1e-3);
+  EXPECT_NEAR(w.q()[1], 0.025, 5e-6);  // measured 3e-7 into the cube's face
   double squeeze = 0;
   for (const sim::Contact& c : w.contacts())
     if (c.body_a == "link 'right'" || c.body_b == "link 'right'") squeeze += c.normal_force;
   EXPECT_GT(squeeze, 0.1 * 9.80665 / 2);
   s.run_until(t.duration() + 1.0);
-  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02, 0.002) << "the cube was not released";
+  // Measured below 1e-9 from resting on the ground.
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02, 1e-4) << "the cube was not released";
 }
 
 TEST_F(Sim, SuctionAttachCarriesAnObjectAndDetachDropsIt) {
@@ -325,10 +365,10 @@ TEST_F(Sim, SuctionAttachCarriesAnObjectAndDetachDropsIt) {
   EXPECT_TRUE(w.attached(box));
   s.follow(&t);
   s.run_until(t.duration() + 0.2);
-  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02 + 0.15, 1e-3);
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02 + 0.15, 3e-3);  // measured 3.0e-4 low
   w.detach(box);
   s.run_until(w.time() + 1.0);
-  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02, 0.002);
+  EXPECT_NEAR(w.object_pose(box).translation().z(), 0.02, 1e-4);  // measured below 1e-9
 }
 
 TEST_F(Sim, ADivergingRunStopsNamingTheStepAndBody) {
@@ -345,50 +385,66 @@ TEST_F(Sim, ADivergingRunStopsNamingTheStepAndBody) {
   }
 }
 
-TEST_F(Sim, MinitaurFiveBarLegsStayClosedWhileTheMotorsMove) {
-  const std::string dir = test::robot_path("minitaur/");
-  set_warning_handler([](const std::string&) {});
-  const Chain chain = load_robot(dir + "quadruped/minitaur.urdf");
-  const Model m = compile(chain);
-  set_warning_handler({});
+// Minitaur from the shared robots, with its four five-bar loops (loops.json, pybullet's
+// convention: pivots in the links' inertial frames) closed on a world of it.
+struct Minitaur {
+  Chain chain;
+  Model m;
   nlohmann::json loops;
-  std::ifstream(dir + "loops.json") >> loops;
-  // The child link of a joint, and a pivot given in its inertial frame (pybullet's convention)
-  // in its body frame; minitaur's inertial frames are not rotated.
-  auto body_of_joint = [&](const std::string& joint) {
+  Eigen::VectorXd q0;  // loops.json's initial_pose, at which the loops hold (to 4 digits)
+
+  Minitaur() {
+    const std::string dir = test::robot_path("minitaur/");
+    set_warning_handler([](const std::string&) {});
+    chain = load_robot(dir + "quadruped/minitaur.urdf");
+    m = compile(chain);
+    set_warning_handler({});
+    std::ifstream(dir + "loops.json") >> loops;
+    q0 = m.q_initial;
+    const auto& pose = loops["initial_pose"];
+    for (size_t i = 0; i < pose["motor_order"].size(); ++i) {
+      const std::string motor = pose["motor_order"][i];
+      const double dir_i = pose["motorDir"][i].get<double>();
+      q0[m.joints[m.joint_index(motor)].iq] = dir_i * 1.57079632679;
+      std::string knee = motor;
+      knee.replace(knee.find("motor"), 5, "knee");
+      knee.replace(knee.find("_joint"), 6, "_link");
+      q0[m.joints[m.joint_index(knee)].iq] = dir_i * -2.1834;
+    }
+  }
+  // The child link of a joint.
+  int body_of_joint(const std::string& joint) const {
     const int j = m.joint_index(joint);
     EXPECT_GE(j, 0) << joint;
     return m.joints[j].body;
-  };
-  auto in_body = [&](int body, const nlohmann::json& p) {
-    for (const Link& link : chain.links) {
+  }
+  // A pivot given in the body's inertial frame, in its body frame; minitaur's inertial frames
+  // are not rotated.
+  Eigen::Vector3d in_body(int body, const nlohmann::json& p) const {
+    for (const Link& link : chain.links)
       if (link.name == m.bodies[body].name && link.ext.inertial) {
         EXPECT_TRUE(link.ext.inertial->origin.rpy.isZero()) << link.name;
       }
-    }
-    return Eigen::Vector3d(m.bodies[body].com + Eigen::Vector3d(p[0].get<double>(), p[1].get<double>(), p[2].get<double>()));
-  };
-  // The pose at which the loops hold (loops.json's initial_pose).
-  Eigen::VectorXd q0 = m.q_initial;
-  const auto& pose = loops["initial_pose"];
-  for (size_t i = 0; i < pose["motor_order"].size(); ++i) {
-    const std::string motor = pose["motor_order"][i];
-    const double dir_i = pose["motorDir"][i].get<double>();
-    q0[m.joints[m.joint_index(motor)].iq] = dir_i * 1.57079632679;
-    std::string knee = motor;
-    knee.replace(knee.find("motor"), 5, "knee");
-    knee.replace(knee.find("_joint"), 6, "_link");
-    q0[m.joints[m.joint_index(knee)].iq] = dir_i * -2.1834;
+    return m.bodies[body].com + Eigen::Vector3d(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
   }
+  void close_loops(World& w) const {
+    for (const auto& c : loops["constraints"]) {
+      const int a = body_of_joint(c["parent_joint"]), b = body_of_joint(c["child_joint"]);
+      w.add_point_closure(a, in_body(a, c["parent_pivot"]), b, in_body(b, c["child_pivot"]));
+    }
+  }
+};
+
+TEST_F(Sim, MinitaurFiveBarLegsStayClosedWhileTheMotorsMove) {
+  const Minitaur robot;
+  const Model& m = robot.m;
+  const Eigen::VectorXd& q0 = robot.q0;
   sim::WorldOptions options = no_ground();
   World w(m, options);
   w.set_state(q0, Eigen::VectorXd::Zero(m.nv));
-  for (const auto& c : loops["constraints"]) {
-    const int a = body_of_joint(c["parent_joint"]), b = body_of_joint(c["child_joint"]);
-    w.add_point_closure(a, in_body(a, c["parent_pivot"]), b, in_body(b, c["child_pivot"]));
-  }
+  robot.close_loops(w);
   EXPECT_EQ(w.stats().closure_constraints, 4);
-  EXPECT_LT(w.closure_residual(), 2e-3);  // the pose is given to 4 digits
+  EXPECT_LT(w.closure_residual(), 1e-4);  // measured 9.8e-6: the pose is given to 4 digits
   // Let the closures settle the passive knees, then move every motor by +-0.3 rad; the knees
   // have no gains, they follow the linkage.
   Eigen::VectorXd kp = Eigen::VectorXd::Zero(m.nv), kd = Eigen::VectorXd::Zero(m.nv);
@@ -421,7 +477,91 @@ TEST_F(Sim, MinitaurFiveBarLegsStayClosedWhileTheMotorsMove) {
     moved = std::max(moved, std::abs(w.q_all()[m.joints[motor].iq_all] - q0[m.joints[motor].iq]));
   }
   EXPECT_GT(moved, 0.2);
-  EXPECT_LT(worst, 1e-4);
+  EXPECT_LT(worst, 1e-4);  // measured 2.1e-5 (the closures are point rows with ERP 0.2)
+}
+
+// The same world, run twice from scratch, gives the same bits: a grasp (contacts, friction, a
+// gear pair) recorded at every step, compared as CSV text and state vectors.
+TEST_F(Sim, TheSameRunTwiceGivesTheSameBits) {
+  const Model m = compile(read_yaml_robot(kLiftGripper, "lift_gripper.yaml"));
+  const Trajectory t = plan(m, {move({{1, 0.012}}), move({{0, 0.1}}), move({{1, 0.04}})}, m.q_initial);
+  auto run = [&] {
+    World w(m);
+    w.add_object(cube(0.02));
+    sim::SimulationOptions options;
+    options.record_rate = 0;  // every step
+    sim::Simulation s(w, options);
+    s.follow(&t);
+    s.run_until(t.duration() + 0.2);
+    return std::make_pair(s.recording().csv(), std::make_pair(w.q_all(), w.object_pose(0).matrix()));
+  };
+  const auto a = run(), b = run();
+  ASSERT_GT(a.first.size(), 10000u);
+  EXPECT_TRUE(a.first == b.first) << "the recordings differ";
+  EXPECT_EQ(a.second.first, b.second.first);
+  EXPECT_EQ(a.second.second, b.second.second);
+}
+
+// Passive runs with constraint rows acting: RK4 keeps the energy to its own level (see
+// World::Impl::rk4_step_with_constraint_forces). Largest relative drift of the energy over
+// `seconds`, and the largest coupling and closure residuals.
+struct Drift {
+  double energy = 0, energy_abs = 0, coupling = 0, closure = 0;  // relative; J; rad or m; m
+};
+Drift passive_drift(World& w, double seconds) {
+  const double e0 = w.energy();
+  Drift d;
+  while (w.time() < seconds - 1e-9) {
+    w.step();
+    d.energy_abs = std::max(d.energy_abs, std::abs(w.energy() - e0));
+    d.energy = d.energy_abs / std::abs(e0);
+    d.coupling = std::max(d.coupling, w.coupling_residual());
+    d.closure = std::max(d.closure, w.closure_residual());
+  }
+  return d;
+}
+
+TEST_F(Sim, PassivePandaWithItsFingersKeepsItsEnergyWithRk4) {
+  // The fingers are a gear pair (mimic) resting at their lower stop, so a gear row and limit rows
+  // act at every step; in 0.3 s no arm joint reaches a limit.
+  const Model m = quiet(test::robot_path("franka_panda/example-robot-data/robots/panda_description/urdf/panda.urdf"));
+  sim::WorldOptions options = no_ground();
+  options.integrator = sim::Integrator::Rk4;
+  Eigen::VectorXd q = m.q_initial;
+  q[m.joints[m.joint_index("panda_joint2")].iq] = 0.5;
+  q[m.joints[m.joint_index("panda_joint4")].iq] = -1.5;
+  q[m.joints[m.joint_index("panda_joint6")].iq] = 1.2;
+  World w(m, options);
+  w.set_state(q, Eigen::VectorXd::Zero(m.nv));
+  ASSERT_GE(w.stats().gear_constraints, 1);
+  // Measured 3.3e-9 and 0 (the dependent finger is put where the gear says after each step);
+  // before, Bullet's RK4 fell back to Euler's positions under the rows and lost 1.4e-3.
+  const Drift d = passive_drift(w, 0.3);
+  EXPECT_LT(d.energy, 3e-8);
+  EXPECT_LT(d.coupling, 1e-12);
+}
+
+TEST_F(Sim, PassiveMinitaurWithItsLoopsClosedKeepsItsEnergy) {
+  // Minitaur's five-bar legs hang from its fixed body and swing under gravity, closed by point
+  // rows. Their pivots (loops.json, 4 digits) miss each other by 9.6e-6 m in the direction the
+  // legs' nearly parallel axes cannot move them; the closures used to chase that offset and
+  // gained 6 J in 0.8 s (Euler and RK4 alike). World::add_point_closure now leaves it.
+  const Minitaur robot;
+  for (const sim::Integrator integrator : {sim::Integrator::Rk4, sim::Integrator::Euler}) {
+    SCOPED_TRACE(sim::to_string(integrator));
+    sim::WorldOptions options = no_ground();
+    options.integrator = integrator;
+    World w(robot.m, options);
+    w.set_state(robot.q0, Eigen::VectorXd::Zero(robot.m.nv));
+    robot.close_loops(w);
+    EXPECT_LT(w.closure_residual(), 2e-6);  // measured 1.8e-6: what is left is in-plane
+    const Drift d = passive_drift(w, 1.0);
+    // Measured 7.7e-3 J with either integrator, and 1.6e-6 m. What is left is the rows' own
+    // first-order error (they hold velocities, not the curvature term of the acceleration): 5e-4
+    // J at dt 0.2 ms.
+    EXPECT_LT(d.energy_abs, 5e-2);
+    EXPECT_LT(d.closure, 1e-5);
+  }
 }
 
 // World, Controller and Simulation keep references to what they are built on: a temporary
