@@ -140,6 +140,9 @@ add_library(klimt_run
   src/run/metrics.cpp
   src/run/report.cpp
   src/run/plots.cpp
+  src/run/replay.cpp
+  # The glTF 2.0 binary writer of replay.glb (src/gltf/glb.hpp).
+  src/gltf/glb.cpp
   # report.html of a run; the sweep's page is drawn by the same code (src/sweep/html.cpp).
   src/sweep/html.cpp
 )

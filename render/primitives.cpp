@@ -212,3 +212,84 @@ Eigen::AlignedBox3d world_bounds(const Item& item) {
 }
 
 }  // namespace klimt::render::detail
+
+namespace klimt::render {
+
+namespace {
+
+// `mesh` with the index runs `runs` (one per part) and only the vertices they use.
+Mesh compact(const Mesh& mesh, const std::vector<std::uint32_t>& indices,
+             const std::vector<std::pair<std::uint32_t, std::uint32_t>>& runs) {
+  Mesh out;
+  out.path = mesh.path;
+  out.scale = mesh.scale;
+  out.bounds = mesh.bounds;
+  out.closed = mesh.closed;
+  out.solid = mesh.solid;
+  std::vector<std::uint32_t> remap(mesh.vertices.size(), UINT32_MAX);
+  for (size_t p = 0; p < runs.size(); ++p) {
+    Mesh::Part part = p < mesh.parts.size() ? mesh.parts[p] : Mesh::Part{};
+    part.first_index = static_cast<std::uint32_t>(out.indices.size());
+    for (std::uint32_t k = runs[p].first; k < runs[p].first + runs[p].second; ++k) {
+      std::uint32_t& r = remap[indices[k]];
+      if (r == UINT32_MAX) {
+        r = static_cast<std::uint32_t>(out.vertices.size());
+        out.vertices.push_back(mesh.vertices[indices[k]]);
+      }
+      out.indices.push_back(r);
+    }
+    part.index_count = static_cast<std::uint32_t>(out.indices.size()) - part.first_index;
+    out.parts.push_back(part);
+  }
+  return out;
+}
+
+}  // namespace
+
+Mesh item_mesh(const Item& item, std::size_t max_triangles) {
+  if (item.shape == Shape::Mesh) {
+    if (!item.mesh) return {};
+    const Mesh& m = *item.mesh;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> runs;
+    for (const Mesh::Part& p : m.parts) runs.emplace_back(p.first_index, p.index_count);
+    if (m.parts.empty()) runs.emplace_back(0, static_cast<std::uint32_t>(m.indices.size()));
+    if (max_triangles == 0 || m.triangles() <= max_triangles || m.lods.empty()) return compact(m, m.indices, runs);
+    const Mesh::Lod* lod = &m.lods.back();
+    for (const Mesh::Lod& l : m.lods)
+      if (l.triangles() <= max_triangles) {
+        lod = &l;
+        break;
+      }
+    runs.assign(lod->parts.begin(), lod->parts.end());
+    return compact(m, lod->indices, runs);
+  }
+  // Primitives: the renderer's unit shapes, scaled (normals by the inverse scale).
+  Mesh m;
+  Eigen::Vector3d s = detail::primitive_scale(item);
+  switch (item.shape) {
+    case Shape::Box: m = detail::unit_box(); break;
+    case Shape::Cylinder: m = detail::unit_cylinder(); break;
+    case Shape::Sphere: m = detail::unit_sphere(); break;
+    case Shape::Cone: m = detail::unit_cone(); break;
+    case Shape::Capsule: m = *detail::capsule(item.size.z() / std::max(item.size.x(), 1e-9)); break;
+    case Shape::Mesh: break;
+  }
+  for (Vertex& v : m.vertices) {
+    Eigen::Vector3d n;
+    for (int k = 0; k < 3; ++k) {
+      v.position[k] = static_cast<float>(v.position[k] * s[k]);
+      n[k] = v.normal[k] / std::max(std::abs(s[k]), 1e-12);
+    }
+    n.normalize();
+    for (int k = 0; k < 3; ++k) v.normal[k] = static_cast<float>(n[k]);
+  }
+  if (m.parts.empty()) {
+    Mesh::Part p;
+    p.index_count = static_cast<std::uint32_t>(m.indices.size());
+    m.parts.push_back(p);
+  }
+  m.lods.clear();
+  return m;
+}
+
+}  // namespace klimt::render

@@ -255,6 +255,13 @@ Frame build_frame(const Model& model, const Data& data, const FrameOptions& opti
 /// (objects, trails and contacts stay). No allocation.
 void update_poses(Frame& frame, const Model& model, const Data& data);
 
+/// The triangles the renderer draws for an item, in its geometry frame (X_WG not applied): its
+/// mesh as loaded, or the renderer's tessellation of its primitive scaled to its size, one Part
+/// per material (primitives: one, without a colour of its own). With max_triangles > 0, a mesh
+/// over that many triangles comes as the finest of its Mesh::lods within it (else the coarsest),
+/// the vertices that level does not use dropped. For exporters (replay.glb).
+Mesh item_mesh(const Item& item, std::size_t max_triangles = 0);
+
 /// The TCPs as FrameOptions::tcp_axes chooses them.
 std::vector<FrameId> tcp_frames(const Model& model);
 

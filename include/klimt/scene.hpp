@@ -105,6 +105,11 @@ struct SceneOutput {
   bool plots = true;
   bool gif = false;    ///< video.gif as well
   bool frames = false; ///< frames/frame_NNNNN.png as well
+  /// keyframes/NN.png: 4-6 small pictures (320x240) at the start, at every grasp's close and
+  /// open, and at the end; written with or without the video (they take a fraction of a second).
+  bool keyframes = true;
+  /// replay.glb: the run as an animated glTF 2.0 binary (a node per body and object, 30 Hz).
+  bool replay = true;
   /// Picture quality against speed (llvmpipe renders on the CPU): "fxaa" (the renderer's
   /// default post pass), "none", "msaa2" or "msaa4"; and sun shadows.
   std::string antialias = "fxaa";
@@ -234,7 +239,7 @@ struct RunProgress {
 struct RunOptions {
   std::string output_dir;  ///< empty: out/SCENE_NAME
   // Overrides of the scene's `output:` (unset: the scene's).
-  std::optional<bool> video, plots, gif, frames;
+  std::optional<bool> video, plots, gif, frames, keyframes, replay;
   std::optional<int> width, height;
   std::optional<double> fps;
   LoadOptions load;

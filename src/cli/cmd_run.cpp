@@ -1,4 +1,4 @@
-// klimt run [SCENE] [-o DIR] [--size WxH] [--fps N] [--no-video] [--no-plots] [--gif] [--frames]
+// klimt run [SCENE] [-o DIR] [--size WxH] [--fps N] [--no-video] [--no-plots] [--gif] [--frames] [--no-keyframes] [--no-replay]
 //           [--quiet | --json] [--check]
 #include <malloc.h>
 #include <unistd.h>
@@ -61,7 +61,7 @@ struct RunArgs {
   Globals globals;
   std::string scene, output, size;
   double fps = 0;
-  bool no_video = false, no_plots = false, gif = false, frames = false, quiet = false, json = false, check = false;
+  bool no_video = false, no_plots = false, gif = false, frames = false, no_keyframes = false, no_replay = false, quiet = false, json = false, check = false;
 };
 
 // --check: read, assemble and plan; print one line.
@@ -84,6 +84,8 @@ RunOptions run_options(const RunArgs& a) {
   if (a.no_plots) o.plots = false;
   if (a.gif) o.gif = true;
   if (a.frames) o.frames = true;
+  if (a.no_keyframes) o.keyframes = false;
+  if (a.no_replay) o.replay = false;
   if (a.fps > 0) o.fps = a.fps;
   if (!a.size.empty()) {
     int w = 0, h = 0;
@@ -149,6 +151,8 @@ void add_run(CLI::App& app, Action& action) {
   sub->add_flag("--no-plots", a->no_plots, "Write no plots");
   sub->add_flag("--gif", a->gif, "Write video.gif as well");
   sub->add_flag("--frames", a->frames, "Write every frame as frames/frame_NNNNN.png as well");
+  sub->add_flag("--no-keyframes", a->no_keyframes, "Write no keyframes/NN.png (written by default, with or without the video)");
+  sub->add_flag("--no-replay", a->no_replay, "Write no replay.glb (the run as animated glTF)");
   auto* q = sub->add_flag("--quiet", a->quiet, "Print nothing but errors and warnings");
   auto* j = sub->add_flag("--json", a->json, "Print report.json to standard output");
   q->excludes(j);

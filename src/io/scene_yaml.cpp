@@ -355,7 +355,7 @@ class SceneReader {
   }
 
   void output(const YAML::Node& n, SceneOutput& o) const {
-    keys(n, "output", {"video", "fps", "size", "plots", "gif", "frames", "antialias", "shadows"});
+    keys(n, "output", {"video", "fps", "size", "plots", "gif", "frames", "keyframes", "replay", "antialias", "shadows"});
     if (n["antialias"]) {
       o.antialias = str(n["antialias"], "output antialias");
       if (o.antialias != "fxaa" && o.antialias != "none" && o.antialias != "msaa2" && o.antialias != "msaa4")
@@ -366,6 +366,8 @@ class SceneReader {
     if (n["plots"]) o.plots = flag(n["plots"], "output plots");
     if (n["gif"]) o.gif = flag(n["gif"], "output gif");
     if (n["frames"]) o.frames = flag(n["frames"], "output frames");
+    if (n["keyframes"]) o.keyframes = flag(n["keyframes"], "output keyframes");
+    if (n["replay"]) o.replay = flag(n["replay"], "output replay");
     if (n["fps"]) {
       o.fps = positive(n["fps"], "output fps");
       if (o.fps > 240) fail(n["fps"], "output fps at most 240");

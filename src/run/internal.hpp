@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "klimt/scene.hpp"
+#include "run/frame_pipeline.hpp"
 
 namespace klimt::run {
 
@@ -53,6 +54,11 @@ struct RunData {
   double wall_time = 0;            ///< the whole run
   double dt = 0;
   long steps = 0;
+  /// The bodies' and objects' poses, contacts and caption every 1/pose_rate of simulated time
+  /// (and at the last step), for the key frames and the replay; empty when neither is written.
+  /// Read from the world between steps: the simulation does not see it.
+  std::vector<FramePipeline::Snapshot> poses;
+  double pose_rate = 30;
   // Video.
   bool video = false;
   int frames = 0, width = 0, height = 0;

@@ -13,6 +13,8 @@ Settings resolve_settings(const Scene& scene, const RunOptions& options) {
   s.gif = options.gif.value_or(so.gif);
   s.frames = options.frames.value_or(so.frames);
   s.plots = options.plots.value_or(so.plots);
+  s.keyframes = options.keyframes.value_or(so.keyframes);
+  s.replay = options.replay.value_or(so.replay);
   s.width = options.width.value_or(so.width);
   s.height = options.height.value_or(so.height);
   s.fps = options.fps.value_or(so.fps);

@@ -1,5 +1,9 @@
 // The pictures of a run: the scene as a render::Frame at the start (the robot, the objects, the
-// planned TCP paths), its camera and quality, and the frame pipeline that renders and encodes it.
+// planned TCP paths), its camera and quality, and the frame pipeline that renders and encodes it;
+// and the key frames, a few small pictures rendered through the same pipeline from the run's
+// pose samples after the loop.
+#include <algorithm>
+#include <cmath>
 #include <thread>
 
 #include "klimt/kinematics.hpp"
@@ -8,8 +12,6 @@
 namespace klimt::run {
 
 namespace fs = std::filesystem;
-
-namespace {
 
 // The robot at the start, the objects, and the planned path of every root robot's TCP.
 void build_picture(const Scene& scene, const Assembly& assembly, const ScenePlan& plan,
@@ -43,6 +45,8 @@ void build_picture(const Scene& scene, const Assembly& assembly, const ScenePlan
   }
 }
 
+namespace {
+
 // The camera, the size, the quality, and the files to write.
 void picture_settings(const Scene& scene, const Settings& settings, const fs::path& dir, FramePipeline::Setup& setup) {
   const SceneOutput& so = scene.output;
@@ -64,7 +68,69 @@ void picture_settings(const Scene& scene, const Settings& settings, const fs::pa
   }
 }
 
+// The instants of the key frames: the start, every attach (grasp close) and detach (open), the
+// end; 4 to 6 of them (evenly spaced ones added when there are few events, events dropped
+// evenly when there are many). Returned as indices into the pose samples, increasing.
+std::vector<size_t> keyframe_samples(const ScenePlan& plan, const std::vector<FramePipeline::Snapshot>& poses) {
+  constexpr size_t kMin = 4, kMax = 6;
+  const double end = poses.back().t;
+  std::vector<double> events;
+  for (const ScenePlan::Event& e : plan.events)
+    if (e.t > 0 && e.t < end) events.push_back(e.t);
+  if (events.size() > kMax - 2) {
+    std::vector<double> kept;
+    for (size_t k = 0; k < kMax - 2; ++k) kept.push_back(events[k * (events.size() - 1) / (kMax - 3)]);
+    events = kept;
+  }
+  std::vector<double> times{0.0};
+  times.insert(times.end(), events.begin(), events.end());
+  times.push_back(end);
+  std::sort(times.begin(), times.end());
+  // Too few: split the widest gaps.
+  while (times.size() < kMin) {
+    size_t widest = 1;
+    for (size_t k = 2; k < times.size(); ++k)
+      if (times[k] - times[k - 1] > times[widest] - times[widest - 1]) widest = k;
+    times.insert(times.begin() + static_cast<long>(widest), 0.5 * (times[widest - 1] + times[widest]));
+  }
+  std::vector<size_t> picked;
+  for (double t : times) {
+    // The first sample at or after the instant (after a grasp closes: the object is held).
+    size_t i = 0;
+    while (i + 1 < poses.size() && poses[i].t < t - 1e-9) ++i;
+    if (picked.empty() || picked.back() != i) picked.push_back(i);
+  }
+  return picked;
+}
+
 }  // namespace
+
+std::vector<std::string> write_keyframes(const Scene& scene, const Assembly& assembly, const ScenePlan& plan,
+                                         const std::vector<Eigen::Isometry3d>& object_poses, const RunData& data,
+                                         const fs::path& dir) {
+  if (data.poses.empty()) return {};
+  FramePipeline::Setup setup;
+  build_picture(scene, assembly, plan, object_poses, setup);
+  Settings small;
+  small.width = kKeyframeWidth;
+  small.height = kKeyframeHeight;
+  small.video = false;
+  picture_settings(scene, small, dir, setup);
+  setup.renderers = 1;
+  setup.render.shadow_map = scene.output.shadows ? 512 : -1;
+  fs::create_directories(dir / "keyframes");
+  setup.paths = {(dir / "keyframes" / "%02d.png").string()};
+  std::vector<std::string> files;
+  FramePipeline pipeline(std::move(setup));
+  for (size_t i : keyframe_samples(plan, data.poses)) {
+    FramePipeline::Snapshot s = data.poses[i];
+    s.index = static_cast<int>(files.size());
+    pipeline.push(std::move(s));
+    files.push_back(render::sequence_path("keyframes/%02d.png", s.index));
+  }
+  pipeline.finish();
+  return files;
+}
 
 std::unique_ptr<FramePipeline> start_pictures(const Scene& scene, const Assembly& assembly, const ScenePlan& plan,
                                               const std::vector<Eigen::Isometry3d>& object_poses,

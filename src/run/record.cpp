@@ -72,16 +72,35 @@ class Recorder {
 
   int frames() const { return frame_; }
 
+  // The pose samples due by time t (for the key frames and the replay).
+  void poses_until(double t, double dt, double rate, RunData& data) const {
+    while (static_cast<double>(data.poses.size()) / rate <= t + 0.5 * dt) {
+      data.poses.push_back(state());
+      data.poses.back().index = static_cast<int>(data.poses.size()) - 1;
+    }
+  }
+  void last_pose(RunData& data) const {
+    if (!data.poses.empty() && data.poses.back().t >= world_.time() - 1e-12) return;
+    data.poses.push_back(state());
+    data.poses.back().index = static_cast<int>(data.poses.size()) - 1;
+  }
+
  private:
-  void snapshot() {
+  // The bodies, objects and contacts now, and the caption.
+  FramePipeline::Snapshot state() const {
     FramePipeline::Snapshot s;
-    s.index = frame_;
     s.t = world_.time();
     const int nb = static_cast<int>(world_.model().bodies.size());
     for (int b = 0; b < nb; ++b) s.X_WB.push_back(world_.body_pose(b));
     for (int o = 0; o < world_.object_count(); ++o) s.objects.push_back(world_.object_pose(o));
     for (const sim::Contact& c : world_.contacts()) s.contacts.push_back(contact_arrow(c));
     s.caption = caption(plan_, s.t);
+    return s;
+  }
+
+  void snapshot() {
+    FramePipeline::Snapshot s = state();
+    s.index = frame_;
     pictures_->push(std::move(s));
     ++frame_;
   }
@@ -115,6 +134,7 @@ RunData step_and_record(const Scene& scene, const Assembly& assembly, const Scen
   data.entry_wall.assign(plan.entries.size(), 0.0);
 
   Recorder rec(scene, plan, sim, pictures, settings.fps);
+  const bool track = settings.keyframes || settings.replay;
   for (int o = 0; o < world.object_count(); ++o) data.object_start.push_back(world.object_pose(o));
   rec.sample_objects(data);  // the sample the simulation recorded at its construction
   Clock::time_point last = Clock::now(), last_progress = last;
@@ -122,6 +142,7 @@ RunData step_and_record(const Scene& scene, const Assembly& assembly, const Scen
     const double t = world.time();
     rec.fire_events(t, dt);
     rec.snapshots_until(t, dt, nframes);
+    if (track) rec.poses_until(t, dt, data.pose_rate, data);
     const size_t recorded = simulation.recording().t.size();
     rec.step();
     if (simulation.recording().t.size() > recorded) rec.sample_objects(data);
@@ -138,6 +159,7 @@ RunData step_and_record(const Scene& scene, const Assembly& assembly, const Scen
     }
   }
   rec.remaining_snapshots(nframes);
+  if (track) rec.last_pose(data);
   if (pictures) {
     const Clock::time_point t0 = Clock::now();
     data.frames = pictures->finish();

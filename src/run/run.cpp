@@ -1,5 +1,5 @@
 // The run of a scene as its recipe of stages (src/run/stages.hpp): settings, assembly, plan,
-// simulation, pictures, the loop, outputs. The outputs go into a temporary folder that replaces
+// simulation, pictures, the loop, key frames and replay, outputs. The outputs go into a temporary folder that replaces
 // the output folder only when everything succeeded.
 #include "run/output_folder.hpp"
 #include "run/stages.hpp"
@@ -19,6 +19,10 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
   std::unique_ptr<run::FramePipeline> pictures =
       run::start_pictures(scene, assembly, plan, object_poses, settings, out.path());
   run::RunData data = run::step_and_record(scene, assembly, plan, sim, pictures.get(), settings, options.progress, wall0);
+  // From the poses sampled in the loop, after it: neither touches the simulation.
+  if (settings.keyframes)
+    for (const std::string& f : run::write_keyframes(scene, assembly, plan, object_poses, data, out.path())) data.files.push_back(f);
+  if (settings.replay && run::write_replay(scene, assembly, plan, object_poses, data, out.path()) > 0) data.files.push_back("replay.glb");
   RunResult result;
   result.report_json = run::write_outputs(data, settings, out.path(), wall0);
   out.commit();

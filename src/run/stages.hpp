@@ -7,6 +7,8 @@
 //   build_simulation   simulation.cpp   the world at the start, the objects, the controller
 //   start_pictures     pictures.cpp     the picture of the scene and its frame pipeline
 //   step_and_record    record.cpp       the loop: events, steps, snapshots for the pictures
+//   write_keyframes    pictures.cpp     keyframes/NN.png from the pose samples
+//   write_replay       replay.cpp       replay.glb (animated glTF) from the pose samples
 //   write_outputs      outputs.cpp      trajectory.csv, plots, report.json
 //
 // Everything that can fail on the input fails before the output folder exists.
@@ -31,7 +33,7 @@ double seconds_since(Clock::time_point t0);
 
 /// What a run writes and how: the scene's `output:` with the caller's overrides, checked.
 struct Settings {
-  bool video = true, gif = false, frames = false, plots = true;
+  bool video = true, gif = false, frames = false, plots = true, keyframes = true, replay = true;
   int width = 0, height = 0;
   double fps = 30;
   std::filesystem::path output_dir;  ///< the final folder (out/SCENE unless given)
@@ -55,6 +57,11 @@ struct SimulationSetup {
 SimulationSetup build_simulation(const Scene& scene, const Assembly& assembly, const ScenePlan& plan,
                                  const std::vector<Eigen::Isometry3d>& object_poses);
 
+/// The scene at its start as a frame (the robot, the objects, the planned TCP paths) with the
+/// model and the objects' items in `setup` (pictures.cpp; the key frames and the replay use it).
+void build_picture(const Scene& scene, const Assembly& assembly, const ScenePlan& plan,
+                   const std::vector<Eigen::Isometry3d>& object_poses, FramePipeline::Setup& setup);
+
 /// The picture of the scene at its start (the robot, the objects, the planned TCP paths, the
 /// camera) and a pipeline that renders and encodes it into `dir`; null when the run makes no
 /// pictures.
@@ -70,6 +77,20 @@ std::unique_ptr<FramePipeline> start_pictures(const Scene& scene, const Assembly
 RunData step_and_record(const Scene& scene, const Assembly& assembly, const ScenePlan& plan, SimulationSetup& sim,
                         FramePipeline* pictures, const Settings& settings,
                         const std::function<void(const RunProgress&)>& progress, Clock::time_point wall0);
+
+/// Key frames: keyframes/NN.png, kKeyframeWidth x kKeyframeHeight, rendered through a
+/// FramePipeline from data.poses at the start, at each attach/detach event and at the end (4 to
+/// 6 pictures). Returns the files written (relative to `dir`); none when there are no poses.
+constexpr int kKeyframeWidth = 320, kKeyframeHeight = 240;
+std::vector<std::string> write_keyframes(const Scene& scene, const Assembly& assembly, const ScenePlan& plan,
+                                         const std::vector<Eigen::Isometry3d>& object_poses, const RunData& data,
+                                         const std::filesystem::path& dir);
+
+/// replay.glb in `dir`: the run as an animated glTF 2.0 binary (replay.cpp). Returns its size in
+/// bytes.
+std::size_t write_replay(const Scene& scene, const Assembly& assembly, const ScenePlan& plan,
+                         const std::vector<Eigen::Isometry3d>& object_poses, const RunData& data,
+                         const std::filesystem::path& dir);
 
 /// Writes trajectory.csv, the plots (when asked for) and report.json into `dir`; fills
 /// data.files and data.wall_time; returns the report's text.
