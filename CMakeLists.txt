@@ -190,6 +190,22 @@ else()
   set(KLIMT_HAVE_MPI OFF)
   message(STATUS "klimt sweep: without MPI (apt-get install libopenmpi-dev openmpi-bin)")
 endif()
+# The 3D viewer of the sweep's replays (@google/model-viewer, pinned in web/package.json,
+# installed by scripts/install-deps.sh with npm ci into web/node_modules, not committed): its
+# classic-script bundle is copied into the build (and installed to share/klimt/web); the sweep
+# copies it beside report.html. Without it the page links the replays and says how to get it.
+set(KLIMT_VIEWER_SOURCE ${CMAKE_SOURCE_DIR}/web/node_modules/@google/model-viewer/dist/model-viewer-umd.min.js)
+set(KLIMT_VIEWER_JS ${CMAKE_BINARY_DIR}/web/model-viewer.min.js)
+if(EXISTS ${KLIMT_VIEWER_SOURCE})
+  configure_file(${KLIMT_VIEWER_SOURCE} ${KLIMT_VIEWER_JS} COPYONLY)
+  install(FILES ${KLIMT_VIEWER_JS} DESTINATION ${CMAKE_INSTALL_DATADIR}/klimt/web)
+  file(RELATIVE_PATH _klimt_viewer_rel ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/klimt/web/model-viewer.min.js)
+  set_property(SOURCE src/sweep/runner.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+               KLIMT_VIEWER_JS_BUILD="${KLIMT_VIEWER_JS}" KLIMT_VIEWER_JS_INSTALLED="${_klimt_viewer_rel}")
+  message(STATUS "klimt sweep: 3D viewer ${KLIMT_VIEWER_SOURCE}")
+else()
+  message(STATUS "klimt sweep: no 3D viewer (scripts/install-deps.sh runs npm ci in web/)")
+endif()
 target_sources(klimt PRIVATE src/cli/cmd_sweep.cpp)
 target_link_libraries(klimt PRIVATE klimt_sweep)
 add_library(klimt::sweep ALIAS klimt_sweep)

@@ -27,6 +27,7 @@ PACKAGES=(
   python3-pytest python3-matplotlib             # its tests (tests/python) and the README's plots
   libopenmpi-dev openmpi-bin                    # klimt sweep over MPI ranks (optional at build time)
   chromium                                      # the browser test of report.html (headless)
+  nodejs npm                                    # web/: glTF-Validator (tests) and model-viewer (sweep report)
 )
 
 missing=()
@@ -35,10 +36,21 @@ for p in "${PACKAGES[@]}"; do
 done
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages present"
-  exit 0
+else
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  echo "install-deps: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
-SUDO=""
-[ "$(id -u)" -eq 0 ] || SUDO="sudo"
-echo "install-deps: installing ${missing[*]}"
-$SUDO apt-get update -qq
-DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+
+# npm packages at the versions of web/package-lock.json into web/node_modules (git-ignored):
+# gltf-validator 2.0.0-dev.3.10 (the replay test), @google/model-viewer 4.4.0 (the sweep
+# report's 3D viewer; CMake copies its bundle into the build). The only network use; none at test time.
+WEB="$(cd "$(dirname "$0")/.." && pwd)/web"
+if [ -d "$WEB/node_modules/gltf-validator" ] && [ -d "$WEB/node_modules/@google/model-viewer" ]; then
+  echo "install-deps: web/node_modules present"
+else
+  echo "install-deps: npm ci in web/"
+  (cd "$WEB" && npm ci --no-audit --no-fund --loglevel=error)
+fi

@@ -103,3 +103,10 @@ endif()
 add_test(NAME sweep_report_browser
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/sweep/browser_test.sh $<TARGET_FILE:klimt> ${CMAKE_SOURCE_DIR})
 set_tests_properties(sweep_report_browser PROPERTIES TIMEOUT 300)
+
+# Key frames and replay.glb of a run (issue 14): replay.glb through Khronos' glTF-Validator
+# (npm gltf-validator, pinned in web/package.json, installed by scripts/install-deps.sh),
+# key frames that are not blank, trajectory.csv unchanged by either.
+add_test(NAME replay_gltf_validator
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/replay/replay_test.sh $<TARGET_FILE:klimt> ${CMAKE_SOURCE_DIR})
+set_tests_properties(replay_gltf_validator PROPERTIES TIMEOUT 120)

@@ -13,6 +13,7 @@
 #include <set>
 #include <sstream>
 
+#include "klimt/io.hpp"
 #include "sweep/internal.hpp"
 
 namespace klimt::sweep {
@@ -54,6 +55,8 @@ td.err{white-space:normal;color:var(--bad);text-align:left;max-width:420px}.ok{c
 pre{background:#f1f3f7;padding:10px;overflow:auto;max-height:420px;font-size:12px;border-radius:6px}
 details{border-top:1px solid var(--line);padding:6px 0}summary{cursor:pointer;font-weight:600}.plots{display:flex;flex-wrap:wrap;gap:8px;margin:8px 0}
 .plots img{width:360px;border:1px solid var(--line);border-radius:4px}video{max-width:640px;width:100%;border-radius:4px;background:#000}
+.keyframes{display:flex;flex-wrap:wrap;gap:6px;margin:8px 0}.keyframes img{width:240px;height:auto;border:1px solid var(--line);border-radius:4px}
+.replays{display:flex;flex-wrap:wrap;gap:14px}.replays figure{margin:0;flex:1 1 460px}model-viewer{display:block;width:100%;height:380px;background:#eef1f6;border:1px solid var(--line);border-radius:6px}
 .wide{overflow-x:auto}.kv td{text-align:left}.kv td:first-child{color:var(--muted);width:220px}a{color:#1b5fa8}.muted{color:var(--muted)}
 )CSS";
 
@@ -78,12 +81,12 @@ document.querySelectorAll('table.sortable').forEach(function(t){
 });
 )JS";
 
-std::string page(const std::string& title, const std::string& subtitle, const std::string& body) {
+std::string page(const std::string& title, const std::string& subtitle, const std::string& body, const std::string& tail = "") {
   return "<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
          "<meta name=\"viewport\" content=\"width=device-width,initial-scale=1\">"
          "<link rel=\"icon\" href=\"data:,\"><title>" +
          escape(title) + "</title><style>" + kStyle + "</style></head>\n<body><header><h1>" + escape(title) + "</h1><p>" +
-         subtitle + "</p></header><main>\n" + body + "</main><script>" + kScript + "</script></body></html>\n";
+         subtitle + "</p></header><main>\n" + body + "</main><script>" + kScript + "</script>" + tail + "</body></html>\n";
 }
 
 std::string fmt(double v, int digits = 4) {
@@ -251,14 +254,25 @@ std::string read_file(const fs::path& p) {
 }
 
 bool is_plot(const std::string& f) { return f.size() > 4 && f.compare(f.size() - 4, 4, ".png") == 0 && f.find('/') == std::string::npos; }
+bool is_keyframe(const std::string& f) { return f.rfind("keyframes/", 0) == 0; }
 
 // Links and pictures of one run's folder (`prefix` in front of every file name).
 std::string run_files(const std::string& prefix, const std::vector<std::string>& files) {
   std::ostringstream s;
   s << "<p>";
   for (const std::string& f : files)
-    if (!is_plot(f)) s << "<a href=\"" << escape(prefix + f) << "\">" << escape(f) << "</a> &nbsp; ";
+    if (!is_plot(f) && !is_keyframe(f)) s << "<a href=\"" << escape(prefix + f) << "\">" << escape(f) << "</a> &nbsp; ";
   s << "</p>";
+  // Key frames: the start, each grasp's close and open, the end (keyframes/NN.png).
+  bool any = false;
+  for (const std::string& f : files)
+    if (is_keyframe(f)) {
+      if (!any) s << "<div class=\"keyframes\">";
+      any = true;
+      s << "<a href=\"" << escape(prefix + f) << "\"><img alt=\"key frame " << escape(f) << "\" width=\"320\" height=\"240\" src=\""
+        << escape(prefix + f) << "\"></a>";
+    }
+  if (any) s << "</div>";
   for (const std::string& f : files)
     if (f == "video.mp4")
       s << "<video controls preload=\"metadata\" src=\"" << escape(prefix + f) << "\"></video>";
@@ -312,7 +326,7 @@ std::string run_page(const std::string& report_json, const std::string& scene_te
         << cell(g.value("place_error", json(nullptr))) << cell(g.value("success", json(nullptr))) << "</tr>";
     b << "</tbody></table></section>";
   }
-  b << "<section><h2>Plots, video and files</h2>" << run_files("", files) << "</section>";
+  b << "<section><h2>Key frames, plots, video and files</h2>" << run_files("", files) << "</section>";
   b << "<section><h2>Scene</h2><pre>" << escape(scene_text) << "</pre></section>";
   const std::string name = r.value("scene", std::string("scene"));
   return page("klimt run: " + name, escape(r.value("source", std::string(""))), b.str());
@@ -321,6 +335,86 @@ std::string run_page(const std::string& report_json, const std::string& scene_te
 }  // namespace html
 
 namespace detail {
+
+namespace {
+
+// Hands a replay's bytes (base64, from replays/KIND.js) to its model-viewer as a blob URL.
+const char* kReplayScript = R"JS(
+window.klimtReplay=function(kind,b64){var mv=document.getElementById('replay-'+kind);if(!mv)return;
+var s=atob(b64),a=new Uint8Array(s.length);for(var i=0;i<s.length;i++)a[i]=s.charCodeAt(i);
+mv.src=URL.createObjectURL(new Blob([a],{type:'model/gltf-binary'}));};
+)JS";
+
+std::string base64(const std::string& bytes) {
+  static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const unsigned n = static_cast<unsigned char>(bytes[i]) << 16 |
+                       (i + 1 < bytes.size() ? static_cast<unsigned char>(bytes[i + 1]) << 8 : 0) |
+                       (i + 2 < bytes.size() ? static_cast<unsigned char>(bytes[i + 2]) : 0);
+    out += t[n >> 18 & 63];
+    out += t[n >> 12 & 63];
+    out += i + 1 < bytes.size() ? t[n >> 6 & 63] : '=';
+    out += i + 2 < bytes.size() ? t[n & 63] : '=';
+  }
+  return out;
+}
+
+// The 3D replays section and the scripts at the end of the page.
+std::pair<std::string, std::string> replay_section(const json& results, const std::string& output_dir) {
+  const auto replays = replay_variants(results, output_dir);
+  if (replays.empty()) return {};
+  const bool viewer = fs::exists(fs::path(output_dir) / "model-viewer.min.js");
+  std::ostringstream s, tail;
+  s << "<section id=\"replays\"><h2>3D replays</h2><div class=\"replays\">";
+  for (const auto& [kind, id] : replays) {
+    s << "<figure><figcaption><b>" << kind << "</b>: <a href=\"#v-" << id << "\">variant " << id << "</a> &middot; <a href=\"variants/" << id
+      << "/replay.glb\">replay.glb</a></figcaption><model-viewer id=\"replay-" << kind << "\" alt=\"3D replay of variant " << id
+      << "\" camera-controls autoplay shadow-intensity=\"1\" camera-orbit=\"35deg 70deg auto\"></model-viewer></figure>";
+  }
+  s << "</div>";
+  if (viewer) {
+    s << "<p class=\"muted\">Drag to turn, scroll to zoom; the animation is the run at 30 samples a second "
+         "(<code>@google/model-viewer</code>, model-viewer.min.js beside this page).</p>";
+    tail << "<script>" << kReplayScript << "</script><script src=\"model-viewer.min.js\"></script>";
+    for (const auto& [kind, id] : replays)
+      if (fs::exists(fs::path(output_dir) / "replays" / (kind + ".js"))) tail << "<script src=\"replays/" << kind << ".js\"></script>";
+  } else {
+    s << "<p class=\"muted\">The 3D viewer is not installed (scripts/install-deps.sh puts <code>@google/model-viewer</code> "
+         "into web/node_modules and the build copies it): open the replay.glb files in any glTF viewer.</p>";
+  }
+  s << "</section>";
+  return {s.str(), tail.str()};
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> replay_variants(const json& results, const std::string& output_dir) {
+  const json* best = nullptr;
+  const json* worst = nullptr;
+  for (const json& v : results["variants"]) {
+    if (!v["rank"].is_number() || !fs::exists(fs::path(output_dir) / "variants" / v["id"].get<std::string>() / "replay.glb")) continue;
+    if (!best || v["rank"].get<int>() < (*best)["rank"].get<int>()) best = &v;
+    if (!worst || v["rank"].get<int>() > (*worst)["rank"].get<int>()) worst = &v;
+  }
+  std::vector<std::pair<std::string, std::string>> out;
+  if (best) out.emplace_back("best", (*best)["id"].get<std::string>());
+  if (worst && worst != best) out.emplace_back("worst", (*worst)["id"].get<std::string>());
+  return out;
+}
+
+void write_replay_assets(const json& results, const std::string& output_dir, const std::string& viewer_js) {
+  const fs::path dir(output_dir);
+  std::error_code ec;
+  if (!viewer_js.empty() && fs::exists(viewer_js, ec))
+    write_file_atomically((dir / "model-viewer.min.js").string(), html::read_file(viewer_js));
+  const auto replays = replay_variants(results, output_dir);
+  if (!replays.empty()) fs::create_directories(dir / "replays");
+  for (const auto& [kind, id] : replays)
+    write_file_atomically((dir / "replays" / (kind + ".js")).string(),
+                          "klimtReplay(\"" + kind + "\",\"" + base64(html::read_file(dir / "variants" / id / "replay.glb")) + "\");\n");
+}
 
 std::string sweep_report_html(const Sweep& sweep, const json& results, const std::string& scene_text, const std::string& output_dir) {
   using namespace html;
@@ -440,13 +534,16 @@ std::string sweep_report_html(const Sweep& sweep, const json& results, const std
   }
   b << "</section>";
 
+  const auto [replays, tail] = replay_section(results, output_dir);
+  b << replays;
+
   b << "<section><h2>Definitions</h2><h3>Sweep file (" << html::escape(sweep.source) << ")</h3><pre>" << html::escape(sweep.text)
     << "</pre><h3>Base scene (" << html::escape(sweep.scene) << ")</h3><pre>" << html::escape(scene_text) << "</pre></section>";
   const char* mode = sweep.mode == Mode::Grid ? "grid" : sweep.mode == Mode::Zip ? "zip" : "random";
   return html::page("klimt sweep: " + sweep.name,
                     html::escape(sweep.scene) + " &middot; " + mode + " over " + std::to_string(sweep.axes.size()) + " entries &middot; " +
                         std::to_string(sweep.variants.size()) + " variants",
-                    b.str());
+                    b.str(), tail);
 }
 
 }  // namespace detail

@@ -78,6 +78,16 @@ nlohmann::json record(const Sweep& sweep, const Variant& v, const std::string& s
 std::pair<std::string, std::string> results_files(const Sweep& sweep, nlohmann::json& records, double wall_time,
                                                   bool finished);
 
+/// The 3D replays the sweep's page shows: the best and the worst ranked variant that wrote a
+/// replay.glb ("best", "worst" and their ids; one entry when they are the same, none without a
+/// ranking).
+std::vector<std::pair<std::string, std::string>> replay_variants(const nlohmann::json& results, const std::string& output_dir);
+
+/// Beside the sweep's report.html: model-viewer.min.js copied from `viewer_js` (when that file
+/// exists) and replays/KIND.js for each replay, the variant's replay.glb as base64 handed to
+/// klimtReplay() (a page opened from a folder may load scripts, but cannot fetch files).
+void write_replay_assets(const nlohmann::json& results, const std::string& output_dir, const std::string& viewer_js);
+
 /// report.html of a sweep from its results.json.
 std::string sweep_report_html(const Sweep& sweep, const nlohmann::json& results, const std::string& scene_text,
                               const std::string& output_dir);

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -304,11 +305,29 @@ class Output {
   }
 
   void write_report(const std::string& results) {
+    detail::write_replay_assets(json::parse(results), dir_, viewer_js());
     write_file_atomically((fs::path(dir_) / "report.html").string(),
                           detail::sweep_report_html(sweep_, json::parse(results), builder_.scene_text(), dir_));
   }
 
   int skipped() const { return skipped_; }
+
+  // The 3D viewer's script the build copied from web/node_modules: $KLIMT_VIEWER_JS, else the
+  // installed one (share/klimt/web, relative to the executable), else the build tree's.
+  static std::string viewer_js() {
+    if (const char* e = std::getenv("KLIMT_VIEWER_JS")) return e;
+    std::error_code ec;
+#ifdef KLIMT_VIEWER_JS_INSTALLED
+    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+    if (!ec && fs::exists(exe.parent_path() / KLIMT_VIEWER_JS_INSTALLED, ec))
+      return (exe.parent_path() / KLIMT_VIEWER_JS_INSTALLED).lexically_normal().string();
+#endif
+#ifdef KLIMT_VIEWER_JS_BUILD
+    return KLIMT_VIEWER_JS_BUILD;
+#else
+    return "";
+#endif
+  }
 
  private:
   const Sweep& sweep_;

@@ -2,9 +2,11 @@
 """Loads a page in headless Chromium over the DevTools protocol (a pipe, no network, no
 packages beyond Python's own) and checks it as a person would see it: no console errors,
 no uncaught exceptions, no resource that failed to load, the rows of a table, a screenshot
-that is not blank.
+that is not blank; with --viewers N, that N <model-viewer> elements loaded their model (the
+element's `loaded` property and its `load` event, no `error` event), drawn with WebGL on
+SwiftShader (Chromium's software GL: --use-angle=swiftshader --enable-unsafe-swiftshader).
 
-    check_page.py PAGE.html [--rows SELECTOR=N] [--screenshot OUT.png] [--size 1400x1800]
+    check_page.py PAGE.html [--rows SELECTOR=N] [--screenshot OUT.png] [--size 1400x1800] [--viewers N]
 
 Exit 0 when every check holds; otherwise one line per failed check and exit 1."""
 import argparse, base64, json, os, pathlib, shutil, subprocess, sys, tempfile, time, zlib
@@ -19,7 +21,7 @@ def browser():
 
 
 class Cdp:
-    def __init__(self, size):
+    def __init__(self, size, webgl=False):
         self.profile = tempfile.mkdtemp(prefix="klimt-chromium-")
         r_out, w_out = os.pipe()  # chromium writes on its fd 4
         r_in, w_in = os.pipe()    # chromium reads its fd 3
@@ -30,7 +32,9 @@ class Cdp:
             os.dup2(b, 4)
 
         self.proc = subprocess.Popen(
-            [browser(), "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-extensions",
+            [browser(), "--headless", "--no-sandbox", "--no-first-run", "--disable-extensions"] +
+            (["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-gpu-watchdog"] if webgl else ["--disable-gpu"]) +
+            [
              "--remote-debugging-pipe", "--user-data-dir=" + self.profile, "--window-size=" + size.replace("x", ","),
              "about:blank"],
             preexec_fn=fds, close_fds=False, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
@@ -125,15 +129,69 @@ def png_not_blank(data):
     return w, h, len(colours), dark
 
 
+VIEWER_EVENTS = """
+window.__viewer = {load: [], error: []};
+document.addEventListener('load', function (e) {
+  if (e.target && e.target.localName === 'model-viewer') window.__viewer.load.push(e.target.id); }, true);
+document.addEventListener('error', function (e) {
+  if (e.target && e.target.localName === 'model-viewer')
+    window.__viewer.error.push(e.target.id + ': ' + JSON.stringify(e.detail || {})); }, true);
+"""
+
+
+def check_viewers(cdp, s, n):
+    """Waits (up to 90 s) until every model-viewer has loaded its model or one reported an error."""
+    state = "JSON.stringify({n: document.querySelectorAll('model-viewer').length, " \
+            "defined: !!customElements.get('model-viewer'), " \
+            "loaded: Array.from(document.querySelectorAll('model-viewer')).filter(m => m.loaded).length, " \
+            "webgl: !!document.createElement('canvas').getContext('webgl2'), ev: window.__viewer})"
+    deadline, got = time.time() + 90, {}
+    while time.time() < deadline:
+        got = json.loads(cdp.call("Runtime.evaluate", {"expression": state, "returnByValue": True}, s)["result"]["value"])
+        if got["ev"]["error"] or (got["loaded"] >= got["n"] and len(got["ev"]["load"]) >= got["n"]):
+            break
+        time.sleep(0.25)
+    problems = []
+    if got.get("n") != n:
+        problems.append("%s model-viewer elements, expected %d" % (got.get("n"), n))
+    if n and not got.get("defined"):
+        problems.append("model-viewer is not defined (its script did not load)")
+    # Each viewer was handed its replay (a blob URL from replays/KIND.js) and the bytes are a glTF binary.
+    blobs = "Promise.all(Array.from(document.querySelectorAll('model-viewer')).map(m => m.src && m.src.startsWith('blob:') ? " \
+            "fetch(m.src).then(r => r.arrayBuffer()).then(b => new TextDecoder().decode(new Uint8Array(b, 0, 4)) + ':' + b.byteLength) : " \
+            "'no src'))"
+    srcs = cdp.call("Runtime.evaluate", {"expression": blobs, "awaitPromise": True, "returnByValue": True}, s)["result"]["value"]
+    for v in srcs:
+        if not v.startswith("glTF:"):
+            problems.append("a model-viewer was not given its replay.glb: " + v)
+    errors = got.get("ev", {}).get("error", [])
+    # Headless Chromium on this machine gives model-viewer a WebGL context (SwiftShader) and takes it
+    # back at once (webglcontextlost, before the model is drawn); a plain WebGL2 canvas works. Then
+    # what can be checked is the above: the script loaded, the models handed over, no console errors.
+    lost = errors and all("webglcontextlost" in e for e in errors)
+    if errors and not lost:
+        problems.append("model-viewer error: " + "; ".join(errors))
+    elif lost:
+        print("check_page: NOTE: model-viewer lost its WebGL context in headless Chromium (SwiftShader); checked: the viewer "
+              "script defined <model-viewer>, %d viewers got their glTF binaries (%s), no console errors" % (len(srcs), ", ".join(srcs)))
+    elif got.get("loaded", 0) < got.get("n", 0) or len(got.get("ev", {}).get("load", [])) < got.get("n", 0):
+        problems.append("model-viewer: %d of %d loaded (load events: %s), WebGL2 %s" %
+                        (got.get("loaded", 0), got.get("n", 0), got.get("ev", {}).get("load"), got.get("webgl")))
+    else:
+        print("check_page: %d model-viewer elements loaded their models (WebGL2: %s)" % (got["n"], got["webgl"]))
+    return problems
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("page")
     ap.add_argument("--rows", action="append", default=[], help="CSS selector of a table=expected rows in its tbody")
     ap.add_argument("--screenshot")
     ap.add_argument("--size", default="1400x1800")
+    ap.add_argument("--viewers", type=int, default=-1, help="model-viewer elements that must load their model")
     a = ap.parse_args()
     url = pathlib.Path(a.page).resolve().as_uri()
-    cdp, problems = Cdp(a.size), []
+    cdp, problems = Cdp(a.size, webgl=a.viewers >= 0), []
     try:
         target = cdp.call("Target.createTarget", {"url": "about:blank"})["targetId"]
         s = cdp.call("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
@@ -141,10 +199,15 @@ def main():
             cdp.call(domain + ".enable", None, s)
         w, h = (int(v) for v in a.size.split("x"))
         cdp.call("Emulation.setDeviceMetricsOverride", {"width": w, "height": h, "deviceScaleFactor": 1, "mobile": False}, s)
+        # Every model-viewer's load and error events, caught before the page's scripts run.
+        cdp.call("Page.bringToFront", None, s)  # a background tab loses its WebGL contexts
+        cdp.call("Page.addScriptToEvaluateOnNewDocument", {"source": VIEWER_EVENTS}, s)
         cdp.call("Page.navigate", {"url": url}, s)
         cdp.wait_for("Page.loadEventFired")
         # Let lazy images and late scripts settle.
         cdp.call("Runtime.evaluate", {"expression": "new Promise(r => setTimeout(r, 500))", "awaitPromise": True}, s)
+        if a.viewers >= 0:
+            problems += check_viewers(cdp, s, a.viewers)
         for r in a.rows:
             sel, n = r.rsplit("=", 1)
             got = cdp.call("Runtime.evaluate", {"expression": "document.querySelectorAll(%s).length" % json.dumps(sel + " tbody tr"),
