@@ -27,7 +27,6 @@ PACKAGES=(
   python3-pytest python3-matplotlib             # its tests (tests/python) and the README's plots
   libopenmpi-dev openmpi-bin                    # klimt sweep over MPI ranks (optional at build time)
   chromium                                      # the browser test of report.html (headless)
-  nodejs npm                                    # web/: glTF-Validator (tests) and model-viewer (sweep report)
 )
 
 missing=()
@@ -47,6 +46,15 @@ fi
 # npm packages at the versions of web/package-lock.json into web/node_modules (git-ignored):
 # gltf-validator 2.0.0-dev.3.10 (the replay test), @google/model-viewer 4.4.0 (the sweep
 # report's 3D viewer; CMake copies its bundle into the build). The only network use; none at test time.
+# Node.js and npm: this kind of machine ships Node.js 20 with its own npm (not Debian's, whose npm
+# package conflicts with it); Debian's are installed only where there is no npm at all.
+if ! command -v npm >/dev/null 2>&1; then
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  echo "install-deps: installing nodejs npm"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends nodejs npm
+fi
 WEB="$(cd "$(dirname "$0")/.." && pwd)/web"
 if [ -d "$WEB/node_modules/gltf-validator" ] && [ -d "$WEB/node_modules/@google/model-viewer" ]; then
   echo "install-deps: web/node_modules present"
