@@ -30,7 +30,7 @@ klimt_test(unit_tests
   unit/reader_errors_test.cpp
 )
 # The Bullet simulation against closed-form answers (physical validation).
-klimt_test(sim_tests unit/sim_test.cpp)
+klimt_test(sim_tests unit/sim_test.cpp unit/joint_dynamics_test.cpp)
 target_link_libraries(sim_tests PRIVATE klimt::sim)
 if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   klimt_test(conformance_tests conformance/robots_test.cpp)

@@ -53,6 +53,13 @@ inline Eigen::VectorXd random_configuration(const Model& m, std::mt19937& rng) {
   return q;
 }
 
+/// The model without its joints' damping, friction and armature: the rigid bodies alone, for
+/// comparisons with peers that have none (KDL) or with the simulator's rigid multibody.
+inline Model rigid(Model m) {
+  for (JointInfo& j : m.joints) j.damping = j.friction = j.armature = 0;
+  return m;
+}
+
 /// Checks that `fn` throws klimt::Error whose message contains every one of `parts`.
 template <class F>
 void expect_error(F&& fn, const std::vector<std::string>& parts) {

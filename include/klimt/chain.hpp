@@ -121,12 +121,25 @@ struct Elastic {
   double motor_inertia = 0;  ///< kg m^2 (prismatic: kg); positive
 };
 
+/// The losses and the drive inertia of a joint, as a robot file gives them (URDF's
+/// `<dynamics damping friction>`, klimt YAML's `dynamics: {damping, friction, armature}`).
+/// The armature is the rotor inertia reflected through the gear, gear_ratio^2 * rotor_inertia:
+/// it adds to the joint's diagonal of the mass matrix (the rotor spins with the joint alone, as
+/// in Spong's model; its gyroscopic coupling with the links is left out).
+struct JointDynamics {
+  double damping = 0;   ///< viscous, N m s/rad (prismatic: N s/m); not negative
+  double friction = 0;  ///< Coulomb, N m (prismatic: N); not negative
+  double armature = 0;  ///< kg m^2 (prismatic: kg); not negative
+  bool empty() const { return damping == 0 && friction == 0 && armature == 0; }
+};
+
 /// The joint of a link.
 struct Joint {
   JointType type = JointType::Fixed;
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
   std::string name;  ///< joint name where it differs from the link's (URDF); empty: the link's
   std::optional<Elastic> elastic;  ///< absent: the joint is rigid
+  JointDynamics dynamics;
 };
 
 /// One successor (n_i, a_i) of a link or, for bases, the attachment itself.

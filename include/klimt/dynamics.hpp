@@ -6,6 +6,10 @@
 // without transforms once fk() has placed it. Dependent joints enter through q_all = f(q):
 // velocities v_all = G v with G = d q_all / d q, forces tau = G' tau_all (exact for linear
 // couplings; for expressions the curvature term dG/dt v is left out).
+// Each joint's own damping, Coulomb friction and armature (JointInfo) are part of the dynamics:
+// tau_j gains armature a_j + damping v_j + friction sign(v_j) in rnea (and so in
+// nonlinear_effects), M gains the armature on its diagonal in crba. Friction is zero at rest
+// here (no sticking: sim::World makes a joint stick); forward_dynamics sees it as sign(v).
 // Floating joints are not supported here yet (klimt::Error).
 //
 // Every function checks its arguments against the model first (integer compares, no

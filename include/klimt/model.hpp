@@ -51,6 +51,9 @@ struct JointInfo {
   double lower = -kInf, upper = kInf, velocity = kInf, acceleration = kInf, jerk = kInf,
          effort = kInf;     ///< limits; infinite where not given
   double initial = 0;       ///< j_value
+  /// Viscous damping, Coulomb friction and armature (chain.hpp's JointDynamics); zero where the
+  /// file gives none. They enter rnea, crba and forward_dynamics and act in sim::World.
+  double damping = 0, friction = 0, armature = 0;
   /// Elastic joints only: the spring and the motor behind it (chain.hpp), and the index of the
   /// motor coordinate (into Model::motors and every motor-sized vector); -1 for a rigid joint.
   std::optional<Elastic> elastic;

@@ -205,7 +205,9 @@ struct Options {
   double omega = 30, zeta = 0.7;  ///< the default gains (sim::default_gains)
   /// Gains per joint (name, value) replacing the defaults; an empty name: every joint.
   std::vector<std::pair<std::string, double>> kp, kd;
-  double joint_damping = 0;  ///< N m s/rad on every joint (sim::WorldOptions::joint_damping)
+  /// N m s/rad on every joint in place of the file's (sim::WorldOptions::joint_damping); unset:
+  /// each joint's own damping.
+  std::optional<double> joint_damping;
   // The operating point.
   Eigen::VectorXd q0;  ///< independent coordinates; empty: the model's initial values
   bool gravity = true;

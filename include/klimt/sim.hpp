@@ -76,7 +76,9 @@ struct WorldOptions {
   double ground_height = 0;
   double ground_friction = 0.8;
   bool self_collision = false;               ///< between links that are not adjacent
-  double joint_damping = 0;                  ///< N m s/rad (N s/m) on every joint
+  /// N m s/rad (N s/m) on every joint in place of the robot file's own damping; unset: each
+  /// joint's own (JointInfo::damping). Friction and armature always come from the file.
+  std::optional<double> joint_damping;
   double link_friction = 1.0;                ///< friction of the robot's colliders
   double max_joint_velocity = 1e3;           ///< Bullet's clamp, rad/s (far above any real joint)
   double constraint_erp = 0.2;               ///< position correction of couplings and closures
@@ -200,7 +202,7 @@ class World {
   /// What the multibody was built from (for tests and `klimt simulate --json`).
   struct Stats {
     int links = 0, colliders = 0, gear_constraints = 0, coupling_constraints = 0,
-        closure_constraints = 0, limit_constraints = 0;
+        closure_constraints = 0, limit_constraints = 0, friction_constraints = 0;
     int motors = 0;  ///< links added for the motors of elastic joints
   };
   Stats stats() const;

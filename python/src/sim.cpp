@@ -57,23 +57,24 @@ py::array rows(const std::vector<Eigen::VectorXd>& v, py::ssize_t width) {
   return owning_array(std::move(flat), {static_cast<py::ssize_t>(v.size()), width});
 }
 
-const char* kWorldDoc = R"doc(World(model, dt=0.001, ground=True, *, integrator='euler', gravity=None, joint_damping=0.0,
+const char* kWorldDoc = R"doc(World(model, dt=0.001, ground=True, *, integrator='euler', gravity=None, joint_damping=None,
       self_collision=False, ground_height=0.0, ground_friction=0.8, solver_iterations=100)
 
-A Bullet world holding the robot as one multibody, a ground plane and objects. Keeps its Model
+A Bullet world holding the robot as one multibody, a ground plane and objects. joint_damping
+(N m s/rad) replaces every joint's own damping from the robot file; None keeps them. Keeps its Model
 alive. Commands are in independent coordinates (q: nq, v and tau: nv).)doc";
 
 void bind_world(py::module_& m) {
   py::class_<PyWorld, std::shared_ptr<PyWorld>>(m, "World", kWorldDoc)
       .def(py::init([](const ModelPtr& mo, double dt, bool ground, const std::string& integrator,
-                       const py::object& gravity, double joint_damping, bool self_collision, double ground_height,
+                       const py::object& gravity, const py::object& joint_damping, bool self_collision, double ground_height,
                        double ground_friction, int solver_iterations) {
              sim::WorldOptions o;
              o.dt = dt;
              o.ground = ground;
              o.integrator = sim::parse_integrator(integrator);
              if (!gravity.is_none()) o.gravity = as_vector(vector_arg(gravity, 3, "World", "gravity"));
-             o.joint_damping = joint_damping;
+             if (!joint_damping.is_none()) o.joint_damping = joint_damping.cast<double>();
              o.self_collision = self_collision;
              o.ground_height = ground_height;
              o.ground_friction = ground_friction;
@@ -84,7 +85,7 @@ void bind_world(py::module_& m) {
              return w;
            }),
            py::arg("model"), py::arg("dt") = 1e-3, py::arg("ground") = true, py::kw_only(),
-           py::arg("integrator") = "euler", py::arg("gravity") = py::none(), py::arg("joint_damping") = 0.0,
+           py::arg("integrator") = "euler", py::arg("gravity") = py::none(), py::arg("joint_damping") = py::none(),
            py::arg("self_collision") = false, py::arg("ground_height") = 0.0, py::arg("ground_friction") = 0.8,
            py::arg("solver_iterations") = 100)
       .def_property_readonly("model", [](const PyWorld& w) { return w.model; })

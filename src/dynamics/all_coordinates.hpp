@@ -10,7 +10,8 @@ namespace klimt::detail {
 
 /// The joint forces of every coordinate, M_all a_all + h_all, into data.tau_all (size nv_all),
 /// at the configuration of the independent coordinates q (dependent ones from their couplings)
-/// with velocities v_all and accelerations a_all of every coordinate. Unlike rnea() the
+/// with velocities v_all and accelerations a_all of every coordinate: the rigid bodies alone (no
+/// joint damping, friction or armature: the simulator applies those itself). Unlike rnea() the
 /// dependent coordinates' motion is not derived from q's: they may be what a simulator
 /// measured. Sizes are the caller's to get right (no checks: a hot path of sim::World). No
 /// allocation. Not for floating joints.

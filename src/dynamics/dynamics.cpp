@@ -137,6 +137,19 @@ void rnea_pass(const Model& model, Data& d, const Eigen::Vector3d& gravity) {
   }
 }
 
+// The joints' own forces (JointInfo damping, friction, armature) added to d.tau_all: armature
+// a + damping v + friction sign(v), the last zero at rest (sticking is a constraint, left to the
+// simulator).
+void add_joint_losses(const Model& model, Data& d) {
+  for (const JointInfo& j : model.joints) {
+    if (j.nv != 1) continue;
+    const double v = d.v_all[j.iv_all];
+    double& tau = d.tau_all[j.iv_all];
+    tau += j.armature * d.a_all[j.iv_all] + j.damping * v;
+    if (j.friction != 0 && v != 0) tau += v > 0 ? j.friction : -j.friction;
+  }
+}
+
 }  // namespace
 
 void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& v,
@@ -153,6 +166,7 @@ void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
   to_all(model, d, v, d.v_all);
   to_all(model, d, a, d.a_all);
   rnea_pass(model, d, gravity);
+  add_joint_losses(model, d);
   if (model.couplings.empty()) tau = d.tau_all;
   else tau.noalias() = d.dqall_dq.transpose() * d.tau_all;
 }
@@ -238,6 +252,8 @@ void crba(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
       d.M_all(ck, ci) = d.M_all(ci, ck) = d.S[k].dot(F);
     }
   }
+  for (const JointInfo& j : model.joints)
+    if (j.nv == 1) d.M_all(j.iv_all, j.iv_all) += j.armature;
   if (model.couplings.empty()) {
     M = d.M_all;
   } else {

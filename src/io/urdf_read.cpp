@@ -478,6 +478,20 @@ void read_joints(UrdfReading& r) {
       child.joint.axis = v ? Eigen::Vector3d((*v)[0], (*v)[1], (*v)[2]) : Eigen::Vector3d::UnitX();
     }
     child.ext.limits = read_limits(where, *joint, *type, e);
+    if (const TiXmlElement* d = e->FirstChildElement("dynamics"); d != nullptr && joint->dynamics) {
+      const std::pair<const char*, double> values[] = {{"damping", joint->dynamics->damping},
+                                                       {"friction", joint->dynamics->friction}};
+      for (const auto& [key, value] : values)
+        if (!(value >= 0) || !std::isfinite(value))
+          where.fail(d, "joint " + quoted(name) + ": <dynamics> " + key + "=\"" + attribute(d, key) +
+                            "\" (must be a finite number, not negative)");
+      if (is_scalar(*type)) {
+        child.joint.dynamics.damping = joint->dynamics->damping;
+        child.joint.dynamics.friction = joint->dynamics->friction;
+      } else if (joint->dynamics->damping != 0 || joint->dynamics->friction != 0) {
+        warn(where.at(d) + ": joint " + quoted(name) + ": <dynamics> on a " + to_string(*type) + " joint is ignored");
+      }
+    }
     // URDF has no initial value: take 0, or the nearest limit when 0 lies outside them
     // (Panda's joint 4 is limited to [-3.07, -0.07]).
     const Limits& lim = child.ext.limits;

@@ -280,6 +280,9 @@ class Writer {
     if (link.joint.elastic)
       warn(label_ + ": joint " + quoted(link.joint_name()) + ": its elasticity (stiffness, damping, motor inertia) "
            "cannot be written to URDF; dropped");
+    if (link.joint.dynamics.armature != 0)
+      warn(label_ + ": joint " + quoted(link.joint_name()) + ": its armature " + format_number(link.joint.dynamics.armature) +
+           " cannot be written to URDF; dropped");
     const bool empty = !link.ext.inertial && link.ext.visual.empty() && link.ext.collision.empty();
     out_ << "  <link name=\"" << xml_escape(link.name) << "\"" << (empty ? "/>\n" : ">\n");
     if (empty) return;
@@ -396,6 +399,9 @@ class Writer {
     out_ << "    <child link=\"" << xml_escape(link.name) << "\"/>\n";
     out_ << "    <axis xyz=\"" << nums(link.joint.axis, what + ": axis") << "\"/>\n";
     if (is_scalar(link.joint.type)) write_limits(link);
+    if (const JointDynamics& d = link.joint.dynamics; d.damping != 0 || d.friction != 0)
+      out_ << "    <dynamics damping=\"" << num(d.damping, "joint dynamics") << "\" friction=\""
+           << num(d.friction, "joint dynamics") << "\"/>\n";
     if (!link.depends.empty()) write_mimic(link);
     out_ << "  </joint>\n";
   }

@@ -167,6 +167,28 @@ class Reader {
     return e;
   }
 
+  // damping, friction, and the armature either as itself or as gear_ratio and rotor_inertia
+  // (armature = gear_ratio^2 rotor_inertia); values checked by compile().
+  JointDynamics joint_dynamics(const YAML::Node& n, const std::string& ctx) const {
+    keys(n, ctx + " dynamics", {"damping", "friction", "armature", "gear_ratio", "rotor_inertia"});
+    JointDynamics d;
+    if (n["damping"]) d.damping = num(n["damping"], ctx, "damping");
+    if (n["friction"]) d.friction = num(n["friction"], ctx, "friction");
+    if (n["armature"]) d.armature = num(n["armature"], ctx, "armature");
+    if (n["gear_ratio"] || n["rotor_inertia"]) {
+      if (n["armature"]) fail(n, ctx + ": dynamics: give 'armature' or 'gear_ratio' with 'rotor_inertia', not both");
+      if (!n["gear_ratio"] || !n["rotor_inertia"])
+        fail(n, ctx + ": dynamics: 'gear_ratio' and 'rotor_inertia' go together (armature = gear_ratio^2 * rotor_inertia)");
+      const double ratio = num(n["gear_ratio"], ctx, "gear_ratio");
+      const double rotor = num(n["rotor_inertia"], ctx, "rotor_inertia");
+      if (!std::isfinite(ratio) || ratio == 0) fail(n["gear_ratio"], ctx + ": dynamics: gear_ratio is " + format_number(ratio) + " (must be finite and not 0)");
+      if (!(rotor >= 0) || !std::isfinite(rotor))
+        fail(n["rotor_inertia"], ctx + ": dynamics: rotor_inertia is " + format_number(rotor) + " (must be finite and not negative)");
+      d.armature = ratio * ratio * rotor;
+    }
+    return d;
+  }
+
   Inertial inertial(const YAML::Node& n, const std::string& ctx) const {
     keys(n, ctx + " inertial", {"mass", "com", "rpy", "inertia"});
     Inertial in;
@@ -255,12 +277,13 @@ class Reader {
     keys(n, ctx, {"name", "joint", "value", "depends", "limits", "inertial", "visual", "collision", "extras", "successors"});
     if (n["joint"]) {
       const YAML::Node& j = n["joint"];
-      keys(j, ctx + " joint", {"type", "axis", "name", "elastic"});
+      keys(j, ctx + " joint", {"type", "axis", "name", "elastic", "dynamics"});
       if (!j["type"]) fail(j, ctx + ": joint needs a 'type'");
       l.joint.type = joint_type(j["type"], ctx);
       if (j["axis"]) l.joint.axis = vec3(j["axis"], ctx, "axis");
       if (j["name"]) l.joint.name = str(j["name"], ctx, "joint name");
       if (j["elastic"]) l.joint.elastic = elastic(j["elastic"], ctx);
+      if (j["dynamics"]) l.joint.dynamics = joint_dynamics(j["dynamics"], ctx);
     }
     if (n["value"]) l.value = num(n["value"], ctx, "value");
     if (n["depends"]) {

@@ -125,6 +125,16 @@ void emit_link(YAML::Emitter& e, const Link& l, const std::string& out_dir) {
     emit_num(e, l.joint.elastic->motor_inertia);
     e << YAML::EndMap;
   }
+  if (const JointDynamics& d = l.joint.dynamics; !d.empty()) {
+    e << YAML::Key << "dynamics" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    const std::pair<const char*, double> values[] = {{"damping", d.damping}, {"friction", d.friction}, {"armature", d.armature}};
+    for (const auto& [key, value] : values) {
+      if (value == 0) continue;
+      e << YAML::Key << key << YAML::Value;
+      emit_num(e, value);
+    }
+    e << YAML::EndMap;
+  }
   e << YAML::EndMap;
   if (l.value != 0) {
     e << YAML::Key << "value" << YAML::Value;

@@ -91,6 +91,17 @@ void check_link(const Context& ctx, const Link& l) {
       ctx.fail(l.line, el + ": elastic: motor_inertia is " + format_number(e.motor_inertia) + " (must be positive)");
     if (e.damping < 0) ctx.fail(l.line, el + ": elastic: damping is " + format_number(e.damping) + " (must not be negative)");
   }
+  {
+    const JointDynamics& jd = l.joint.dynamics;
+    if (!jd.empty() && !is_scalar(l.joint.type))
+      ctx.fail(l.line, el + ": dynamics: a " + to_string(l.joint.type) +
+                           " joint has no damping, friction or armature (only revolute, continuous or prismatic)");
+    const std::pair<const char*, double> values[] = {{"damping", jd.damping}, {"friction", jd.friction}, {"armature", jd.armature}};
+    for (const auto& [name, value] : values) {
+      check_finite(ctx, l.line, el, std::string("dynamics ") + name, value);
+      if (value < 0) ctx.fail(l.line, el + ": dynamics: " + name + " is " + format_number(value) + " (must not be negative)");
+    }
+  }
   const Limits& lim = l.ext.limits;
   auto fin = [&](const std::optional<double>& v, const char* name, bool positive) {
     if (!v) return;
@@ -274,6 +285,9 @@ void add_joints(const Context& ctx, const Chain& chain, Model& m) {
     j.effort = lim.effort.value_or(kInf);
     j.initial = l.value;
     j.elastic = l.joint.elastic;
+    j.damping = l.joint.dynamics.damping;
+    j.friction = l.joint.dynamics.friction;
+    j.armature = l.joint.dynamics.armature;
     if (l.depends.empty() && (l.value < j.lower || l.value > j.upper))
       warn(ctx.where(l.line) + ": link '" + l.name + "': value " + format_number(l.value) +
            " is outside its limits [" + format_number(j.lower) + ", " + format_number(j.upper) + "]");

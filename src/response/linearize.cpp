@@ -216,11 +216,17 @@ Rest plant(const Model& model, const Options& options, const Target& target, con
   L.M = L.D = L.K = Eigen::MatrixXd::Zero(n, n);
   L.M.topLeftCorner(nv, nv) = r.M;
   L.K.topLeftCorner(nv, nv) = gravity_stiffness(model, r.q0, r.gravity);
-  if (options.joint_damping > 0) {
-    // The damping acts on every joint, dependent ones too: G' c G in independent coordinates.
-    expand_dependent(model, data, r.q0);
-    coupling_jacobian(model, data);
-    L.D.topLeftCorner(nv, nv) += options.joint_damping * data.dqall_dq.transpose() * data.dqall_dq;
+  {
+    // The viscous damping of every joint, dependent ones too: G' diag(c) G in independent
+    // coordinates (Coulomb friction has no linearisation: it is left out here).
+    Eigen::VectorXd c = Eigen::VectorXd::Zero(model.nv_all);
+    for (const JointInfo& j : model.joints)
+      if (j.nv == 1) c[j.iv_all] = options.joint_damping ? *options.joint_damping : j.damping;
+    if (c.any()) {
+      expand_dependent(model, data, r.q0);
+      coupling_jacobian(model, data);
+      L.D.topLeftCorner(nv, nv) += data.dqall_dq.transpose() * c.asDiagonal() * data.dqall_dq;
+    }
   }
   for (int m = 0; m < nm; ++m) {
     const JointInfo& j = model.joints[model.motors[m]];

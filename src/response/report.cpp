@@ -99,7 +99,7 @@ std::string to_json(const Result& r, const std::vector<SweepPoint>& sweep) {
                     {"kp", kp},
                     {"kd", kd},
                     {"gravity", o.gravity},
-                    {"joint_damping", o.joint_damping},
+                    {"joint_damping", o.joint_damping ? json(*o.joint_damping) : json(nullptr)},
                     {"payload", o.payload > 0 ? json{{"mass", o.payload}, {"frame", o.payload_frame.empty() ? (o.tcp.empty() ? json(nullptr) : json(o.tcp)) : json(o.payload_frame)}} : json(nullptr)},
                     {"q0", q0},
                     {"reference_at_rest", r0},

@@ -8,6 +8,7 @@
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
 #include <BulletDynamics/Featherstone/btMultiBodyFixedConstraint.h>
 #include <BulletDynamics/Featherstone/btMultiBodyGearConstraint.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
 #include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
 #include <BulletDynamics/Featherstone/btMultiBodyPoint2Point.h>
 #include <btBulletDynamicsCommon.h>
@@ -64,7 +65,7 @@ Integrator parse_integrator(const std::string& text) {
 
 struct World::Impl {
   Impl(const Model& m, const WorldOptions& o)
-      : model(m), options(o), data(m), ff_data(m), ff_q(m.nq), ff_a_all(m.nv_all) {}
+      : model(m), options(o), data(m), ff_data(m), ff_q(m.nq), ff_a_all(m.nv_all), loss_data(m) {}
 
   const Model& model;
   WorldOptions options;
@@ -73,6 +74,18 @@ struct World::Impl {
   // RK4 and constraint rows (see rk4_step_with_constraint_forces): the probe step's workspace.
   Data ff_data;
   Eigen::VectorXd ff_q, ff_a_all;
+
+  // Joint losses (see add_loss_torques): per coordinate of all, the damping as simulated (the
+  // model's, or options.joint_damping in its place) and the armature; the workspace.
+  Eigen::VectorXd damping_all, armature_all;
+  bool has_losses = false;
+  Data loss_data;
+  Eigen::VectorXd loss_q, loss_rhs_all, loss_rhs, loss_a, loss_a_all, tau_all_applied;
+  Eigen::MatrixXd loss_M, loss_BG, loss_Mr;
+  Eigen::LLT<Eigen::MatrixXd> loss_llt, loss_llt_r;
+  Eigen::VectorXd loss_e, loss_x;
+  // Coulomb friction rows and the joints they act on (see add_loss_torques).
+  std::vector<std::pair<btMultiBodyJointMotor*, int>> friction_rows;
 
   btDefaultCollisionConfiguration config;
   btCollisionDispatcher dispatcher{&config};
@@ -139,6 +152,8 @@ struct World::Impl {
   void read_state();
   Eigen::Vector3d unmovable_offset(int body_a, const Eigen::Vector3d& pa_W, int body_b, const Eigen::Vector3d& pb_W);
   void apply_torques();
+  void set_up_losses();
+  void add_loss_torques();
   bool feeds_forward() const;
   void rk4_step_with_constraint_forces();
   void check_divergence();
@@ -383,6 +398,43 @@ void World::Impl::add_constraints() {
     add_constraint(std::move(limit));
     ++stats.limit_constraints;
   }
+  // Coulomb friction: a row that asks for rest, with at most the friction's impulse. It sticks the
+  // joint while the other forces stay below the friction and slides it against the friction
+  // otherwise, implicitly (a torque -friction sign(v) would chatter about rest).
+  for (const JointInfo& j : model.joints) {
+    if (!(j.friction > 0)) continue;
+    auto row = std::make_unique<btMultiBodyJointMotor>(mb.get(), j.body, 0.0, j.friction * options.dt);
+    row->finalizeMultiDof();
+    friction_rows.emplace_back(row.get(), static_cast<int>(&j - model.joints.data()));
+    world->addMultiBodyConstraint(row.get());
+    constraints.push_back(std::move(row));
+    ++stats.friction_constraints;
+  }
+}
+
+void World::Impl::set_up_losses() {
+  const int nv_all = model.nv_all, nv = model.nv;
+  damping_all = Eigen::VectorXd::Zero(nv_all);
+  armature_all = Eigen::VectorXd::Zero(nv_all);
+  for (const JointInfo& j : model.joints) {
+    if (j.nv != 1) continue;
+    damping_all[j.iv_all] = options.joint_damping ? *options.joint_damping : j.damping;
+    armature_all[j.iv_all] = j.armature;
+  }
+  has_losses = damping_all.any() || armature_all.any();
+  loss_q = Eigen::VectorXd::Zero(model.nq);
+  loss_rhs_all = Eigen::VectorXd::Zero(nv_all);
+  loss_a_all = Eigen::VectorXd::Zero(nv_all);
+  tau_all_applied = Eigen::VectorXd::Zero(nv_all);
+  loss_rhs = Eigen::VectorXd::Zero(nv);
+  loss_a = Eigen::VectorXd::Zero(nv);
+  loss_M = Eigen::MatrixXd::Zero(nv, nv);
+  loss_BG = Eigen::MatrixXd::Zero(nv_all, nv);
+  loss_Mr = Eigen::MatrixXd::Zero(nv, nv);
+  loss_llt = Eigen::LLT<Eigen::MatrixXd>(nv);
+  loss_llt_r = Eigen::LLT<Eigen::MatrixXd>(nv);
+  loss_e = Eigen::VectorXd::Zero(nv);
+  loss_x = Eigen::VectorXd::Zero(nv);
 }
 
 void World::Impl::add_ground() {
@@ -413,6 +465,7 @@ World::World(const Model& model, const WorldOptions& options) : impl_(std::make_
   s.build_multibody();
   s.add_colliders();
   s.add_constraints();
+  s.set_up_losses();
   s.add_ground();
   s.q_all = Eigen::VectorXd::Zero(model.nq_all);
   s.v_all = Eigen::VectorXd::Zero(model.nv_all);
@@ -708,9 +761,10 @@ Eigen::Vector3d World::Impl::unmovable_offset(int a, const Eigen::Vector3d& pa_W
 
 void World::Impl::apply_torques() {
   mb->clearForcesAndTorques();
+  tau_all_applied.setZero();
   for (int k = 0; k < model.nv; ++k) {
     const JointInfo& j = model.joints[model.independent[k]];
-    mb->addJointTorque(j.body, (j.motor < 0 ? tau[k] : 0.0) + tau_link[k]);
+    tau_all_applied[j.iv_all] = (j.motor < 0 ? tau[k] : 0.0) + tau_link[k];
   }
   // The springs of elastic joints at the start of the step: on the link, and back on the motor
   // with the actuator's torque.
@@ -719,11 +773,79 @@ void World::Impl::apply_torques() {
     const JointInfo& j = model.joints[model.motors[k]];
     const Elastic& e = *j.elastic;
     const double spring = e.stiffness * (motor_q[k] - q_all[j.iq_all]) + e.damping * (motor_v[k] - v_all[j.iv_all]);
-    mb->addJointTorque(j.body, spring);
+    tau_all_applied[j.iv_all] += spring;
     mb->addJointTorque(n + k, tau[j.iv] - spring);
   }
-  if (options.joint_damping > 0)
-    for (const JointInfo& j : model.joints) mb->addJointTorque(j.body, -options.joint_damping * v_all[j.iv_all]);
+  if (has_losses) add_loss_torques();
+  for (const JointInfo& j : model.joints) mb->addJointTorque(j.body, tau_all_applied[j.iv_all]);
+}
+
+// Armature and viscous damping, which Bullet's multibody does not have, as joint torques that
+// give the step what (M + A) a = tau - h - B v' asks for, with v' = v + dt a the velocity at the
+// end of the step (backward Euler in the damping: stable for any damping at any step). klimt's
+// M (equal to Bullet's, tests/conformance/sim_dynamics_test.cpp) gives that a, in independent
+// coordinates (A and B act on all of them, G = d q_all / d q):
+//   (M_rigid + G'AG + dt G'BG) a = G'(tau_all - h_all - B v_all),
+// and the torques -A G a - B (v_all + dt G a), added to tau_all, make Bullet's rigid bodies take
+// that a. Rows (contacts, limits) act on top of it with the rigid bodies' inertia; the friction
+// rows are scaled to what the armature and the damping make of an impulse (below).
+void World::Impl::add_loss_torques() {
+  for (int k = 0; k < model.nq; ++k) loss_q[k] = q_all[model.joints[model.independent[k]].iq_all];
+  crba(model, loss_data, loss_q, loss_M);  // M_rigid + G'AG; also fills G (dqall_dq)
+  if (!friction_rows.empty()) {
+    // The rigid bodies' M alone (Bullet's), for the friction rows.
+    loss_Mr = loss_M;
+    if (model.couplings.empty()) {
+      loss_Mr.diagonal() -= armature_all;
+    } else {
+      const Eigen::MatrixXd& G = loss_data.dqall_dq;
+      loss_BG.noalias() = armature_all.asDiagonal() * G;
+      loss_Mr.noalias() -= G.transpose() * loss_BG;
+    }
+  }
+  loss_a_all.setZero();
+  detail::rnea_all(model, loss_data, loss_q, v_all, loss_a_all, options.gravity);  // h_all
+  loss_rhs_all = tau_all_applied - loss_data.tau_all - damping_all.cwiseProduct(v_all);
+  const double dt = options.dt;
+  if (model.couplings.empty()) {
+    loss_rhs = loss_rhs_all;
+    loss_M.diagonal() += dt * damping_all;
+  } else {
+    const Eigen::MatrixXd& G = loss_data.dqall_dq;
+    loss_rhs.noalias() = G.transpose() * loss_rhs_all;
+    loss_BG.noalias() = damping_all.asDiagonal() * G;
+    loss_M.noalias() += dt * G.transpose() * loss_BG;
+  }
+  loss_llt.compute(loss_M);
+  if (loss_llt.info() != Eigen::Success) {
+    // A massless moving body (Bullet gives it options.min_mass): the damping explicitly.
+    tau_all_applied -= damping_all.cwiseProduct(v_all);
+    return;
+  }
+  loss_a = loss_llt.solve(loss_rhs);
+  if (model.couplings.empty()) loss_a_all = loss_a;
+  else loss_a_all.noalias() = loss_data.dqall_dq * loss_a;
+  tau_all_applied -= armature_all.cwiseProduct(loss_a_all) + damping_all.cwiseProduct(v_all + dt * loss_a_all);
+  if (friction_rows.empty()) return;
+  // A friction row's impulse p changes its joint's velocity by p (M_rigid^-1)_kk in Bullet, by
+  // p (M_full^-1)_kk with the armature and the implicit damping (M_full, factored above). Its
+  // bound F dt scaled by their ratio makes both the sliding (the deceleration F / m_full) and the
+  // sticking (m_full |v| <= F dt) right for the joint on its own.
+  loss_llt_r.compute(loss_Mr);
+  if (loss_llt_r.info() != Eigen::Success) return;
+  for (const auto& [row, joint] : friction_rows) {
+    const JointInfo& j = model.joints[joint];
+    double scale = 1;
+    if (j.iv >= 0) {
+      loss_e.setZero();
+      loss_e[j.iv] = 1;
+      loss_x = loss_llt.solve(loss_e);
+      const double full = loss_x[j.iv];
+      loss_x = loss_llt_r.solve(loss_e);
+      scale = full / loss_x[j.iv];
+    }
+    row->setMaxAppliedImpulse(j.friction * dt * scale);
+  }
 }
 
 // Bullet's RK4 and constraint rows do not mix: whenever the solver works on a row of the

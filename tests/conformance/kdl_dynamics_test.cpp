@@ -32,8 +32,9 @@ TEST(KdlDynamics, RneaMatchesKdlTo1e9) {
     set_warning_handler([](const std::string&) {});
     const Chain chain = load_robot(path);
     set_warning_handler({});
-    // The chain from the URDF root to the tip, as KDL's (theorem 4's simple open chain).
-    const Model m = compile(simple_open_chain(chain, c.tip));
+    // The chain from the URDF root to the tip, as KDL's (theorem 4's simple open chain); KDL
+    // reads no <dynamics>, so klimt's rigid bodies alone (the URDFs' damping is in klimt's rnea).
+    const Model m = test::rigid(compile(simple_open_chain(chain, c.tip)));
     KDL::Tree tree;
     ASSERT_TRUE(kdl_parser::treeFromFile(path, tree));
     KDL::Chain kc;

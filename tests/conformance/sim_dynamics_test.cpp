@@ -98,14 +98,16 @@ TEST(SimDynamics, OneEulerStepUnderRneaTorquesGivesTheAccelerationAsked) {
   std::vector<Case> cases;
   const Chain panda = quiet_chain(test::robot_path(kPanda));
   const Chain iiwa = quiet_chain(test::robot_path(kIiwa));
-  cases.push_back({"panda arm", compile(simple_open_chain(panda, "panda_link8"))});
-  cases.push_back({"panda with hand", compile(panda)});
-  cases.push_back({"iiwa", compile(iiwa)});
-  cases.push_back({"panda arm + payload", compile(simple_open_chain(panda, "panda_link8"))});
+  // The rigid bodies alone: the URDFs' joint damping acts implicitly in the world (backward
+  // Euler), in rnea explicitly, and is checked on its own in joint_dynamics_test.
+  cases.push_back({"panda arm", test::rigid(compile(simple_open_chain(panda, "panda_link8")))});
+  cases.push_back({"panda with hand", test::rigid(compile(panda))});
+  cases.push_back({"iiwa", test::rigid(compile(iiwa))});
+  cases.push_back({"panda arm + payload", test::rigid(compile(simple_open_chain(panda, "panda_link8")))});
   add_payload(cases.back().model, "panda_link8", skewed_payload());
-  cases.push_back({"iiwa + payload", compile(iiwa)});
+  cases.push_back({"iiwa + payload", test::rigid(compile(iiwa))});
   add_payload(cases.back().model, "lbr_iiwa_link_7", skewed_payload());
-  cases.push_back({"robotiq 2f-85", quiet_model(quiet_chain(test::robot_path(kRobotiq)))});
+  cases.push_back({"robotiq 2f-85", test::rigid(quiet_model(quiet_chain(test::robot_path(kRobotiq))))});
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     const double worst = worst_open_loop_error(c.model, c.model, 40, 5);

@@ -527,6 +527,9 @@ TEST_F(Sim, PassivePandaWithItsFingersKeepsItsEnergyWithRk4) {
   const Model m = quiet(test::robot_path("franka_panda/example-robot-data/robots/panda_description/urdf/panda.urdf"));
   sim::WorldOptions options = no_ground();
   options.integrator = sim::Integrator::Rk4;
+  // The URDF's joint damping (0.003 on the arm, 0.3 on the fingers) off: the energy is the
+  // integrator's to keep.
+  options.joint_damping = 0;
   Eigen::VectorXd q = m.q_initial;
   q[m.joints[m.joint_index("panda_joint2")].iq] = 0.5;
   q[m.joints[m.joint_index("panda_joint4")].iq] = -1.5;
