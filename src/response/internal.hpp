@@ -19,7 +19,8 @@ struct Target {
 };
 
 /// Resolves options.joint or options.tcp + direction; the frame of the residual vibration is the
-/// TCP, else the model's first end effector, else its last body. Throws klimt::Error naming the
+/// TCP, else the model's first end effector, else the (last) body with the most moving joints
+/// above it. Throws klimt::Error naming the
 /// option for an unknown or dependent joint, an unknown frame, both or neither given.
 Target resolve_target(const Model& model, const Options& options);
 

@@ -62,7 +62,8 @@ Target resolve_target(const Model& model, const Options& options) {
   }
   if (!t.tcp) {
     // The residual vibration is measured at the robot's end: its first RTCP, else its first frame,
-    // else its last body.
+    // else the body with the most moving joints between it and the base (the last of those; a
+    // URDF's last link may be a frame fixed to its root, as the ABB IRB 120's 'base').
     int frame = -1;
     for (size_t f = 0; f < model.frames.size() && frame < 0; ++f)
       if (model.frames[f].kind == EndEffectorKind::RTCP && model.frames[f].body >= 0) frame = static_cast<int>(f);
@@ -72,8 +73,15 @@ Target resolve_target(const Model& model, const Options& options) {
       t.frame.frame = frame;
       t.frame_name = model.frames[frame].name;
     } else {
-      t.frame.body = static_cast<int>(model.bodies.size()) - 1;
-      t.frame_name = model.bodies.back().name;
+      std::vector<int> depth(model.bodies.size(), 0);
+      int end = 0;
+      for (size_t b = 0; b < model.bodies.size(); ++b) {
+        const Body& body = model.bodies[b];
+        depth[b] = (body.parent >= 0 ? depth[body.parent] : 0) + (body.joint >= 0 ? 1 : 0);
+        if (depth[b] >= depth[end]) end = static_cast<int>(b);
+      }
+      t.frame.body = end;
+      t.frame_name = model.bodies[end].name;
     }
   }
   if (options.measure_motor && (t.tcp || !model.joints[t.joint].elastic))

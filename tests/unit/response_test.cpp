@@ -16,6 +16,7 @@
 #include "klimt/io.hpp"
 #include "klimt/kinematics.hpp"
 #include "klimt/response.hpp"
+#include "response/internal.hpp"
 #include "test_support.hpp"
 
 namespace klimt {
@@ -525,6 +526,26 @@ bases: [{name: upper, origin: {xyz: [0, 0, 1]}}]
   sim::WorldOptions coarse = wo;
   coarse.dt = 0.05;
   test::expect_error([&] { sim::World bad(m, coarse); }, {"joint 'upper': elastic", "too fast for the step"});
+}
+
+TEST_F(Response, TheResidualVibrationIsMeasuredAtTheMovingEnd) {
+  // No end effector, and a last link that is a frame fixed to the root (as the ABB IRB 120's
+  // URDF has 'base'): the vibration is measured at the tip, which the joints move.
+  const Model m = compile(read_urdf(R"(<robot name="r">
+  <link name="root"/>
+  <link name="a"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="tip"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="base"/>
+  <joint name="j1" type="continuous"><parent link="root"/><child link="a"/><axis xyz="0 1 0"/></joint>
+  <joint name="j2" type="continuous"><parent link="a"/><child link="tip"/><origin xyz="0.5 0 0"/><axis xyz="0 1 0"/></joint>
+  <joint name="fixed_base" type="fixed"><parent link="root"/><child link="base"/></joint>
+</robot>)", "r.urdf"));
+  ASSERT_EQ(m.bodies.back().name, "base");
+  response::Options o;
+  o.joint = "j1";
+  const response::detail::Target t = response::detail::resolve_target(m, o);
+  EXPECT_EQ(t.frame_name, "tip");
+  EXPECT_EQ(t.frame.body, m.body_index("tip"));
 }
 
 }  // namespace
