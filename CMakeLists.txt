@@ -64,8 +64,16 @@ add_library(klimt_core
   src/trajectory/resolve.cpp
   src/io/program_yaml.cpp
   src/io/yaml_util.cpp
+  # The library of real robots and grippers (issue 19): include/klimt/library.hpp.
+  src/library/catalogue.cpp
+  src/library/workspace.cpp
 )
 add_library(klimt::core ALIAS klimt_core)
+# The catalogue (assets/library): the installed one relative to the executable (bin/../share/klimt,
+# so that a moved install still finds it), else the source tree's.
+file(RELATIVE_PATH KLIMT_INSTALLED_LIBRARY ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_DATADIR}/klimt/assets/library)
+set_property(SOURCE src/library/catalogue.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+             KLIMT_INSTALLED_LIBRARY="${KLIMT_INSTALLED_LIBRARY}" KLIMT_SOURCE_LIBRARY="${CMAKE_SOURCE_DIR}/assets/library")
 # The hot loops (fk, jacobian, ik, sincos, dynamics) are written for the vectorizer, which GCC 12 runs
 # fully only at -O3 (project-wide -O3 trips GCC 12's false -Wrestrict warnings in std::string).
 if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
@@ -154,6 +162,8 @@ add_library(klimt_run
   src/response/scene.cpp
   src/response/report.cpp
   src/response/plots.cpp
+  # The library's pictures, contact sheet and workspace plot (library.hpp).
+  src/library/sheet.cpp
 )
 add_library(klimt::run ALIAS klimt_run)
 target_include_directories(klimt_run PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -162,7 +172,7 @@ target_link_libraries(klimt_run PUBLIC klimt::core klimt::sim
   PRIVATE klimt::render yaml-cpp PkgConfig::KLIMT_PLPLOT Threads::Threads
           # header-only: not needed to link the installed static library
           $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
-target_sources(klimt PRIVATE src/cli/cmd_run.cpp src/cli/cmd_response.cpp)
+target_sources(klimt PRIVATE src/cli/cmd_run.cpp src/cli/cmd_response.cpp src/cli/cmd_library.cpp)
 target_link_libraries(klimt PRIVATE klimt::run)
 target_compile_definitions(klimt PRIVATE KLIMT_DEFAULT_SCENE="${CMAKE_SOURCE_DIR}/scenes/demo.yaml")
 # The installed CLI finds the installed scenes relative to its own executable (bin/../share/klimt),

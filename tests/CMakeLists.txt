@@ -33,7 +33,7 @@ klimt_test(unit_tests
 klimt_test(sim_tests unit/sim_test.cpp)
 target_link_libraries(sim_tests PRIVATE klimt::sim)
 if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
-  klimt_test(conformance_tests conformance/robots_test.cpp)
+  klimt_test(conformance_tests conformance/robots_test.cpp conformance/library_conformance_test.cpp)
   # The dynamics against an independent peer, Orocos KDL (installed by scripts/install-deps.sh).
   if(NOT KLIMT_HAVE_KDL)
     message(FATAL_ERROR "The tests need Orocos KDL and kdl_parser: apt-get install liborocos-kdl-dev libkdl-parser-dev")
@@ -76,6 +76,11 @@ klimt_test(run_tests unit/scene_test.cpp unit/scene_errors_test.cpp unit/stages_
 target_link_libraries(run_tests PRIVATE klimt::run PkgConfig::KLIMT_TEST_LIBAV)
 # The CLI test of `klimt render` reads the pictures back.
 target_link_libraries(integration_tests PRIVATE klimt::render)
+
+# The library of real robots and grippers (issue 19): the catalogue loads, plans, renders, its
+# reach is the datasheets', the delta's loops close; `klimt library` on the command line.
+klimt_test(library_tests unit/library_test.cpp)
+target_link_libraries(library_tests PRIVATE klimt::run klimt::render)
 
 # Dynamic response testing (issue 13): closed forms of the response library, and `klimt response`.
 klimt_test(response_tests unit/response_test.cpp integration/response_cli_test.cpp)

@@ -188,6 +188,28 @@ struct MountRecord {
   std::vector<std::string> links, end_effectors;  ///< guest elements (new names)
 };
 
+/// What a maker publishes about a robot or gripper: the `datasheet:` section of a klimt YAML
+/// file (the library's catalogue, library.hpp). Not used by kinematics or simulation; the
+/// numbers are the maker's, kept beside the model so that users comparing robots see them.
+struct Datasheet {
+  std::string maker, model;
+  std::string kind;  ///< "arm" or "gripper"
+  std::string type;  ///< the class as free text: collaborative, industrial, scara, delta, gantry, parallel, ...
+  std::optional<double> payload;        ///< kg
+  std::optional<double> reach;          ///< m, as the maker measures it (see reach_point, reach_from)
+  std::optional<double> mass;           ///< kg
+  std::optional<double> repeatability;  ///< m
+  std::optional<double> stroke;         ///< m: a gripper's opening range (both fingers together)
+  std::optional<double> grip_force_min, grip_force_max;  ///< N
+  /// The frame whose position the reach measures (a link or end effector); empty: the first RTCP.
+  std::string reach_point;
+  /// Where it is measured from: "axis1" (distance from the first joint's axis line, the usual
+  /// "horizontal reach") or a link whose frame origin is the centre (a shoulder); empty: axis1.
+  std::string reach_from;
+  std::vector<std::string> sources;  ///< datasheets and manuals, with their year
+  std::string notes;
+};
+
 /// A chain K = (B, L) with its end effectors.
 struct Chain {
   std::string name;
@@ -195,6 +217,7 @@ struct Chain {
   std::vector<Link> links;
   std::vector<EndEffector> end_effectors;
   std::vector<MountRecord> mounts;
+  std::optional<Datasheet> datasheet;  ///< the maker's published data, when the file has it
   std::string source;  ///< file it came from, for messages; may be empty
 
   const Link* find_link(const std::string& name) const;

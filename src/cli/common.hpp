@@ -77,5 +77,6 @@ void add_run(CLI::App& app, Action& action);
 void add_render(CLI::App& app, Action& action);
 void add_sweep(CLI::App& app, Action& action);  // sweep and compare
 void add_response(CLI::App& app, Action& action);
+void add_library(CLI::App& app, Action& action);  // library list, show, sheet
 
 }  // namespace klimt::cli

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   klimt::cli::add_render(app, action);
   klimt::cli::add_sweep(app, action);
   klimt::cli::add_response(app, action);
+  klimt::cli::add_library(app, action);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -8,6 +8,7 @@
 #include "io/mesh_paths.hpp"
 #include "klimt/error.hpp"
 #include "klimt/io.hpp"
+#include "klimt/library.hpp"
 
 namespace klimt {
 namespace fs = std::filesystem;
@@ -26,6 +27,8 @@ bool is_yaml(const std::string& ext) { return ext == ".yaml" || ext == ".yml"; }
 }  // namespace
 
 Chain load_robot(const std::string& path, const LoadOptions& options) {
+  // "library:NAME" is a catalogue entry wherever a robot file is accepted.
+  if (library::is_reference(path)) return load_robot(library::path_of(path), options);
   const std::string ext = extension(path);
   if (!is_urdf(ext) && !is_yaml(ext))
     throw Error(path + ": unknown robot file type '" + ext + "' (expected .urdf, .xml, .yaml or .yml)");

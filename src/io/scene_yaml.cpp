@@ -12,6 +12,7 @@
 
 #include "io/yaml_util.hpp"
 #include "klimt/error.hpp"
+#include "klimt/library.hpp"
 #include "klimt/scene.hpp"
 #include "io/motion_yaml.hpp"
 
@@ -187,8 +188,12 @@ class SceneReader {
     r.model = str(n["model"], "robot '" + r.name + "': model");
     const std::string expanded = expand_path_variables(r.model, dir_, where(n["model"]) + ": robot '" + r.name + "'");
     fs::path p(expanded);
-    if (p.is_relative()) p = fs::path(dir_) / p;
-    r.path = p.lexically_normal().string();
+    if (library::is_reference(expanded)) {
+      r.path = expanded;  // a catalogue entry, not a file beside the scene
+    } else {
+      if (p.is_relative()) p = fs::path(dir_) / p;
+      r.path = p.lexically_normal().string();
+    }
     if (n["base"] && n["mount"]) fail(n, "robot '" + r.name + "': give 'base' (a robot on the ground) or 'mount' (on another robot), not both");
     if (n["base"]) r.base = pose(n["base"], "robot '" + r.name + "': base");
     if (n["mount"]) {

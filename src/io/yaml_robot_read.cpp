@@ -25,7 +25,7 @@ class Reader {
   Chain read(const std::string& text) {
     const YAML::Node root = detail::load_yaml(text, source_);
     if (!root.IsMap()) fail(root, "expected a robot description (a map with name, links, bases, ...)");
-    keys(root, "robot", {"name", "links", "bases", "end_effectors", "dh_table", "mounts"});
+    keys(root, "robot", {"name", "links", "bases", "end_effectors", "dh_table", "mounts", "datasheet"});
     Chain c;
     c.source = source_;
     c.name = root["name"] ? str(root["name"], "robot", "name") : fs::path(source_).stem().string();
@@ -40,6 +40,7 @@ class Reader {
     for (const YAML::Node& n : seq(root["end_effectors"], "robot", "end_effectors"))
       c.end_effectors.push_back(read_end_effector(n));
     for (const YAML::Node& n : seq(root["mounts"], "robot", "mounts")) c.mounts.push_back(read_mount(n));
+    if (root["datasheet"]) c.datasheet = read_datasheet(root["datasheet"], c);
     return c;
   }
 
@@ -354,6 +355,65 @@ class Reader {
     for (const YAML::Node& x : seq(n["end_effectors"], ctx, "end_effectors"))
       r.end_effectors.push_back(str(x, ctx, "end_effectors"));
     return r;
+  }
+
+  // The maker's published data. Numbers must be finite and positive (payload, reach, mass, ...):
+  // a catalogue that is filtered by them must not hold a NaN or a negative reach. Frame names
+  // are checked against the chain here, since compile() does not look at the datasheet.
+  Datasheet read_datasheet(const YAML::Node& n, const Chain& c) const {
+    const std::string ctx = "datasheet";
+    keys(n, ctx, {"maker", "model", "kind", "type", "payload", "reach", "mass", "repeatability", "stroke",
+                  "grip_force", "reach_point", "reach_from", "sources", "notes"});
+    Datasheet d;
+    auto text = [&](const char* k, std::string& out) {
+      if (n[k]) out = str(n[k], ctx, k);
+    };
+    auto positive = [&](const YAML::Node& v, const char* k) {
+      const double x = detail::yaml_number(v, source_, ctx + ": '" + k + "'", detail::Finite::Required);
+      if (!(x > 0)) fail(v, ctx + ": '" + std::string(k) + "' is " + v.Scalar() + " (expected a positive number)");
+      return x;
+    };
+    auto opt = [&](const char* k, std::optional<double>& out) {
+      if (n[k]) out = positive(n[k], k);
+    };
+    text("maker", d.maker);
+    text("model", d.model);
+    text("type", d.type);
+    text("notes", d.notes);
+    if (!n["kind"]) fail(n, ctx + ": needs 'kind: arm' or 'kind: gripper'");
+    text("kind", d.kind);
+    if (d.kind != "arm" && d.kind != "gripper") fail(n["kind"], ctx + ": kind '" + d.kind + "' (expected arm or gripper)");
+    opt("payload", d.payload);
+    opt("reach", d.reach);
+    opt("mass", d.mass);
+    opt("repeatability", d.repeatability);
+    opt("stroke", d.stroke);
+    if (const YAML::Node& f = n["grip_force"]) {
+      // One number, or [min, max] for grippers whose force is set between the two.
+      if (f.IsSequence()) {
+        if (f.size() != 2) fail(f, ctx + ": 'grip_force' must be a number or [min, max] in N");
+        d.grip_force_min = positive(f[0], "grip_force");
+        d.grip_force_max = positive(f[1], "grip_force");
+        if (*d.grip_force_min > *d.grip_force_max)
+          fail(f, ctx + ": 'grip_force' [" + f[0].Scalar() + ", " + f[1].Scalar() + "]: min above max");
+      } else {
+        d.grip_force_min = d.grip_force_max = positive(f, "grip_force");
+      }
+    }
+    auto frame = [&](const char* k, std::string& out, bool axis_allowed) {
+      if (!n[k]) return;
+      out = str(n[k], ctx, k);
+      if (axis_allowed && out == "axis1") return;
+      if (!c.find_link(out) && !c.find_end_effector(out))
+        fail(n[k], ctx + ": " + k + " '" + out + "' is neither a link nor an end effector of the chain" +
+                       (axis_allowed ? " (nor 'axis1')" : ""));
+    };
+    frame("reach_point", d.reach_point, false);
+    frame("reach_from", d.reach_from, true);
+    if (!n["sources"]) fail(n, ctx + ": needs 'sources' (the datasheets the figures come from)");
+    for (const YAML::Node& s : seq(n["sources"], ctx, "sources")) d.sources.push_back(str(s, ctx, "sources"));
+    if (d.sources.empty()) fail(n["sources"], ctx + ": 'sources' is empty");
+    return d;
   }
 
   // The DH shorthand for serial arms. Standard: link i carries joint i about z of DH frame i-1,

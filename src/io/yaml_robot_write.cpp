@@ -207,10 +207,47 @@ void emit_base(YAML::Emitter& e, const Base& b) {
 
 }  // namespace
 
+void emit_datasheet(YAML::Emitter& e, const Datasheet& d) {
+  e << YAML::Key << "datasheet" << YAML::Value << YAML::BeginMap;
+  auto text = [&](const char* k, const std::string& v) {
+    if (!v.empty()) e << YAML::Key << k << YAML::Value << v;
+  };
+  auto num = [&](const char* k, const std::optional<double>& v) {
+    if (!v) return;
+    e << YAML::Key << k << YAML::Value;
+    emit_num(e, *v);
+  };
+  text("maker", d.maker);
+  text("model", d.model);
+  text("kind", d.kind);
+  text("type", d.type);
+  num("payload", d.payload);
+  num("reach", d.reach);
+  num("mass", d.mass);
+  num("repeatability", d.repeatability);
+  num("stroke", d.stroke);
+  if (d.grip_force_min && d.grip_force_max && *d.grip_force_min != *d.grip_force_max) {
+    e << YAML::Key << "grip_force" << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    emit_num(e, *d.grip_force_min);
+    emit_num(e, *d.grip_force_max);
+    e << YAML::EndSeq;
+  } else {
+    num("grip_force", d.grip_force_max);
+  }
+  text("reach_point", d.reach_point);
+  text("reach_from", d.reach_from);
+  e << YAML::Key << "sources" << YAML::Value << YAML::BeginSeq;
+  for (const std::string& s : d.sources) e << s;
+  e << YAML::EndSeq;
+  text("notes", d.notes);
+  e << YAML::EndMap;
+}
+
 std::string write_yaml_robot(const Chain& chain, const std::string& out_dir) {
   YAML::Emitter e;
   e << YAML::BeginMap;
   e << YAML::Key << "name" << YAML::Value << chain.name;
+  if (chain.datasheet) emit_datasheet(e, *chain.datasheet);
   e << YAML::Key << "links" << YAML::Value << YAML::BeginSeq;
   for (const Link& l : chain.links) emit_link(e, l, out_dir);
   e << YAML::EndSeq;

@@ -77,4 +77,16 @@ std::string trajectory_csv(const RunData& data);
 /// tracking_error.png); returns the file names written.
 std::vector<std::string> write_plots(const RunData& data, const std::string& dir, int width, int height);
 
+/// A curve over a scatter plot (a reference such as a datasheet's reach).
+struct ScatterCurve {
+  std::vector<double> x, y;
+  std::string label;
+  bool dashed = false;
+};
+/// Points (x, y) on equal axes with reference curves, as a PNG at `path` (the library's
+/// workspace side view). Throws klimt::Error when PLplot cannot write it.
+void write_scatter_plot(const std::string& path, const std::string& title, const std::string& x_label,
+                        const std::string& y_label, const std::vector<double>& x, const std::vector<double>& y,
+                        const std::vector<ScatterCurve>& curves);
+
 }  // namespace klimt::run

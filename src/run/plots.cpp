@@ -185,4 +185,80 @@ std::vector<std::string> write_plots(const RunData& d, const std::string& dir, i
   return files;
 }
 
+// A scatter of points with reference curves on equal axes: the side view of a workspace
+// (library.hpp). The same device and palette as the run's figures.
+void write_scatter_plot(const std::string& path, const std::string& title, const std::string& x_label,
+                        const std::string& y_label, const std::vector<double>& x, const std::vector<double>& y,
+                        const std::vector<ScatterCurve>& curves) {
+  check_device();
+  double x0 = kInf, x1 = -kInf, y0 = kInf, y1 = -kInf;
+  auto extend = [&](const std::vector<double>& xs, const std::vector<double>& ys) {
+    for (size_t i = 0; i < xs.size() && i < ys.size(); ++i) {
+      if (!std::isfinite(xs[i]) || !std::isfinite(ys[i])) continue;
+      x0 = std::min(x0, xs[i]), x1 = std::max(x1, xs[i]);
+      y0 = std::min(y0, ys[i]), y1 = std::max(y1, ys[i]);
+    }
+  };
+  extend(x, y);
+  for (const ScatterCurve& c : curves) extend(c.x, c.y);
+  if (!std::isfinite(x0)) x0 = 0, x1 = 1, y0 = 0, y1 = 1;
+  const double pad = 0.05 * std::max(x1 - x0, y1 - y0) + 1e-6;
+  PLINT stream = 0;
+  plmkstrm(&stream);
+  plsdev("pngcairo");
+  plsfnam(path.c_str());
+  plspage(0, 0, 720, 640, 0, 0);
+  plscmap0n(16);
+  plscol0(kBackground, 255, 255, 255);
+  plscol0(kAxes, 30, 30, 30);
+  plscol0(kPlanned, 31, 119, 180);
+  plscol0(kSimulated, 214, 39, 40);
+  plscol0(kLimit, 110, 110, 110);
+  plscol0(kGrid, 215, 215, 215);
+  plinit();
+  plschr(0, 0.9);
+  pladv(0);
+  // Equal scales on both axes: a circle of reach stays a circle.
+  plvpas(0.1, 0.95, 0.1, 0.9, (y1 - y0 + 2 * pad) / (x1 - x0 + 2 * pad));
+  plwind(x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+  plcol0(kGrid);
+  plwidth(0.5);
+  plbox("g", 0, 0, "g", 0, 0);
+  plcol0(kAxes);
+  plwidth(1);
+  plbox("bcnst", 0, 0, "bcnstv", 0, 0);
+  pllab(x_label.c_str(), y_label.c_str(), title.c_str());
+  plcol0(kPlanned);
+  plssym(0, 0.35);
+  const PLINT n = static_cast<PLINT>(std::min(x.size(), y.size()));
+  if (n > 0) plpoin(n, x.data(), y.data(), 17);
+  std::vector<const char*> text;
+  std::vector<PLINT> opts, colours, styles, text_colours;
+  std::vector<PLFLT> widths;
+  for (const ScatterCurve& c : curves) {
+    const int colour = c.dashed ? kLimit : kSimulated;
+    plcol0(colour);
+    pllsty(c.dashed ? 2 : 1);
+    plwidth(2);
+    if (c.x.size() > 1) plline(static_cast<PLINT>(c.x.size()), c.x.data(), c.y.data());
+    pllsty(1);
+    if (c.label.empty()) continue;  // a second line of the same reference
+    text.push_back(c.label.c_str());
+    opts.push_back(PL_LEGEND_LINE);
+    colours.push_back(colour);
+    styles.push_back(c.dashed ? 2 : 1);
+    widths.push_back(2);
+    text_colours.push_back(kAxes);
+  }
+  if (!text.empty()) {
+    PLFLT w = 0, h = 0;
+    pllegend(&w, &h, PL_LEGEND_BACKGROUND | PL_LEGEND_BOUNDING_BOX, PL_POSITION_TOP | PL_POSITION_RIGHT | PL_POSITION_INSIDE,
+             0.01, 0.01, 0.12, kBackground, kAxes, 1, 0, 0, static_cast<PLINT>(text.size()), opts.data(), 0.8, 0.7, 2.0,
+             0.0, text_colours.data(), text.data(), nullptr, nullptr, nullptr, nullptr, colours.data(), styles.data(),
+             widths.data(), nullptr, nullptr, nullptr, nullptr);
+  }
+  plend1();
+  if (!std::filesystem::exists(path)) throw Error(path + ": the plot could not be written");
+}
+
 }  // namespace klimt::run

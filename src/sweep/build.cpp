@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "io/yaml_util.hpp"
+#include "klimt/library.hpp"
 #include "klimt/error.hpp"
 #include "klimt/model.hpp"
 #include "klimt/scene.hpp"
@@ -27,6 +28,13 @@ std::string read_text(const std::string& path) {
 
 bool is_uri_or_absolute(const std::string& p) {
   return p.rfind("package://", 0) == 0 || p.rfind("file://", 0) == 0 || (!p.empty() && p[0] == '/');
+}
+
+// A model reference as a file: a catalogue entry ("library:NAME") is its file in the catalogue, so
+// that robot-file keys can edit it as any other; a relative path is relative to `dir`.
+std::string model_file(const std::string& m, const std::string& dir) {
+  if (library::is_reference(m)) return library::path_of(m);
+  return fs::path(m).is_relative() ? (fs::path(dir) / m).lexically_normal().string() : m;
 }
 
 // `path` (relative to `from_dir`, or absolute) as seen from `to_dir`.
@@ -108,7 +116,7 @@ std::string Builder::base_model(const std::string& robot) const {
   for (const YAML::Node& r : scene_["robots"])
     if (r["name"] && r["name"].Scalar() == robot && r["model"]) {
       const std::string m = expand_path_variables(r["model"].Scalar(), scene_dir_, sweep_.scene + ": robot '" + robot + "'");
-      return fs::path(m).is_relative() ? (fs::path(scene_dir_) / m).lexically_normal().string() : m;
+      return model_file(m, scene_dir_);
     }
   throw Error("no robot named '" + robot + "' in scene " + sweep_.scene);
 }
@@ -137,13 +145,12 @@ VariantFiles Builder::build(const std::vector<std::optional<std::string>>& value
     if (!r.IsMap() || !r["name"] || !r["model"]) continue;
     const std::string name = r["name"].Scalar();
     const std::string m = expand_path_variables(r["model"].Scalar(), scene_dir_, sweep_.scene + ": robot '" + name + "'");
-    model[name] = fs::path(m).is_relative() ? (fs::path(scene_dir_) / m).lexically_normal().string() : m;
+    model[name] = model_file(m, scene_dir_);
   }
   for (size_t a = 0; a < sweep_.axes.size(); ++a)
     if (values[a] && !sweep_.axes[a].robot.empty() && sweep_.axes[a].path.empty()) {
       header += "#   " + sweep_.axes[a].label + " = " + *values[a] + "\n";
-      const fs::path p(*values[a]);
-      model[sweep_.axes[a].robot] = (p.is_relative() ? fs::path(sweep_dir_) / p : p).lexically_normal().string();
+      model[sweep_.axes[a].robot] = model_file(*values[a], sweep_dir_);
     }
   std::map<std::string, YAML::Node> edited;
   for (size_t a = 0; a < sweep_.axes.size(); ++a) {

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "io/yaml_util.hpp"
+#include "klimt/library.hpp"
 #include "klimt/error.hpp"
 #include "klimt/scene.hpp"
 #include "klimt/sweep.hpp"
@@ -107,6 +108,7 @@ class SweepReader {
     return static_cast<int>(v);
   }
   std::string resolve(const std::string& p) const {
+    if (library::is_reference(p)) return library::path_of(p);  // a catalogue entry's file
     fs::path path(p);
     if (path.is_relative()) path = fs::path(source_).parent_path() / path;
     return path.lexically_normal().string();
