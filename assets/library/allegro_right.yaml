@@ -17,7 +17,7 @@ datasheet:
   notes: "Finger positions, masses and inertias estimated."
 links:
   - name: palm
-    inertial: {mass: 0.648, com: [0, 0, 0.0475], inertia: [0.00117688, 0.000577241, 0.000779417, 0, 0, 0]}
+    inertial: {mass: 0.648, com: [0, 0, 0.0475], inertia: [0.001176876, 0.00057724056, 0.00077941656, 0, 0, 0]}
     visual: [{box: [0.0408, 0.113, 0.095], origin: {xyz: [0, 0, 0.0475]}, color: [0.2, 0.2, 0.22, 1]}]
     successors:
       - {name: j0, origin: {xyz: [0, 0.0435, 0.0957], rpy: [0, 0, 0]}}
@@ -46,7 +46,7 @@ links:
   - name: j3
     joint: {type: revolute, axis: [0, 1, 0]}
     limits: {lower: -0.227, upper: 1.618, velocity: 6, effort: 0.7}
-    inertial: {mass: 0.027, com: [0, 0, 0.01335], inertia: [2.76725e-06, 2.76725e-06, 1.0125e-06, 0, 0, 0]}
+    inertial: {mass: 0.027, com: [0, 0, 0.01335], inertia: [2.7672525e-06, 2.7672525e-06, 1.0125e-06, 0, 0, 0]}
     successors:
       - {name: j3_tip, origin: {xyz: [0, 0, 0.0267]}}
   - name: j3_tip
@@ -72,7 +72,7 @@ links:
   - name: j7
     joint: {type: revolute, axis: [0, 1, 0]}
     limits: {lower: -0.227, upper: 1.618, velocity: 6, effort: 0.7}
-    inertial: {mass: 0.027, com: [0, 0, 0.01335], inertia: [2.76725e-06, 2.76725e-06, 1.0125e-06, 0, 0, 0]}
+    inertial: {mass: 0.027, com: [0, 0, 0.01335], inertia: [2.7672525e-06, 2.7672525e-06, 1.0125e-06, 0, 0, 0]}
     successors:
       - {name: j7_tip, origin: {xyz: [0, 0, 0.0267]}}
   - name: j7_tip
@@ -98,7 +98,7 @@ links:
   - name: j11
     joint: {type: revolute, axis: [0, 1, 0]}
     limits: {lower: -0.227, upper: 1.618, velocity: 6, effort: 0.7}
-    inertial: {mass: 0.027, com: [0, 0, 0.01335], inertia: [2.76725e-06, 2.76725e-06, 1.0125e-06, 0, 0, 0]}
+    inertial: {mass: 0.027, com: [0, 0, 0.01335], inertia: [2.7672525e-06, 2.7672525e-06, 1.0125e-06, 0, 0, 0]}
     successors:
       - {name: j11_tip, origin: {xyz: [0, 0, 0.0267]}}
   - name: j11_tip
@@ -119,13 +119,13 @@ links:
   - name: j14
     joint: {type: revolute, axis: [0, 1, 0]}
     limits: {lower: -0.189, upper: 1.644, velocity: 6, effort: 0.7}
-    inertial: {mass: 0.027, com: [0, 0, 0.02215], inertia: [5.97485e-06, 5.97485e-06, 1.0125e-06, 0, 0, 0]}
+    inertial: {mass: 0.027, com: [0, 0, 0.02215], inertia: [5.9748525e-06, 5.9748525e-06, 1.0125e-06, 0, 0, 0]}
     successors:
       - {name: j15, origin: {xyz: [0, 0, 0.0443]}}
   - name: j15
     joint: {type: revolute, axis: [0, 1, 0]}
     limits: {lower: -0.162, upper: 1.719, velocity: 6, effort: 0.7}
-    inertial: {mass: 0.027, com: [0, 0, 0.02115], inertia: [5.54015e-06, 5.54015e-06, 1.0125e-06, 0, 0, 0]}
+    inertial: {mass: 0.027, com: [0, 0, 0.02115], inertia: [5.5401525e-06, 5.5401525e-06, 1.0125e-06, 0, 0, 0]}
     successors:
       - {name: j15_tip, origin: {xyz: [0, 0, 0.0423]}}
   - name: j15_tip

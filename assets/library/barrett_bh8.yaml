@@ -27,21 +27,21 @@ links:
       - {name: grasp_center, origin: {xyz: [0, 0, 0.2]}}
   - name: f1_spread
     joint: {type: revolute, axis: [0, 0, 1]}
-    limits: {lower: 0, upper: 3.14159, velocity: 1, effort: 2}
-    inertial: {mass: 0.049, com: [0.025, 0, 0], inertia: [1.32708e-05, 1.32708e-05, 1.8375e-06, 0, 0, 0]}
+    limits: {lower: 0, upper: 3.141592654, velocity: 1, effort: 2}
+    inertial: {mass: 0.049, com: [0.025, 0, 0], inertia: [1.327083333e-05, 1.327083333e-05, 1.8375e-06, 0, 0, 0]}
     successors:
       - {name: f1_inner, origin: {xyz: [0.05, 0, 0]}}
   - name: f1_inner
     joint: {type: revolute, axis: [0, 1, 0]}
-    limits: {lower: 0, upper: 2.44346, velocity: 1, effort: 4}
+    limits: {lower: 0, upper: 2.443460953, velocity: 1, effort: 4}
     inertial: {mass: 0.049, com: [0.035, 0, 0], inertia: [2.38875e-05, 2.38875e-05, 1.8375e-06, 0, 0, 0]}
     successors:
       - {name: f1_outer, origin: {xyz: [0.07, 0, 0]}}
   - name: f1_outer
     joint: {type: revolute, axis: [0, 1, 0]}
     depends: {on: [f1_inner], fn: "0.342857*x"}
-    limits: {lower: 0, upper: 0.837758, velocity: 1, effort: 2}
-    inertial: {mass: 0.049, com: [0.028, 0, 0], inertia: [1.61128e-05, 1.61128e-05, 1.8375e-06, 0, 0, 0]}
+    limits: {lower: 0, upper: 0.837758041, velocity: 1, effort: 2}
+    inertial: {mass: 0.049, com: [0.028, 0, 0], inertia: [1.611283333e-05, 1.611283333e-05, 1.8375e-06, 0, 0, 0]}
     successors:
       - {name: f1_outer_tip, origin: {xyz: [0.056, 0, 0]}}
   - name: f1_outer_tip
@@ -49,36 +49,36 @@ links:
   - name: f2_spread
     joint: {type: revolute, axis: [0, 0, -1]}
     depends: {on: [f1_spread], fn: "x"}
-    limits: {lower: 0, upper: 3.14159, velocity: 1, effort: 2}
-    inertial: {mass: 0.049, com: [0.025, 0, 0], inertia: [1.32708e-05, 1.32708e-05, 1.8375e-06, 0, 0, 0]}
+    limits: {lower: 0, upper: 3.141592654, velocity: 1, effort: 2}
+    inertial: {mass: 0.049, com: [0.025, 0, 0], inertia: [1.327083333e-05, 1.327083333e-05, 1.8375e-06, 0, 0, 0]}
     successors:
       - {name: f2_inner, origin: {xyz: [0.05, 0, 0]}}
   - name: f2_inner
     joint: {type: revolute, axis: [0, 1, 0]}
-    limits: {lower: 0, upper: 2.44346, velocity: 1, effort: 4}
+    limits: {lower: 0, upper: 2.443460953, velocity: 1, effort: 4}
     inertial: {mass: 0.049, com: [0.035, 0, 0], inertia: [2.38875e-05, 2.38875e-05, 1.8375e-06, 0, 0, 0]}
     successors:
       - {name: f2_outer, origin: {xyz: [0.07, 0, 0]}}
   - name: f2_outer
     joint: {type: revolute, axis: [0, 1, 0]}
     depends: {on: [f2_inner], fn: "0.342857*x"}
-    limits: {lower: 0, upper: 0.837758, velocity: 1, effort: 2}
-    inertial: {mass: 0.049, com: [0.028, 0, 0], inertia: [1.61128e-05, 1.61128e-05, 1.8375e-06, 0, 0, 0]}
+    limits: {lower: 0, upper: 0.837758041, velocity: 1, effort: 2}
+    inertial: {mass: 0.049, com: [0.028, 0, 0], inertia: [1.611283333e-05, 1.611283333e-05, 1.8375e-06, 0, 0, 0]}
     successors:
       - {name: f2_outer_tip, origin: {xyz: [0.056, 0, 0]}}
   - name: f2_outer_tip
     inertial: {mass: 0}
   - name: f3_inner
     joint: {type: revolute, axis: [0, 1, 0]}
-    limits: {lower: 0, upper: 2.44346, velocity: 1, effort: 4}
+    limits: {lower: 0, upper: 2.443460953, velocity: 1, effort: 4}
     inertial: {mass: 0.049, com: [0.035, 0, 0], inertia: [2.38875e-05, 2.38875e-05, 1.8375e-06, 0, 0, 0]}
     successors:
       - {name: f3_outer, origin: {xyz: [0.07, 0, 0]}}
   - name: f3_outer
     joint: {type: revolute, axis: [0, 1, 0]}
     depends: {on: [f3_inner], fn: "0.342857*x"}
-    limits: {lower: 0, upper: 0.837758, velocity: 1, effort: 2}
-    inertial: {mass: 0.049, com: [0.028, 0, 0], inertia: [1.61128e-05, 1.61128e-05, 1.8375e-06, 0, 0, 0]}
+    limits: {lower: 0, upper: 0.837758041, velocity: 1, effort: 2}
+    inertial: {mass: 0.049, com: [0.028, 0, 0], inertia: [1.611283333e-05, 1.611283333e-05, 1.8375e-06, 0, 0, 0]}
     successors:
       - {name: f3_outer_tip, origin: {xyz: [0.056, 0, 0]}}
   - name: f3_outer_tip

@@ -31,48 +31,48 @@ links:
       - {name: right_inner_knuckle, origin: {xyz: [0.008, 0, 0.108]}}
       - {name: left_outer_knuckle, origin: {xyz: [-0.02, 0, 0.1], rpy: [0, 0, pi]}}
       - {name: left_inner_knuckle, origin: {xyz: [-0.008, 0, 0.108], rpy: [0, 0, pi]}}
-      - {name: grasp_center, origin: {xyz: [0, 0, 0.143807]}}
+      - {name: grasp_center, origin: {xyz: [0, 0, 0.1438069661]}}
   - name: right_outer_knuckle
     joint: {type: revolute, axis: [0, -1, 0], name: finger_joint}
     limits: {lower: 0, upper: 1.2, velocity: 1.5, effort: 5}
-    inertial: {mass: 0.026, com: [0.0344985, 0, 0.00590348], inertia: [1.14833e-05, 1.08333e-05, 1.08333e-06, 0, 0, 0]}
+    inertial: {mass: 0.026, com: [0.03449853458, 0, 0.00590348305], inertia: [1.148333333e-05, 1.083333333e-05, 1.083333333e-06, 0, 0, 0]}
     successors:
-      - {name: right_inner_finger, origin: {xyz: [0.0689971, 0, 0.011807]}}
+      - {name: right_inner_finger, origin: {xyz: [0.06899706915, 0, 0.0118069661]}}
   - name: right_inner_finger
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "-x"}
     limits: {lower: -1.2, upper: 0}
-    inertial: {mass: 0.026, com: [-0.0169985, 0, 0.02], inertia: [4.33333e-06, 3.68333e-06, 1.08333e-06, 0, 0, 0]}
+    inertial: {mass: 0.026, com: [-0.01699853458, 0, 0.02], inertia: [4.333333333e-06, 3.683333333e-06, 1.083333333e-06, 0, 0, 0]}
     successors:
-      - {name: right_pad, origin: {xyz: [-0.0339971, 0, 0.04]}}
+      - {name: right_pad, origin: {xyz: [-0.03399706915, 0, 0.04]}}
   - name: right_pad
     inertial: {mass: 0}
   - name: right_inner_knuckle
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "x"}
     limits: {lower: 0, upper: 1.2, velocity: 1.5, effort: 5}
-    inertial: {mass: 0.026, com: [0.0344985, 0, 0.00590348], inertia: [1.14833e-05, 1.08333e-05, 1.08333e-06, 0, 0, 0]}
+    inertial: {mass: 0.026, com: [0.03449853458, 0, 0.00590348305], inertia: [1.148333333e-05, 1.083333333e-05, 1.083333333e-06, 0, 0, 0]}
   - name: left_outer_knuckle
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "x"}
     limits: {lower: 0, upper: 1.2, velocity: 1.5, effort: 5}
-    inertial: {mass: 0.026, com: [0.0344985, 0, 0.00590348], inertia: [1.14833e-05, 1.08333e-05, 1.08333e-06, 0, 0, 0]}
+    inertial: {mass: 0.026, com: [0.03449853458, 0, 0.00590348305], inertia: [1.148333333e-05, 1.083333333e-05, 1.083333333e-06, 0, 0, 0]}
     successors:
-      - {name: left_inner_finger, origin: {xyz: [0.0689971, 0, 0.011807]}}
+      - {name: left_inner_finger, origin: {xyz: [0.06899706915, 0, 0.0118069661]}}
   - name: left_inner_finger
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "-x"}
     limits: {lower: -1.2, upper: 0}
-    inertial: {mass: 0.026, com: [-0.0169985, 0, 0.02], inertia: [4.33333e-06, 3.68333e-06, 1.08333e-06, 0, 0, 0]}
+    inertial: {mass: 0.026, com: [-0.01699853458, 0, 0.02], inertia: [4.333333333e-06, 3.683333333e-06, 1.083333333e-06, 0, 0, 0]}
     successors:
-      - {name: left_pad, origin: {xyz: [-0.0339971, 0, 0.04]}}
+      - {name: left_pad, origin: {xyz: [-0.03399706915, 0, 0.04]}}
   - name: left_pad
     inertial: {mass: 0}
   - name: left_inner_knuckle
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "x"}
     limits: {lower: 0, upper: 1.2, velocity: 1.5, effort: 5}
-    inertial: {mass: 0.026, com: [0.0344985, 0, 0.00590348], inertia: [1.14833e-05, 1.08333e-05, 1.08333e-06, 0, 0, 0]}
+    inertial: {mass: 0.026, com: [0.03449853458, 0, 0.00590348305], inertia: [1.148333333e-05, 1.083333333e-05, 1.083333333e-06, 0, 0, 0]}
 end_effectors:
   - {name: grasp_center, kind: VTCP}
 bases:

@@ -19,7 +19,7 @@ datasheet:
   notes: "Bellows stroke, dimensions and masses estimated."
 links:
   - name: body
-    inertial: {mass: 0.76, com: [0, 0, 0.035], inertia: [0.000943667, 0.000943667, 0.00126667, 0, 0, 0]}
+    inertial: {mass: 0.76, com: [0, 0, 0.035], inertia: [0.0009436666667, 0.0009436666667, 0.001266666667, 0, 0, 0]}
     visual: [{box: [0.1, 0.1, 0.07], origin: {xyz: [0, 0, 0.035]}, color: [0.2, 0.2, 0.22, 1]}]
     successors:
       - {name: cup, origin: {xyz: [0, 0, 0.07]}}

@@ -30,48 +30,48 @@ links:
       - {name: right_inner_knuckle, origin: {xyz: [0.018, 0, 0.068]}}
       - {name: left_outer_knuckle, origin: {xyz: [-0.03, 0, 0.06], rpy: [0, 0, pi]}}
       - {name: left_inner_knuckle, origin: {xyz: [-0.018, 0, 0.068], rpy: [0, 0, pi]}}
-      - {name: grasp_center, origin: {xyz: [0, 0, 0.166246]}}
+      - {name: grasp_center, origin: {xyz: [0, 0, 0.166246469]}}
   - name: right_outer_knuckle
     joint: {type: revolute, axis: [0, -1, 0], name: finger_joint}
     limits: {lower: 0, upper: 0.7, velocity: 2, effort: 10}
-    inertial: {mass: 0.0341667, com: [0.0471367, 0, 0.0371232], inertia: [4.21389e-05, 4.12847e-05, 1.42361e-06, 0, 0, 0]}
+    inertial: {mass: 0.03416666667, com: [0.04713666788, 0, 0.03712323451], inertia: [4.213888889e-05, 4.128472222e-05, 1.423611111e-06, 0, 0, 0]}
     successors:
-      - {name: right_inner_finger, origin: {xyz: [0.0942733, 0, 0.0742465]}}
+      - {name: right_inner_finger, origin: {xyz: [0.09427333577, 0, 0.07424646903]}}
   - name: right_inner_finger
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "-x"}
     limits: {lower: -0.7, upper: 0}
-    inertial: {mass: 0.0341667, com: [-0.0271367, 0, 0.02], inertia: [5.69444e-06, 4.84028e-06, 1.42361e-06, 0, 0, 0]}
+    inertial: {mass: 0.03416666667, com: [-0.02713666788, 0, 0.02], inertia: [5.694444444e-06, 4.840277778e-06, 1.423611111e-06, 0, 0, 0]}
     successors:
-      - {name: right_pad, origin: {xyz: [-0.0542733, 0, 0.04]}}
+      - {name: right_pad, origin: {xyz: [-0.05427333577, 0, 0.04]}}
   - name: right_pad
     inertial: {mass: 0}
   - name: right_inner_knuckle
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "x"}
     limits: {lower: 0, upper: 0.7, velocity: 2, effort: 10}
-    inertial: {mass: 0.0341667, com: [0.0471367, 0, 0.0371232], inertia: [4.21389e-05, 4.12847e-05, 1.42361e-06, 0, 0, 0]}
+    inertial: {mass: 0.03416666667, com: [0.04713666788, 0, 0.03712323451], inertia: [4.213888889e-05, 4.128472222e-05, 1.423611111e-06, 0, 0, 0]}
   - name: left_outer_knuckle
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "x"}
     limits: {lower: 0, upper: 0.7, velocity: 2, effort: 10}
-    inertial: {mass: 0.0341667, com: [0.0471367, 0, 0.0371232], inertia: [4.21389e-05, 4.12847e-05, 1.42361e-06, 0, 0, 0]}
+    inertial: {mass: 0.03416666667, com: [0.04713666788, 0, 0.03712323451], inertia: [4.213888889e-05, 4.128472222e-05, 1.423611111e-06, 0, 0, 0]}
     successors:
-      - {name: left_inner_finger, origin: {xyz: [0.0942733, 0, 0.0742465]}}
+      - {name: left_inner_finger, origin: {xyz: [0.09427333577, 0, 0.07424646903]}}
   - name: left_inner_finger
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "-x"}
     limits: {lower: -0.7, upper: 0}
-    inertial: {mass: 0.0341667, com: [-0.0271367, 0, 0.02], inertia: [5.69444e-06, 4.84028e-06, 1.42361e-06, 0, 0, 0]}
+    inertial: {mass: 0.03416666667, com: [-0.02713666788, 0, 0.02], inertia: [5.694444444e-06, 4.840277778e-06, 1.423611111e-06, 0, 0, 0]}
     successors:
-      - {name: left_pad, origin: {xyz: [-0.0542733, 0, 0.04]}}
+      - {name: left_pad, origin: {xyz: [-0.05427333577, 0, 0.04]}}
   - name: left_pad
     inertial: {mass: 0}
   - name: left_inner_knuckle
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "x"}
     limits: {lower: 0, upper: 0.7, velocity: 2, effort: 10}
-    inertial: {mass: 0.0341667, com: [0.0471367, 0, 0.0371232], inertia: [4.21389e-05, 4.12847e-05, 1.42361e-06, 0, 0, 0]}
+    inertial: {mass: 0.03416666667, com: [0.04713666788, 0, 0.03712323451], inertia: [4.213888889e-05, 4.128472222e-05, 1.423611111e-06, 0, 0, 0]}
 end_effectors:
   - {name: grasp_center, kind: VTCP}
 bases:

@@ -24,55 +24,55 @@ datasheet:
   notes: "Linkage dimensions and link masses estimated (solved for the published stroke)."
 links:
   - name: palm
-    inertial: {mass: 0.74, com: [0, 0, 0.02745], inertia: [0.000407864, 0.000532739, 0.000568875, 0, 0, 0]}
+    inertial: {mass: 0.74, com: [0, 0, 0.02745], inertia: [0.00040786395, 0.00053273895, 0.000568875, 0, 0, 0]}
     visual: [{cylinder: {radius: 0.0375, length: 0.0549}, origin: {xyz: [0, 0, 0.02745]}, color: [0.2, 0.2, 0.22, 1]}]
     successors:
       - {name: right_outer_knuckle, origin: {xyz: [0.0306, 0, 0.0549]}}
       - {name: right_inner_knuckle, origin: {xyz: [0.0186, 0, 0.0629]}}
       - {name: left_outer_knuckle, origin: {xyz: [-0.0306, 0, 0.0549], rpy: [0, 0, pi]}}
       - {name: left_inner_knuckle, origin: {xyz: [-0.0186, 0, 0.0629], rpy: [0, 0, pi]}}
-      - {name: grasp_center, origin: {xyz: [0, 0, 0.130483]}}
+      - {name: grasp_center, origin: {xyz: [0, 0, 0.1304825739]}}
   - name: right_outer_knuckle
     joint: {type: revolute, axis: [0, -1, 0], name: finger_joint}
     limits: {lower: 0, upper: 0.8, velocity: 2, effort: 10}
-    inertial: {mass: 0.0308333, com: [0.018523, 0, 0.0217913], inertia: [9.43459e-06, 8.66376e-06, 1.28472e-06, 0, 0, 0]}
+    inertial: {mass: 0.03083333333, com: [0.01852295367, 0, 0.02179128696], inertia: [9.434588889e-06, 8.663755556e-06, 1.284722222e-06, 0, 0, 0]}
     successors:
-      - {name: right_inner_finger, origin: {xyz: [0.0370459, 0, 0.0435826]}}
+      - {name: right_inner_finger, origin: {xyz: [0.03704590734, 0, 0.04358257392]}}
   - name: right_inner_finger
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "-x"}
     limits: {lower: -0.8, upper: 0}
-    inertial: {mass: 0.0308333, com: [-0.012573, 0, 0.02], inertia: [5.13889e-06, 4.36806e-06, 1.28472e-06, 0, 0, 0]}
+    inertial: {mass: 0.03083333333, com: [-0.01257295367, 0, 0.02], inertia: [5.138888889e-06, 4.368055556e-06, 1.284722222e-06, 0, 0, 0]}
     successors:
-      - {name: right_pad, origin: {xyz: [-0.0251459, 0, 0.04]}}
+      - {name: right_pad, origin: {xyz: [-0.02514590734, 0, 0.04]}}
   - name: right_pad
     inertial: {mass: 0}
   - name: right_inner_knuckle
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "x"}
     limits: {lower: 0, upper: 0.8, velocity: 2, effort: 10}
-    inertial: {mass: 0.0308333, com: [0.018523, 0, 0.0217913], inertia: [9.43459e-06, 8.66376e-06, 1.28472e-06, 0, 0, 0]}
+    inertial: {mass: 0.03083333333, com: [0.01852295367, 0, 0.02179128696], inertia: [9.434588889e-06, 8.663755556e-06, 1.284722222e-06, 0, 0, 0]}
   - name: left_outer_knuckle
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "x"}
     limits: {lower: 0, upper: 0.8, velocity: 2, effort: 10}
-    inertial: {mass: 0.0308333, com: [0.018523, 0, 0.0217913], inertia: [9.43459e-06, 8.66376e-06, 1.28472e-06, 0, 0, 0]}
+    inertial: {mass: 0.03083333333, com: [0.01852295367, 0, 0.02179128696], inertia: [9.434588889e-06, 8.663755556e-06, 1.284722222e-06, 0, 0, 0]}
     successors:
-      - {name: left_inner_finger, origin: {xyz: [0.0370459, 0, 0.0435826]}}
+      - {name: left_inner_finger, origin: {xyz: [0.03704590734, 0, 0.04358257392]}}
   - name: left_inner_finger
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "-x"}
     limits: {lower: -0.8, upper: 0}
-    inertial: {mass: 0.0308333, com: [-0.012573, 0, 0.02], inertia: [5.13889e-06, 4.36806e-06, 1.28472e-06, 0, 0, 0]}
+    inertial: {mass: 0.03083333333, com: [-0.01257295367, 0, 0.02], inertia: [5.138888889e-06, 4.368055556e-06, 1.284722222e-06, 0, 0, 0]}
     successors:
-      - {name: left_pad, origin: {xyz: [-0.0251459, 0, 0.04]}}
+      - {name: left_pad, origin: {xyz: [-0.02514590734, 0, 0.04]}}
   - name: left_pad
     inertial: {mass: 0}
   - name: left_inner_knuckle
     joint: {type: revolute, axis: [0, -1, 0]}
     depends: {on: [right_outer_knuckle], fn: "x"}
     limits: {lower: 0, upper: 0.8, velocity: 2, effort: 10}
-    inertial: {mass: 0.0308333, com: [0.018523, 0, 0.0217913], inertia: [9.43459e-06, 8.66376e-06, 1.28472e-06, 0, 0, 0]}
+    inertial: {mass: 0.03083333333, com: [0.01852295367, 0, 0.02179128696], inertia: [9.434588889e-06, 8.663755556e-06, 1.284722222e-06, 0, 0, 0]}
 end_effectors:
   - {name: grasp_center, kind: VTCP}
 bases:

@@ -30,21 +30,21 @@ links:
     joint: {type: revolute, axis: [1, 0, 0]}
     value: 0.63565
     limits: {lower: 0.0495, upper: 1.2218, velocity: 1, effort: 10}
-    inertial: {mass: 0.0836364, com: [0, 0, 0.0285], inertia: [2.83597e-05, 2.83597e-05, 3.13636e-06, 0, 0, 0]}
+    inertial: {mass: 0.08363636364, com: [0, 0, 0.0285], inertia: [2.835969697e-05, 2.835969697e-05, 3.136363636e-06, 0, 0, 0]}
     successors:
       - {name: a_2, origin: {xyz: [0, 0, 0.057]}}
   - name: a_2
     joint: {type: revolute, axis: [1, 0, 0]}
     depends: {on: [a_1], fn: "0.6*(x-0.0495)"}
     limits: {lower: 0, upper: 1.5708, velocity: 1, effort: 5}
-    inertial: {mass: 0.0836364, com: [0, 0, 0.019], inertia: [1.44552e-05, 1.44552e-05, 3.13636e-06, 0, 0, 0]}
+    inertial: {mass: 0.08363636364, com: [0, 0, 0.019], inertia: [1.445515152e-05, 1.445515152e-05, 3.136363636e-06, 0, 0, 0]}
     successors:
       - {name: a_3, origin: {xyz: [0, 0, 0.038]}}
   - name: a_3
     joint: {type: revolute, axis: [1, 0, 0]}
     depends: {on: [a_1], fn: "-0.3*(x-0.0495)"}
     limits: {lower: -0.6632, upper: 0, velocity: 1, effort: 5}
-    inertial: {mass: 0.0836364, com: [0, 0, 0.017], inertia: [1.21691e-05, 1.21691e-05, 3.13636e-06, 0, 0, 0]}
+    inertial: {mass: 0.08363636364, com: [0, 0, 0.017], inertia: [1.216909091e-05, 1.216909091e-05, 3.136363636e-06, 0, 0, 0]}
     successors:
       - {name: a_3_tip, origin: {xyz: [0, 0, 0.034]}}
   - name: a_3_tip
@@ -52,28 +52,28 @@ links:
   - name: b_scissor
     joint: {type: revolute, axis: [0, 0, 1]}
     limits: {lower: -0.192, upper: 0.1784, velocity: 1, effort: 5}
-    inertial: {mass: 0.0836364, com: [0, 0, 0], inertia: [1.74242e-06, 1.74242e-06, 3.13636e-06, 0, 0, 0]}
+    inertial: {mass: 0.08363636364, com: [0, 0, 0], inertia: [1.742424242e-06, 1.742424242e-06, 3.136363636e-06, 0, 0, 0]}
     successors:
       - {name: b_1, origin: {xyz: [0, 0, 0]}}
   - name: b_1
     joint: {type: revolute, axis: [1, 0, 0]}
     depends: {on: [a_1], fn: "x"}
     limits: {lower: 0.0495, upper: 1.2218, velocity: 1, effort: 10}
-    inertial: {mass: 0.0836364, com: [0, 0, 0.0285], inertia: [2.83597e-05, 2.83597e-05, 3.13636e-06, 0, 0, 0]}
+    inertial: {mass: 0.08363636364, com: [0, 0, 0.0285], inertia: [2.835969697e-05, 2.835969697e-05, 3.136363636e-06, 0, 0, 0]}
     successors:
       - {name: b_2, origin: {xyz: [0, 0, 0.057]}}
   - name: b_2
     joint: {type: revolute, axis: [1, 0, 0]}
     depends: {on: [b_1], fn: "0.6*(x-0.0495)"}
     limits: {lower: 0, upper: 1.5708, velocity: 1, effort: 5}
-    inertial: {mass: 0.0836364, com: [0, 0, 0.019], inertia: [1.44552e-05, 1.44552e-05, 3.13636e-06, 0, 0, 0]}
+    inertial: {mass: 0.08363636364, com: [0, 0, 0.019], inertia: [1.445515152e-05, 1.445515152e-05, 3.136363636e-06, 0, 0, 0]}
     successors:
       - {name: b_3, origin: {xyz: [0, 0, 0.038]}}
   - name: b_3
     joint: {type: revolute, axis: [1, 0, 0]}
     depends: {on: [b_1], fn: "-0.3*(x-0.0495)"}
     limits: {lower: -0.6632, upper: 0, velocity: 1, effort: 5}
-    inertial: {mass: 0.0836364, com: [0, 0, 0.017], inertia: [1.21691e-05, 1.21691e-05, 3.13636e-06, 0, 0, 0]}
+    inertial: {mass: 0.08363636364, com: [0, 0, 0.017], inertia: [1.216909091e-05, 1.216909091e-05, 3.136363636e-06, 0, 0, 0]}
     successors:
       - {name: b_3_tip, origin: {xyz: [0, 0, 0.034]}}
   - name: b_3_tip
@@ -82,28 +82,28 @@ links:
     joint: {type: revolute, axis: [0, 0, -1]}
     depends: {on: [b_scissor], fn: "x"}
     limits: {lower: -0.192, upper: 0.1784, velocity: 1, effort: 5}
-    inertial: {mass: 0.0836364, com: [0, 0, 0], inertia: [1.74242e-06, 1.74242e-06, 3.13636e-06, 0, 0, 0]}
+    inertial: {mass: 0.08363636364, com: [0, 0, 0], inertia: [1.742424242e-06, 1.742424242e-06, 3.136363636e-06, 0, 0, 0]}
     successors:
       - {name: c_1, origin: {xyz: [0, 0, 0]}}
   - name: c_1
     joint: {type: revolute, axis: [1, 0, 0]}
     depends: {on: [a_1], fn: "x"}
     limits: {lower: 0.0495, upper: 1.2218, velocity: 1, effort: 10}
-    inertial: {mass: 0.0836364, com: [0, 0, 0.0285], inertia: [2.83597e-05, 2.83597e-05, 3.13636e-06, 0, 0, 0]}
+    inertial: {mass: 0.08363636364, com: [0, 0, 0.0285], inertia: [2.835969697e-05, 2.835969697e-05, 3.136363636e-06, 0, 0, 0]}
     successors:
       - {name: c_2, origin: {xyz: [0, 0, 0.057]}}
   - name: c_2
     joint: {type: revolute, axis: [1, 0, 0]}
     depends: {on: [c_1], fn: "0.6*(x-0.0495)"}
     limits: {lower: 0, upper: 1.5708, velocity: 1, effort: 5}
-    inertial: {mass: 0.0836364, com: [0, 0, 0.019], inertia: [1.44552e-05, 1.44552e-05, 3.13636e-06, 0, 0, 0]}
+    inertial: {mass: 0.08363636364, com: [0, 0, 0.019], inertia: [1.445515152e-05, 1.445515152e-05, 3.136363636e-06, 0, 0, 0]}
     successors:
       - {name: c_3, origin: {xyz: [0, 0, 0.038]}}
   - name: c_3
     joint: {type: revolute, axis: [1, 0, 0]}
     depends: {on: [c_1], fn: "-0.3*(x-0.0495)"}
     limits: {lower: -0.6632, upper: 0, velocity: 1, effort: 5}
-    inertial: {mass: 0.0836364, com: [0, 0, 0.017], inertia: [1.21691e-05, 1.21691e-05, 3.13636e-06, 0, 0, 0]}
+    inertial: {mass: 0.08363636364, com: [0, 0, 0.017], inertia: [1.216909091e-05, 1.216909091e-05, 3.136363636e-06, 0, 0, 0]}
     successors:
       - {name: c_3_tip, origin: {xyz: [0, 0, 0.034]}}
   - name: c_3_tip

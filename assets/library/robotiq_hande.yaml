@@ -20,11 +20,11 @@ datasheet:
   notes: "Jaw dimensions and masses estimated."
 links:
   - name: body
-    inertial: {mass: 0.85, com: [0, 0, 0.055], inertia: [0.000970417, 0.00131042, 0.000566667, 0, 0, 0]}
+    inertial: {mass: 0.85, com: [0, 0, 0.055], inertia: [0.0009704166667, 0.001310416667, 0.0005666666667, 0, 0, 0]}
     visual: [{box: [0.08, 0.04, 0.11], origin: {xyz: [0, 0, 0.055]}, color: [0.2, 0.2, 0.22, 1]}]
     successors:
-      - {name: right_jaw, origin: {xyz: [0.005, 0, 0.11]}}
-      - {name: left_jaw, origin: {xyz: [-0.005, 0, 0.11], rpy: [0, 0, pi]}}
+      - {name: right_jaw, origin: {xyz: [0, 0, 0.11]}}
+      - {name: left_jaw, origin: {xyz: [0, 0, 0.11], rpy: [0, 0, pi]}}
       - {name: grasp_center, origin: {xyz: [0, 0, 0.142]}}
   - name: right_jaw
     joint: {type: prismatic, axis: [1, 0, 0]}

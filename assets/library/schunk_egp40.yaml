@@ -20,11 +20,11 @@ datasheet:
   notes: "Jaw dimensions and masses estimated."
 links:
   - name: body
-    inertial: {mass: 0.272, com: [0, 0, 0.035], inertia: [0.000147333, 0.000151051, 7.62507e-05, 0, 0, 0]}
+    inertial: {mass: 0.272, com: [0, 0, 0.035], inertia: [0.0001473333333, 0.0001510506667, 7.625066667e-05, 0, 0, 0]}
     visual: [{box: [0.042, 0.04, 0.07], origin: {xyz: [0, 0, 0.035]}, color: [0.2, 0.2, 0.22, 1]}]
     successors:
-      - {name: right_jaw, origin: {xyz: [0.005, 0, 0.07]}}
-      - {name: left_jaw, origin: {xyz: [-0.005, 0, 0.07], rpy: [0, 0, pi]}}
+      - {name: right_jaw, origin: {xyz: [0, 0, 0.07]}}
+      - {name: left_jaw, origin: {xyz: [0, 0, 0.07], rpy: [0, 0, pi]}}
       - {name: grasp_center, origin: {xyz: [0, 0, 0.094]}}
   - name: right_jaw
     joint: {type: prismatic, axis: [1, 0, 0]}

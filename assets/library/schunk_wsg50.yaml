@@ -23,8 +23,8 @@ links:
     inertial: {mass: 1.02, com: [0, 0, 0.035], inertia: [0.0005525, 0.0020825, 0.001802, 0, 0, 0]}
     visual: [{box: [0.14, 0.04, 0.07], origin: {xyz: [0, 0, 0.035]}, color: [0.2, 0.2, 0.22, 1]}]
     successors:
-      - {name: right_jaw, origin: {xyz: [0.005, 0, 0.07]}}
-      - {name: left_jaw, origin: {xyz: [-0.005, 0, 0.07], rpy: [0, 0, pi]}}
+      - {name: right_jaw, origin: {xyz: [0, 0, 0.07]}}
+      - {name: left_jaw, origin: {xyz: [0, 0, 0.07], rpy: [0, 0, pi]}}
       - {name: grasp_center, origin: {xyz: [0, 0, 0.11]}}
   - name: right_jaw
     joint: {type: prismatic, axis: [1, 0, 0]}

@@ -15,7 +15,7 @@ OUT = os.path.join(os.path.dirname(__file__), "..", "..", "assets", "library")
 
 
 def g(x):
-    return "0" if abs(x) < 5e-13 else "%.6g" % x
+    return "0" if abs(x) < 5e-13 else "%.10g" % x
 
 
 def vec(v):
@@ -137,8 +137,8 @@ def parallel(name, maker, model, summary, sources, stroke, body_h, finger_h, mas
     out.append("    inertial: " + box_inertial(mass * 0.85, [stroke + 0.03, 0.04, body_h], [0, 0, body_h / 2]))
     out.append("    visual: [{box: %s, origin: {xyz: [0, 0, %s]}, color: [0.2, 0.2, 0.22, 1]}]" % (vec([stroke + 0.03, 0.04, body_h]), g(body_h / 2)))
     out.append("    successors:")
-    out.append("      - {name: right_jaw, origin: {xyz: [0.005, 0, %s]}}" % g(body_h))
-    out.append("      - {name: left_jaw, origin: {xyz: [-0.005, 0, %s], rpy: [0, 0, pi]}}" % g(body_h))
+    out.append("      - {name: right_jaw, origin: {xyz: [0, 0, %s]}}" % g(body_h))
+    out.append("      - {name: left_jaw, origin: {xyz: [0, 0, %s], rpy: [0, 0, pi]}}" % g(body_h))
     out.append("      - {name: grasp_center, origin: {xyz: [0, 0, %s]}}" % g(body_h + 0.8 * finger_h))
     for side in ("right", "left"):
         out.append("  - name: %s_jaw" % side)

@@ -25,6 +25,9 @@ void first_axis(const Model& m, Data& d, Measure& out) {
     const Eigen::Isometry3d& X = d.X_WB[j.body];
     out.o = X.translation();
     out.a = (X.linear() * j.axis).normalized();
+    // The line, not its direction, defines the distance; pointing it up keeps the side view upright
+    // for makers whose axis 1 points down (KUKA).
+    if (out.a.z() < 0) out.a = -out.a;
     return;
   }
   throw Error(m.source + ": the workspace needs a movable joint");

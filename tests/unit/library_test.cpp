@@ -228,7 +228,7 @@ TEST(Grippers, OpenToTheirStrokeAndStayParallel) {
 
 // ---- The datasheet section of the reader ----------------------------------------------------
 
-const char* kTiny = R"(name: tiny
+const char* kTiny = R"yaml(name: tiny
 datasheet:
   maker: Acme
   model: T1
@@ -245,7 +245,7 @@ links:
     successors: [{name: tip, origin: {xyz: [0.5, 0, 0]}}]
 end_effectors: [{name: tip, kind: RTCP}]
 bases: [{name: l1}]
-)";
+)yaml";
 
 std::string with(const std::string& from, const std::string& to) {
   std::string s = kTiny;
@@ -349,7 +349,7 @@ TEST(LibraryCli, ListsFiltersAndShows) {
   r = cli("library list --kind gripper --json");
   ASSERT_EQ(r.code, 0) << r.err;
   for (const auto& e : nlohmann::json::parse(r.out)) EXPECT_EQ(e["kind"], "gripper");
-  r = cli("library list --filter payload>=5,reach>=0.9 --json");
+  r = cli("library list --filter 'payload>=5,reach>=0.9' --json");
   ASSERT_EQ(r.code, 0) << r.err;
   const nlohmann::json some = nlohmann::json::parse(r.out);
   EXPECT_GE(some.size(), 5u);
@@ -388,8 +388,8 @@ TEST(LibraryCli, WorkspaceAndPicture) {
 // Bad input: one clear line, exit 1.
 TEST(LibraryCli, BadInputIsOneLineAndExitOne) {
   for (const auto& [args, text] : std::vector<std::pair<std::string, std::string>>{
-           {"library list --filter paylod>=5", "unknown quantity 'paylod'"},
-           {"library list --filter payload>=x", "'x' is not a finite number"},
+           {"library list --filter 'paylod>=5'", "unknown quantity 'paylod'"},
+           {"library list --filter 'payload>=x'", "'x' is not a finite number"},
            {"library list --kind robot", "--kind: 'robot'"},
            {"library show nosuch", "no robot named 'nosuch'"},
            {"library show ur5e --workspace --samples 3", "--samples"},
