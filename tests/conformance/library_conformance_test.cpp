@@ -3,6 +3,7 @@
 // aligned by a rigid fit (the URDFs put their base frames where their authors liked).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include "klimt/io.hpp"
@@ -62,7 +63,9 @@ TEST_P(LibraryVsUrdf, FlangeAgreesToOneMillimetre) {
   double worst = 0;
   for (std::size_t i = 30; i < a.size(); ++i) worst = std::max(worst, (X * a[i] - b[i]).norm());
   EXPECT_LT(worst, 1e-3) << p.entry << " vs " << p.urdf;
-  RecordProperty("worst_m", std::to_string(worst));
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3e", worst);
+  RecordProperty("worst_m", buf);
 }
 
 INSTANTIATE_TEST_SUITE_P(
