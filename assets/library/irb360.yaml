@@ -5,14 +5,13 @@
 # (modelled as one rod with a universal joint at the elbow: a pitch and a yaw) down to a platform
 # that stays parallel to the base. In the file the platform hangs from leg 1 (through two joints
 # that undo leg 1's rotations, so it stays parallel); legs 2 and 3 close on it with point closures.
-# 
+#
 # klimt's dependent joints are explicit functions q = f(inputs). The delta's forward kinematics
 # (three motor angles -> platform) has no compact closed form, its inverse per leg has one. So the
 # independent coordinates are motor 1 and leg 1's two elbow angles, which place the platform
 # directly; motors 2 and 3 follow from the platform position by the leg inverse kinematics (closed
 # form), and their elbow angles from the rod directions. Every loop then holds exactly in the
 # kinematics (test: library_test.cpp), and IK and motions work on the three coordinates.
-# Usage: python3 scripts/library/delta.py   (also checks the expressions numerically)
 # Frames: base at the centre of the three motor axes (1.2 m above the floor), z up; the platform stays parallel to it;
 # the tcp 0.05 m below the platform centre. Upper arms turn downwards for positive angles.
 # Estimated (not published): base radius 0.2, platform radius 0.05, upper arm 0.35, rod 0.85 m;

@@ -115,7 +115,7 @@ def main():
     L.append("# ABB IRB 360-1/1130 FlexPicker: delta robot (closed chain), 1 kg payload, working range 1130 x 250 mm.")
     L.append("# Written for klimt from the maker's published data (facts only):")
     L += ["#   - " + s for s in src]
-    L += ["# " + x for x in (__doc__.strip().splitlines()[2:17])]
+    L += ["# " + x if x else "#" for x in __doc__.strip().split("Usage:")[0].strip().splitlines()[2:]]
     L.append("# Frames: base at the centre of the three motor axes (1.2 m above the floor), z up; the platform stays parallel to it;")
     L.append("# the tcp 0.05 m below the platform centre. Upper arms turn downwards for positive angles.")
     L.append("# Estimated (not published): base radius %g, platform radius %g, upper arm %g, rod %g m;" % (R, r, LA, LB))

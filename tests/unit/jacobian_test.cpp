@@ -37,8 +37,15 @@ TEST(Jacobian, MatchesFiniteDifferencesOfFkOnEveryRobot) {
     for (int b = 0; b < static_cast<int>(m.bodies.size()); ++b) frames.push_back({b, -1});
     for (int f = 0; f < static_cast<int>(m.frames.size()); ++f) frames.push_back({-1, f});
     for (int trial = 0; trial < 5; ++trial) {
-      const Eigen::VectorXd q = test::random_configuration(m, rng);
+      Eigen::VectorXd q = test::random_configuration(m, rng);
       fk(m, d, q);
+      // A closed mechanism written with explicit couplings (the library's delta) has no solution
+      // at some configurations inside the limits (its dependent joints come out NaN): draw again.
+      for (int tries = 0; tries < 200 && !d.q_all.allFinite(); ++tries) {
+        q = test::random_configuration(m, rng);
+        fk(m, d, q);
+      }
+      ASSERT_TRUE(d.q_all.allFinite());
       for (const FrameId& f : frames) {
         jacobian(m, d, f, Expressed::World, J);
         jacobian(m, d, f, Expressed::Local, Jl);

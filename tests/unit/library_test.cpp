@@ -385,6 +385,24 @@ TEST(LibraryCli, WorkspaceAndPicture) {
   EXPECT_EQ(render::read_png(pic).width, 640);
 }
 
+// A scene takes catalogue entries as its models: an arm with a gripper mounted on its flange is
+// read, assembled and planned.
+TEST(LibraryCli, SceneTakesLibraryModels) {
+  const test::TempDir dir("klimt_library_scene");
+  const std::string scene = (dir / "pick.yaml").string();
+  std::ofstream(scene) << "name: library_pick\n"
+                          "robots:\n"
+                          "  - {name: arm, model: library:ur10e, base: {xyz: [0, 0, 0]}, initial: [0, -1.3, 1.4, -1.67, -1.5708, 0]}\n"
+                          "  - {name: hand, model: library:robotiq_2f85, mount: {on: arm, at: flange}}\n"
+                          "program:\n"
+                          "  - ptp: {robot: arm, to: {xyz: [0.6, 0.2, 0.3], rpy: [3.14159, 0, 0]}, speed: 0.5}\n"
+                          "  - grip: {robot: hand, close: 0.7, speed: 0.5}\n"
+                          "  - lin: {robot: arm, to: {xyz: [0.6, -0.2, 0.3], rpy: [3.14159, 0, 0]}, speed: 0.2}\n";
+  const CliRun r = cli("run " + scene + " --check");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 robots, 7 independent joints"), std::string::npos) << r.out;
+}
+
 // Bad input: one clear line, exit 1.
 TEST(LibraryCli, BadInputIsOneLineAndExitOne) {
   for (const auto& [args, text] : std::vector<std::pair<std::string, std::string>>{

@@ -291,6 +291,22 @@ const std::vector<Row> kYamlReaderRows = {
     {dh_table("  end_effector: {name: t, kind: TCP}\n"), "end effector 't': kind 'TCP' (expected RTCP or VTCP)", 5},
     {dh_table("  end_effector: {name: t, origin: {xyz: 1}}\n"), "dh_table end_effector: 'xyz' must be a list of 3 numbers",
      5},
+    // The datasheet section (the library's catalogue).
+    {"name: r\ndatasheet: [1]\n", "datasheet: expected a map", 2},
+    {"name: r\ndatasheet: {kind: arm, sources: [s], colour: red}\n", "datasheet: unknown key 'colour'", 2},
+    {"name: r\ndatasheet: {sources: [s]}\n", "datasheet: needs 'kind: arm' or 'kind: gripper'", 2},
+    {"name: r\ndatasheet:\n  kind: robot\n  sources: [s]\n", "datasheet: kind 'robot' (expected arm or gripper)", 3},
+    {"name: r\ndatasheet:\n  kind: arm\n  maker: [a]\n  sources: [s]\n", "datasheet: 'maker' must be a text value", 4},
+    {"name: r\ndatasheet:\n  kind: arm\n  payload: -1\n  sources: [s]\n", "datasheet: 'payload' is -1 (expected a positive number)", 4},
+    {"name: r\ndatasheet:\n  kind: arm\n  reach: .inf\n  sources: [s]\n", "datasheet: 'reach'", 4},
+    {"name: r\ndatasheet:\n  kind: gripper\n  grip_force: [1, 2, 3]\n  sources: [s]\n",
+     "datasheet: 'grip_force' must be a number or [min, max] in N", 4},
+    {"name: r\ndatasheet:\n  kind: gripper\n  grip_force: [9, 2]\n  sources: [s]\n", "datasheet: 'grip_force' [9, 2]: min above max", 4},
+    {"name: r\ndatasheet:\n  kind: arm\n  reach_point: tool\n  sources: [s]\n",
+     "datasheet: reach_point 'tool' is neither a link nor an end effector of the chain", 4},
+    {"name: r\ndatasheet:\n  kind: arm\n  reach_from: tool\n  sources: [s]\n", "(nor 'axis1')", 4},
+    {"name: r\ndatasheet: {kind: arm}\n", "datasheet: needs 'sources'", 2},
+    {"name: r\ndatasheet:\n  kind: arm\n  sources: []\n", "datasheet: 'sources' is empty", 4},
 };
 
 // What compile() (model/compile.cpp, model/coupling.cpp) writes for a file the reader accepts.
