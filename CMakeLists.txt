@@ -13,6 +13,9 @@ endif()
 option(KLIMT_BUILD_TESTS "Build the tests" ON)
 option(KLIMT_BUILD_BENCH "Build the benchmarks" ON)
 option(KLIMT_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+# The fuzz build (scripts/fuzz.sh, clang): only the readers and the libFuzzer targets of tests/fuzz,
+# instrumented for coverage and under ASan/UBSan; no simulator, renderer, CLI or tests.
+option(KLIMT_FUZZ "Build only the readers and the libFuzzer targets (clang)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -34,6 +37,13 @@ include(GNUInstallDirs)
 
 # Project code: warnings are errors. Applied per target so that third-party code is not affected.
 set(KLIMT_WARNINGS -Wall -Wextra -Werror)
+if(KLIMT_FUZZ)
+  # clang warns where GCC does not; the fuzz build must not stop on a warning the normal build
+  # (GCC, -Werror) does not see.
+  set(KLIMT_WARNINGS -Wall -Wextra)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 if(KLIMT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
@@ -58,6 +68,7 @@ add_library(klimt_core
   src/io/urdf_read.cpp
   src/io/urdf_write.cpp
   src/io/load.cpp
+  src/io/mesh_guard.cpp
   src/dynamics/dynamics.cpp
   src/trajectory/profiles.cpp
   src/trajectory/plan.cpp
@@ -81,6 +92,11 @@ target_compile_features(klimt_core PUBLIC cxx_std_20)
 target_compile_options(klimt_core PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(klimt_core PUBLIC Eigen3::Eigen
   PRIVATE yaml-cpp urdfdom::urdfdom_model PkgConfig::KLIMT_MUPARSER PkgConfig::KLIMT_TINYXML)
+
+if(KLIMT_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 # klimt::sim — Bullet multibodies (double precision: bullet-float64.pc defines
 # BT_USE_DOUBLE_PRECISION; a plain find_package(Bullet) would silently pick the float build).
@@ -129,6 +145,8 @@ add_library(klimt_run
   src/run/assemble.cpp
   src/run/plan_scene.cpp
   src/run/plan_check.cpp
+  # klimt check of robots and scenes (issue 17): meshes, mass properties, couplings, plans.
+  src/run/check.cpp
   src/run/options.cpp
   src/run/simulation.cpp
   src/run/output_folder.cpp
@@ -181,6 +199,7 @@ add_library(klimt_sweep
   src/sweep/results.cpp
   src/sweep/runner.cpp
   src/sweep/mpi.cpp
+  src/sweep/check.cpp
 )
 target_include_directories(klimt_sweep PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt_sweep PRIVATE ${KLIMT_WARNINGS})

@@ -18,6 +18,7 @@
 
 #include "internal.hpp"
 #include "klimt/error.hpp"
+#include "klimt/check.hpp"
 
 namespace klimt::render {
 
@@ -309,8 +310,7 @@ void build_lods(Mesh& mesh) {
 }  // namespace detail
 
 MeshHandle load_mesh(const std::string& path, const Eigen::Vector3d& scale) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) throw Error(path + ": mesh file not found");
+  check_mesh_file(path);  // before assimp: a regular file of bounded size, Collada indices sane
   for (int i = 0; i < 3; ++i)
     if (!std::isfinite(scale[i]) || scale[i] == 0)
       throw Error(path + ": mesh scale " + format_number(scale[i]) + " is not a finite, non-zero number");

@@ -27,6 +27,7 @@ PACKAGES=(
   python3-pytest python3-matplotlib             # its tests (tests/python) and the README's plots
   libopenmpi-dev openmpi-bin                    # klimt sweep over MPI ranks (optional at build time)
   chromium                                      # the browser test of report.html (headless)
+  clang libclang-rt-14-dev                      # the libFuzzer targets of tests/fuzz (scripts/fuzz.sh): compiler and fuzzer runtime
 )
 
 missing=()

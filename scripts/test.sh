@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs dependencies, builds, and runs every test: all ctest suites on the normal build, then
 # the unit, simulation and rendering tests again on a build with AddressSanitizer and
-# UndefinedBehaviorSanitizer.
+# UndefinedBehaviorSanitizer, then a short run of every fuzz target (scripts/fuzz.sh).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
@@ -27,4 +27,8 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:ha
 # The renderer (about 3 minutes under the sanitizers): OSMesa's own leaks are suppressed.
 LSAN_OPTIONS=suppressions="$PWD/tests/lsan.supp" ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 build-asan/tests/render_tests --gtest_brief=1
+
+echo "== fuzz smoke stage: every libFuzzer target of tests/fuzz for ${KLIMT_FUZZ_SECONDS:-30} s =="
+# clang, -fsanitize=fuzzer,address,undefined into build-fuzz/; the regression inputs run first.
+FUZZ_NICE=0 ./scripts/fuzz.sh "${KLIMT_FUZZ_SECONDS:-30}"
 echo "all tests passed"

@@ -114,3 +114,14 @@ set_tests_properties(sweep_report_browser PROPERTIES TIMEOUT 300)
 add_test(NAME replay_gltf_validator
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/replay/replay_test.sh $<TARGET_FILE:klimt> ${CMAKE_SOURCE_DIR})
 set_tests_properties(replay_gltf_validator PROPERTIES TIMEOUT 120)
+
+# Reliability (issue 17): the regression inputs of the fuzz targets (tests/fuzz/regressions/),
+# replayed through the same entry points the libFuzzer programs of scripts/fuzz.sh run.
+klimt_test(fuzz_replay_tests unit/fuzz_replay_test.cpp ${CMAKE_SOURCE_DIR}/tests/fuzz/targets.cpp)
+target_include_directories(fuzz_replay_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+target_link_libraries(fuzz_replay_tests PRIVATE klimt::run klimt::render klimt_sweep)
+# And end to end (tests/integration/reliability_test.cpp): reproducible runs with any number of
+# rendering threads, interrupts, --timeout and --max-memory, a full disk (tmpfs where it can be
+# mounted, else the writer's hook), read-only output, twenty short runs under a watchdog.
+klimt_test(reliability_tests integration/reliability_test.cpp)
+set_tests_properties(${reliability_tests_TESTS} PROPERTIES TIMEOUT 600)

@@ -245,6 +245,11 @@ struct RunOptions {
   LoadOptions load;
   /// Called from the run's thread about ten times per second of wall time.
   std::function<void(const RunProgress&)> progress;
+  /// Asked between the stages and after every simulation step: a non-empty answer stops the run
+  /// there with klimt::Error(SCENE: answer). The output folder is then left as it was (the
+  /// temporary one removed, the rendering and encoding threads joined). `klimt run` answers for
+  /// SIGINT/SIGTERM, --timeout and --max-memory.
+  std::function<std::string()> stop;
 };
 
 struct RunResult {

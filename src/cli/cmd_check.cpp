@@ -1,7 +1,9 @@
-// klimt check MODEL [--strict]
+// klimt check FILE [--strict]: a robot, scene or sweep file checked for everything a run needs
+// (klimt/check.hpp), without simulating.
 #include <iostream>
 
 #include "cli/common.hpp"
+#include "klimt/check.hpp"
 #include "klimt/error.hpp"
 
 namespace klimt::cli {
@@ -9,25 +11,28 @@ namespace {
 
 struct CheckArgs {
   Globals globals;
-  std::string model;
+  std::string file;
   bool strict = false;
 };
 
 int run_check(const CheckArgs& a) {
-  if (a.strict) set_warning_handler([](const std::string& w) { throw Error(w + " (--strict)"); });
-  const Chain chain = load_chain(a.model, a.globals);
-  const Model m = compile(chain);
-  std::cout << "ok: " << a.model << ": '" << m.name << "', " << m.nv << " independent dof, " << m.joints.size()
-            << " joints, " << m.couplings.size() << " dependent\n";
+  LoadOptions options;
+  options.package_path = a.globals.package_path;
+  const CheckReport r = sweep::check_file(a.file, options);
+  for (const std::string& w : r.warnings) std::cerr << (a.strict ? "error: " : "warning: ") << w << (a.strict ? " (--strict)\n" : "\n");
+  for (const std::string& e : r.errors) std::cerr << "error: " << e << '\n';
+  if (!r.ok(a.strict)) return 1;
+  std::cout << "ok: " << a.file << ": " << r.summary << '\n';
   return 0;
 }
 
 }  // namespace
 
 void add_check(CLI::App& app, Action& action) {
-  auto* sub = app.add_subcommand("check", "Validate a robot file (exit 0 when valid, 1 when not)");
+  auto* sub = app.add_subcommand(
+      "check", "Check a robot, scene or sweep file for everything a run needs, without simulating (exit 0 when valid, 1 when not)");
   auto a = std::make_shared<CheckArgs>();
-  sub->add_option("MODEL", a->model, "Robot file (.urdf or .yaml)")->required();
+  sub->add_option("FILE", a->file, "Robot file (.urdf or .yaml), scene or sweep file (.yaml)")->required();
   sub->add_flag("--strict", a->strict, "Treat warnings as errors");
   bind_run(sub, action, a, run_check);
 }

@@ -3,7 +3,10 @@
 #include <malloc.h>
 #include <unistd.h>
 
+#include <chrono>
+#include <csignal>
 #include <cmath>
+#include <fstream>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -37,6 +40,46 @@ void keep_freed_memory() {
   mallopt(M_TOP_PAD, 64 << 20);
 }
 
+// SIGINT/SIGTERM during a run: the handler only records the signal; the run asks for it after
+// every step (RunOptions::stop) and unwinds, which removes its temporary output folder and joins
+// the rendering and encoding threads. A second signal ends the process at once.
+volatile std::sig_atomic_t g_signal = 0;
+
+extern "C" void on_stop_signal(int sig) {
+  if (g_signal) _exit(128 + sig);
+  g_signal = sig;
+}
+
+// The process's resident memory (/proc/self/statm), bytes.
+double resident_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  long pages = 0, resident = 0;
+  statm >> pages >> resident;
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE));
+}
+
+// The guards of one run: the signal, the wall-clock limit and the memory limit (read at most
+// every 50 ms: /proc costs a system call).
+std::function<std::string()> run_guard(double timeout_s, double max_memory_mb) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = Clock::now();
+  auto last_memory = std::make_shared<Clock::time_point>(start);
+  return [=]() -> std::string {
+    if (g_signal) return std::string("interrupted by ") + (g_signal == SIGINT ? "SIGINT" : "SIGTERM");
+    const Clock::time_point now = Clock::now();
+    if (timeout_s > 0 && std::chrono::duration<double>(now - start).count() > timeout_s)
+      return "stopped by --timeout " + format_number(timeout_s) + " s";
+    if (max_memory_mb > 0 && now - *last_memory > std::chrono::milliseconds(50)) {
+      *last_memory = now;
+      const double mb = resident_bytes() / (1 << 20);
+      if (mb > max_memory_mb)
+        return "stopped by --max-memory " + format_number(max_memory_mb) + " MB (the run holds " +
+               format_number(std::round(mb)) + " MB)";
+    }
+    return {};
+  };
+}
+
 // scenes/demo.yaml of the working directory (a checkout), else the installed one (found from the
 // executable's own path, PREFIX/bin/../share/klimt/scenes, so that a moved install still finds
 // it), else the source tree's the binary was built from.
@@ -62,6 +105,7 @@ struct RunArgs {
   std::string scene, output, size;
   double fps = 0;
   bool no_video = false, no_plots = false, gif = false, frames = false, no_keyframes = false, no_replay = false, quiet = false, json = false, check = false;
+  double timeout = 0, max_memory = 0;
 };
 
 // --check: read, assemble and plan; print one line.
@@ -117,19 +161,34 @@ void print_summary(const Scene& s, const RunResult& r) {
 
 int run_run(const RunArgs& a) {
   const std::string path = a.scene.empty() ? default_scene() : a.scene;
+  if (a.check) return check_scene(read_scene(path), a);
+  // Before the scene is read, so that a signal while it is read and planned is seen too.
+  struct sigaction act {};
+  act.sa_handler = on_stop_signal;
+  sigemptyset(&act.sa_mask);
+  struct sigaction old_int {}, old_term {};
+  sigaction(SIGINT, &act, &old_int);
+  sigaction(SIGTERM, &act, &old_term);
   const Scene s = read_scene(path);
-  if (a.check) return check_scene(s, a);
   RunOptions o = run_options(a);
   const bool bar = !a.quiet && isatty(STDERR_FILENO);
   if (bar) o.progress = progress_bar;
+  o.stop = run_guard(a.timeout, a.max_memory);
   keep_freed_memory();
   RunResult r;
   try {
     r = run_scene(s, o);
-  } catch (...) {
+  } catch (const Error& e) {
     if (bar) std::fprintf(stderr, "\n");  // end the progress bar's line before the error
+    if (!g_signal) throw;
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 128 + g_signal;  // as a shell reports a process ended by the signal
+  } catch (...) {
+    if (bar) std::fprintf(stderr, "\n");
     throw;
   }
+  sigaction(SIGINT, &old_int, nullptr);
+  sigaction(SIGTERM, &old_term, nullptr);
   if (bar) std::fprintf(stderr, "\n");
   if (a.json) std::cout << r.report_json;
   else if (!a.quiet) print_summary(s, r);
@@ -156,6 +215,12 @@ void add_run(CLI::App& app, Action& action) {
   auto* q = sub->add_flag("--quiet", a->quiet, "Print nothing but errors and warnings");
   auto* j = sub->add_flag("--json", a->json, "Print report.json to standard output");
   q->excludes(j);
+  sub->add_option("--timeout", a->timeout,
+                  "Stop the run after this many seconds of wall-clock time (nothing is written)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--max-memory", a->max_memory,
+                  "Stop the run when the process holds more than this many MB of memory (nothing is written)")
+      ->check(CLI::PositiveNumber);
   sub->add_flag("--check", a->check,
                 "Only read, assemble and plan the scene (with its collision check); write nothing");
   bind_run(sub, action, a, run_run);

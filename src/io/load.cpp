@@ -1,5 +1,7 @@
 // Loading and saving robot files by extension.
 #include <cerrno>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -31,6 +33,12 @@ Chain load_robot(const std::string& path, const LoadOptions& options) {
     throw Error(path + ": unknown robot file type '" + ext + "' (expected .urdf, .xml, .yaml or .yml)");
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw Error(path + ": no such file");
+  // A robot file is kilobytes; a huge one is refused before it is read (and parsed for minutes).
+  constexpr std::uintmax_t kMaxRobotFileBytes = std::uintmax_t{16} << 20;
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (!ec && size > kMaxRobotFileBytes)
+    throw Error(path + ": robot file of " + std::to_string(size >> 20) + " MiB is over the limit of " +
+                std::to_string(kMaxRobotFileBytes >> 20) + " MiB");
   errno = 0;
   std::ifstream in(path, std::ios::binary);
   if (!in) {
@@ -60,13 +68,27 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   const fs::path out(path);
   const fs::path tmp = out.string() + ".tmp";
   {
+    errno = 0;
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw Error(path + ": cannot be written");
+    if (!f) throw Error(path + ": cannot be written (" + std::strerror(errno ? errno : EIO) + ")");
+    // Test hook (tests/integration/reliability_test.cpp): KLIMT_TEST_FULL_DISK=NAME makes the write
+    // of a file called NAME fail as a full disk would, half-way through, where no tmpfs can be
+    // mounted to fill a real one.
+    const char* full = std::getenv("KLIMT_TEST_FULL_DISK");
+    if (full && out.filename() == full) {
+      f.write(text.data(), static_cast<std::streamsize>(text.size() / 2));
+      f.close();
+      fs::remove(tmp);
+      throw Error(path + ": writing failed (" + std::strerror(ENOSPC) + ")");
+    }
+    errno = 0;
     f << text;
     f.close();
     if (!f) {
-      fs::remove(tmp);
-      throw Error(path + ": writing failed");
+      const int err = errno ? errno : EIO;
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw Error(path + ": writing failed (" + std::strerror(err) + ")");
     }
   }
   std::error_code ec;

@@ -170,6 +170,44 @@ void check_text(const std::string& text, const Where& where) {
   }
 }
 
+// TinyXML parses nested elements by recursion: a file of a few megabytes of nested tags (the
+// fuzz target's deep.urdf, 300,000 levels) overflowed the stack. URDF is a few levels deep; the
+// text is scanned for its depth before any parser sees it.
+constexpr int kMaxXmlDepth = 200;
+
+void check_depth(const std::string& text, const Where& where) {
+  int depth = 0, line = 1;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '\n') ++line;
+    if (text[i] != '<') continue;
+    auto skip_to = [&](const char* end) {
+      const std::size_t e = text.find(end, i);
+      const std::size_t stop = e == std::string::npos ? text.size() : e;
+      for (; i < stop; ++i) line += text[i] == '\n';
+    };
+    if (text.compare(i, 4, "<!--") == 0) { skip_to("-->"); continue; }
+    if (text.compare(i, 9, "<![CDATA[") == 0) { skip_to("]]>"); continue; }
+    if (i + 1 < text.size() && (text[i + 1] == '?' || text[i + 1] == '!')) { skip_to(">"); continue; }
+    const bool closing = i + 1 < text.size() && text[i + 1] == '/';
+    // The end of the tag, outside quoted attribute values.
+    char quote = 0;
+    std::size_t j = i + 1;
+    for (; j < text.size(); ++j) {
+      const char c = text[j];
+      if (c == '\n') ++line;
+      if (quote) { if (c == quote) quote = 0; }
+      else if (c == '"' || c == '\'') quote = c;
+      else if (c == '>') break;
+    }
+    const bool empty = j < text.size() && j > i && text[j - 1] == '/';
+    if (closing) --depth;
+    else if (!empty && ++depth > kMaxXmlDepth)
+      throw Error(where.label + ":" + std::to_string(line) + ": invalid URDF: elements nested more than " +
+                  std::to_string(kMaxXmlDepth) + " deep");
+    i = j;
+  }
+}
+
 void parse_xml(TiXmlDocument& doc, const std::string& text, const Where& where) {
   doc.Parse(text.c_str());
   if (!doc.Error()) return;
@@ -562,16 +600,59 @@ void read_link_extensions(UrdfReading& r, const std::string& root, const std::st
   }
 }
 
+// The joints must form a tree before urdfdom sees them: urdfdom 3 links its parsed objects by
+// shared pointers, and a link that is its own ancestor (a loop of joints) makes a cycle that is
+// never freed, whether the parse then fails or not (found by tests/fuzz/fuzz_urdf: every such
+// file leaked its whole model). A link with two parent joints is refused here too, with both named.
+void check_joint_tree(const TiXmlElement* robot, const Where& where) {
+  std::map<std::string, std::pair<std::string, const TiXmlElement*>> parent_of;  // child -> (parent, joint)
+  for (const TiXmlElement* j : children(robot, "joint")) {
+    const std::string child = attribute(j->FirstChildElement("child"), "link");
+    const std::string parent = attribute(j->FirstChildElement("parent"), "link");
+    if (child.empty() || parent.empty()) continue;  // urdfdom names what is missing
+    auto [it, fresh] = parent_of.emplace(child, std::make_pair(parent, j));
+    if (!fresh)
+      where.fail(j, "joint " + quoted(attribute(j, "name")) + ": link " + quoted(child) + " is already the child of joint " +
+                        quoted(attribute(it->second.second, "name")) + " (a URDF link has one parent joint; a closed chain needs klimt YAML)");
+  }
+  // Walk up from each link, marking the walk; meeting the walk itself is a loop. Links already
+  // walked are not walked again, so this is linear in the number of joints.
+  std::map<std::string, int> state;  // 1: on the current walk, 2: leads to a root
+  for (const auto& [start, unused] : parent_of) {
+    std::vector<std::string> walk;
+    std::string link = start;
+    while (true) {
+      int& st = state[link];
+      if (st == 2) break;
+      if (st == 1) {
+        std::string path = link;
+        for (auto w = walk.rbegin(); w != walk.rend() && *w != link; ++w) path += " -> " + *w;
+        path += " -> " + link;  // parent to child
+        const TiXmlElement* j = parent_of.at(walk.back()).second;
+        where.fail(j, "joint " + quoted(attribute(j, "name")) + " closes a loop of joints (" + path + "): a URDF robot is a tree");
+      }
+      st = 1;
+      walk.push_back(link);
+      auto it = parent_of.find(link);
+      if (it == parent_of.end()) break;
+      link = it->second.first;
+    }
+    for (const std::string& w : walk) state[w] = 2;
+  }
+}
+
 }  // namespace
 
 Chain read_urdf(const std::string& text, const std::string& source, const LoadOptions& options) {
   UrdfReading r;
   r.where.label = source.empty() ? std::string("<string>") : source;
   check_text(text, r.where);
+  check_depth(text, r.where);
   TiXmlDocument doc;
   parse_xml(doc, text, r.where);
   r.robot = doc.FirstChildElement("robot");
   if (r.robot == nullptr) throw Error(r.where.label + ": invalid URDF: no <robot> element");
+  check_joint_tree(r.robot, r.where);
   r.model = parse_with_urdfdom(text, r.where);
   r.chain.name = r.model->getName();
   r.chain.source = source;

@@ -473,6 +473,12 @@ void check_initial_couplings(const Context& ctx, const Chain& chain, const Model
 
 Model compile(const Chain& chain) {
   const Context ctx{chain};
+  // Bounded work for any input: no robot has this many links, and a file that claims it
+  // (a generated or corrupt one) is refused before the graph work.
+  constexpr std::size_t kMaxLinks = 100000;
+  if (chain.links.size() > kMaxLinks)
+    throw Error((chain.source.empty() ? chain.name : chain.source) + ": " + std::to_string(chain.links.size()) +
+                " links are over the limit of " + std::to_string(kMaxLinks));
   check_elements(ctx, chain);
   const detail::AttachmentGraph graph = detail::build_graph(chain);
   const detail::ShortestPaths sp = spanning_tree(ctx, chain, graph);

@@ -119,7 +119,8 @@ class Recorder {
 
 RunData step_and_record(const Scene& scene, const Assembly& assembly, const ScenePlan& plan, SimulationSetup& sim,
                         FramePipeline* pictures, const Settings& settings,
-                        const std::function<void(const RunProgress&)>& progress, Clock::time_point wall0) {
+                        const std::function<void(const RunProgress&)>& progress, Clock::time_point wall0,
+                        const std::function<std::string()>& stop) {
   sim::World& world = *sim.world;
   sim::Simulation& simulation = *sim.simulation;
   RunData data;
@@ -140,6 +141,13 @@ RunData step_and_record(const Scene& scene, const Assembly& assembly, const Scen
   Clock::time_point last = Clock::now(), last_progress = last;
   for (long k = 0; k < nsteps; ++k) {
     const double t = world.time();
+    if (stop) {
+      // Asked every step: an interrupt must end the run within a second of the signal.
+      const std::string reason = stop();
+      if (!reason.empty())
+        throw Error(scene.source + ": " + reason + " at t = " + format_number(std::round(t * 1000) / 1000) + " s of " +
+                    format_number(std::round(data.duration * 1000) / 1000) + " s; nothing was written");
+    }
     rec.fire_events(t, dt);
     rec.snapshots_until(t, dt, nframes);
     if (track) rec.poses_until(t, dt, data.pose_rate, data);

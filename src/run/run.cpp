@@ -5,24 +5,39 @@
 #include "run/stages.hpp"
 
 namespace klimt {
+namespace {
+
+// Between stages: a stop asked for while planning ends the run before anything is written.
+void check_stop(const Scene& scene, const RunOptions& options, const char* stage) {
+  if (!options.stop) return;
+  const std::string reason = options.stop();
+  if (!reason.empty()) throw Error(scene.source + ": " + reason + " (" + stage + "); nothing was written");
+}
+
+}  // namespace
 
 RunResult run_scene(const Scene& scene, const RunOptions& options) {
   const run::Clock::time_point wall0 = run::Clock::now();
   const run::Settings settings = run::resolve_settings(scene, options);
   // Everything that can fail on the input fails here, before any output exists.
   const Assembly assembly = assemble(scene, options.load);
+  check_stop(scene, options, "after assembling");
   const ScenePlan plan = plan_scene(scene, assembly);
+  check_stop(scene, options, "after planning");
   const std::vector<Eigen::Isometry3d> object_poses = object_start_poses(scene, assembly);
   run::SimulationSetup sim = run::build_simulation(scene, assembly, plan, object_poses);
 
   run::OutputFolder out(settings.output_dir);
   std::unique_ptr<run::FramePipeline> pictures =
       run::start_pictures(scene, assembly, plan, object_poses, settings, out.path());
-  run::RunData data = run::step_and_record(scene, assembly, plan, sim, pictures.get(), settings, options.progress, wall0);
+  run::RunData data = run::step_and_record(scene, assembly, plan, sim, pictures.get(), settings, options.progress, wall0,
+                                               options.stop);
+  check_stop(scene, options, "after the simulation");
   // From the poses sampled in the loop, after it: neither touches the simulation.
   if (settings.keyframes)
     for (const std::string& f : run::write_keyframes(scene, assembly, plan, object_poses, data, out.path())) data.files.push_back(f);
   if (settings.replay && run::write_replay(scene, assembly, plan, object_poses, data, out.path()) > 0) data.files.push_back("replay.glb");
+  check_stop(scene, options, "before writing the outputs");
   RunResult result;
   result.report_json = run::write_outputs(data, settings, out.path(), wall0);
   out.commit();

@@ -76,7 +76,8 @@ std::unique_ptr<FramePipeline> start_pictures(const Scene& scene, const Assembly
 /// returns everything the outputs need.
 RunData step_and_record(const Scene& scene, const Assembly& assembly, const ScenePlan& plan, SimulationSetup& sim,
                         FramePipeline* pictures, const Settings& settings,
-                        const std::function<void(const RunProgress&)>& progress, Clock::time_point wall0);
+                        const std::function<void(const RunProgress&)>& progress, Clock::time_point wall0,
+                        const std::function<std::string()>& stop = {});
 
 /// Key frames: keyframes/NN.png, kKeyframeWidth x kKeyframeHeight, rendered through a
 /// FramePipeline from data.poses at the start, at each attach/detach event and at the end (4 to

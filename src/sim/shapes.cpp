@@ -7,6 +7,7 @@
 #include <assimp/Importer.hpp>
 
 #include "klimt/error.hpp"
+#include "klimt/check.hpp"
 
 namespace klimt::sim {
 namespace {
@@ -28,6 +29,11 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
 
 std::vector<btVector3> read_mesh_vertices(const std::string& path, const Eigen::Vector3d& scale,
                                           const std::string& context) {
+  try {
+    check_mesh_file(path);  // before assimp: a regular file of bounded size, Collada indices sane
+  } catch (const Error& e) {
+    throw Error(context + ": " + e.what());
+  }
   Assimp::Importer importer;
   // URDF meshes are authored for tools that take a Collada file's vertices as they are.
   importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
