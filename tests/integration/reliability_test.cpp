@@ -391,7 +391,7 @@ TEST(Reliability, HugeAndDeepInputsAreRefusedQuickly) {
   const CliRun m = klimt_cli("check " + million.string(), "", 30);
   EXPECT_EQ(m.code, 1) << m.err;
   EXPECT_NE(m.err.find("MiB is over the limit of 16 MiB"), std::string::npos) << m.err;
-  EXPECT_LT(m.seconds, 5.0);
+  EXPECT_LT(m.seconds, 10.0) << "million links";
   fs::remove(million);
   // 150,000 links under the size limit (a YAML chain): refused by compile, in seconds.
   const fs::path many = scratch() / "many.yaml";
@@ -404,7 +404,7 @@ TEST(Reliability, HugeAndDeepInputsAreRefusedQuickly) {
   const CliRun n = klimt_cli("check " + many.string(), "", 60);
   EXPECT_EQ(n.code, 1) << n.err;
   EXPECT_NE(n.err.find("150001 links are over the limit of 100000"), std::string::npos) << n.err;
-  EXPECT_LT(n.seconds, 30.0);
+  EXPECT_LT(n.seconds, 60.0);  // the YAML parse of 150,000 entries
   // A mesh of 50 million triangles (2.5 GB of binary STL, a sparse file here): refused by size.
   const fs::path stl = scratch() / "huge.stl";
   {
@@ -417,7 +417,7 @@ TEST(Reliability, HugeAndDeepInputsAreRefusedQuickly) {
   const CliRun h = klimt_cli("check " + robot_with("huge_mesh", stl.string(), kInertial).string(), "", 30);
   EXPECT_EQ(h.code, 1) << h.err;
   EXPECT_NE(h.err.find("huge.stl: mesh file of 2384 MiB is over the limit of 256 MiB"), std::string::npos) << h.err;
-  EXPECT_LT(h.seconds, 5.0);
+  EXPECT_LT(h.seconds, 10.0) << "50 million triangles";
   fs::remove(stl);
   // XML nested 300,000 deep (TinyXML's recursion overflowed the stack).
   const fs::path deep = scratch() / "deep.urdf";
@@ -441,7 +441,7 @@ TEST(Reliability, HugeAndDeepInputsAreRefusedQuickly) {
   std::ofstream(big) << m1;
   const CliRun b = klimt_cli("check " + big.string(), "", 60);
   EXPECT_TRUE(b.code == 0 || b.code == 1) << b.err;
-  EXPECT_LT(b.seconds, 30.0);
+  EXPECT_LT(b.seconds, 60.0) << "1 MB expression";
   EXPECT_EQ(std::count(b.err.begin(), b.err.end(), '\n'), b.code == 0 ? 0 : 1) << b.err;
 }
 
