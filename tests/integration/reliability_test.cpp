@@ -139,6 +139,7 @@ TEST(Reliability, TheSameSceneGivesTheSameBytesWithAnyNumberOfRenderingThreads) 
 
 struct Interrupted {
   int code = -1;
+  int killed_by = 0;  ///< the signal that ended the process, when it did not exit
   double after_signal = 0;  ///< seconds from the signal to the process's end
   std::string err;
 };
@@ -173,6 +174,7 @@ Interrupted interrupt_run(const std::vector<std::string>& args, double delay, in
   Interrupted r;
   r.after_signal = std::chrono::duration<double>(Clock::now() - t0).count();
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.killed_by = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
   r.err = slurp(err_path);
   return r;
 }
@@ -191,11 +193,18 @@ TEST(Reliability, SigintOrSigtermEndsARunWithinASecondAndLeavesNothing) {
   for (const Case c : {Case{0.5, SIGINT}, Case{2.0, SIGINT}, Case{4.0, SIGINT}, Case{2.5, SIGTERM}}) {
     SCOPED_TRACE("signal " + std::to_string(c.sig) + " after " + std::to_string(c.delay) + " s");
     const Interrupted r = interrupt_run({"scenes/demo.yaml", "--size", "320x240", "-o", (parent / "demo").string()}, c.delay, c.sig);
-    EXPECT_EQ(r.code, 128 + c.sig) << r.err;
     EXPECT_LT(r.after_signal, 1.0);
-    EXPECT_NE(r.err.find(c.sig == SIGINT ? "interrupted by SIGINT" : "interrupted by SIGTERM"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("nothing was written"), std::string::npos) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    // The first signal may come while the process is still starting (the dynamic loader, before
+    // main installs its handler; seen on a loaded machine): the default action then ends it,
+    // which is as good, since nothing is written yet. Later ones meet the handler.
+    if (c.delay < 1 && r.killed_by == c.sig) {
+      EXPECT_TRUE(r.err.empty()) << r.err;
+    } else {
+      EXPECT_EQ(r.code, 128 + c.sig) << r.err;
+      EXPECT_NE(r.err.find(c.sig == SIGINT ? "interrupted by SIGINT" : "interrupted by SIGTERM"), std::string::npos) << r.err;
+      EXPECT_NE(r.err.find("nothing was written"), std::string::npos) << r.err;
+      EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    }
     EXPECT_TRUE(listing(parent).empty()) << "left behind: " << *listing(parent).begin();
     EXPECT_TRUE(listing(run_tmpdir()).empty()) << "left in TMPDIR: " << *listing(run_tmpdir()).begin();
   }
