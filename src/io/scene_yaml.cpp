@@ -252,7 +252,8 @@ class SceneReader {
       fs::path p(expand_path_variables(g.mesh_uri, dir_, o.where));
       if (p.is_relative()) p = fs::path(dir_) / p;
       g.mesh_path = p.lexically_normal().string();
-      if (!fs::exists(g.mesh_path)) fail(n["mesh"], what + ": mesh file '" + g.mesh_path + "' does not exist");
+      std::error_code ec;  // a name the system refuses (too long) does not exist either
+      if (!fs::exists(g.mesh_path, ec)) fail(n["mesh"], what + ": mesh file '" + g.mesh_path + "' does not exist");
       if (n["scale"]) g.scale = vec3(n["scale"], what + ": scale");
     } else if (n["scale"]) {
       fail(n["scale"], what + ": 'scale' is for meshes");

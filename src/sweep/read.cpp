@@ -66,7 +66,10 @@ class SweepReader {
       fail(root["name"] ? root["name"] : root, "the sweep's name '" + s.name + "' cannot name a folder");
     if (!root["scene"]) fail(root, "a sweep needs 'scene': the scene file it varies (relative to the sweep file)");
     s.scene = resolve(str(root["scene"], "scene"));
-    if (!fs::is_regular_file(s.scene)) fail(root["scene"], "scene '" + s.scene + "' does not exist");
+    // The error_code forms throughout: a path the system refuses (a name over 255 bytes, found by
+    // tests/fuzz/fuzz_sweep) is a file that does not exist, not a std::filesystem exception.
+    std::error_code ec;
+    if (!fs::is_regular_file(s.scene, ec)) fail(root["scene"], "scene '" + s.scene + "' does not exist");
     read_scene(s.scene);  // the base scene itself must be valid; its own message names its line
 
     mode(root, s);
@@ -155,7 +158,8 @@ class SweepReader {
       for (const YAML::Node& f : m) {
         const std::string file = str(f, "model file");
         const std::string path = resolve(file);
-        if (!fs::is_regular_file(path)) fail(f, "model file '" + path + "' does not exist");
+        std::error_code ec;
+        if (!fs::is_regular_file(path, ec)) fail(f, "model file '" + path + "' does not exist");
         try {
           compile(load_robot(path, load_));
         } catch (const Error& e) {
@@ -353,7 +357,8 @@ Sweep compare_sweep(const std::string& scene, const std::string& robot, const st
   auto list = [](const std::vector<std::string>& files) {
     std::string s;
     for (const std::string& f : files) {
-      if (!fs::exists(f)) throw Error("compare: model file '" + f + "' does not exist");
+      std::error_code ec;
+      if (!fs::exists(f, ec)) throw Error("compare: model file '" + f + "' does not exist");
       YAML::Emitter e;
       e << YAML::DoubleQuoted << fs::absolute(f).lexically_normal().string();
       s += (s.empty() ? "" : ", ") + std::string(e.c_str());
