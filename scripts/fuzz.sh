@@ -78,7 +78,7 @@ run_one() {
   local log=build-fuzz/logs/$t.log
   echo "== fuzz_$t: ${SECONDS_EACH}s (log $log)"
   # rss_limit: a reader that needs more than 2 GB for an input of 64 kB is a finding too.
-  if nice -n "${FUZZ_NICE:-19}" build-fuzz/fuzz_$t -max_total_time="$SECONDS_EACH" -max_len=65536 -timeout=10 \
+  if LSAN_OPTIONS="suppressions=$ROOT/tests/fuzz/lsan.supp" nice -n "${FUZZ_NICE:-19}" build-fuzz/fuzz_$t -max_total_time="$SECONDS_EACH" -max_len=65536 -timeout=10 \
        -rss_limit_mb=2048 -print_final_stats=1 -dict="$(dict_of "$t")" -artifact_prefix=build-fuzz/findings/$t/ \
        build-fuzz/corpus/$t build-fuzz/seeds/$t tests/fuzz/regressions/$t > "$log" 2>&1; then
     grep -E '^(stat::number_of_executed_units|stat::peak_rss_mb)' "$log" | tr -s ' \n' ' ' || true
