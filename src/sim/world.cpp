@@ -431,8 +431,10 @@ void World::Impl::set_up_losses() {
   loss_M = Eigen::MatrixXd::Zero(nv, nv);
   loss_BG = Eigen::MatrixXd::Zero(nv_all, nv);
   loss_Mr = Eigen::MatrixXd::Zero(nv, nv);
-  loss_llt = Eigen::LLT<Eigen::MatrixXd>(nv);
-  loss_llt_r = Eigen::LLT<Eigen::MatrixXd>(nv);
+  // Factored once here so that the steps' factorisations find their storage (LLT(n) leaves its
+  // status unset, which UBSan reports when it is moved).
+  loss_llt.compute(Eigen::MatrixXd::Identity(nv, nv));
+  loss_llt_r.compute(Eigen::MatrixXd::Identity(nv, nv));
   loss_e = Eigen::VectorXd::Zero(nv);
   loss_x = Eigen::VectorXd::Zero(nv);
 }
