@@ -71,6 +71,9 @@ dict_of() {
   case $1 in urdf) echo tests/fuzz/dict/xml.dict ;; mesh) echo tests/fuzz/dict/mesh.dict ;; *) echo tests/fuzz/dict/yaml.dict ;; esac
 }
 
+# A fixed seed (FUZZ_SEED, default 1): from the same corpus a run makes the same inputs in the same
+# order, so a smoke run that passed here passes in CI on a machine as fast or slower (time only
+# cuts the sequence shorter). Long runs set FUZZ_SEED=0 (libFuzzer then draws one).
 status=0
 run_one() {
   local t=$1
@@ -78,7 +81,7 @@ run_one() {
   local log=build-fuzz/logs/$t.log
   echo "== fuzz_$t: ${SECONDS_EACH}s (log $log)"
   # rss_limit: a reader that needs more than 2 GB for an input of 64 kB is a finding too.
-  if LSAN_OPTIONS="suppressions=$ROOT/tests/fuzz/lsan.supp" nice -n "${FUZZ_NICE:-19}" build-fuzz/fuzz_$t -max_total_time="$SECONDS_EACH" -max_len=65536 -timeout=10 \
+  if LSAN_OPTIONS="suppressions=$ROOT/tests/fuzz/lsan.supp" nice -n "${FUZZ_NICE:-19}" build-fuzz/fuzz_$t -seed="${FUZZ_SEED:-1}" -max_total_time="$SECONDS_EACH" -max_len=65536 -timeout=10 \
        -rss_limit_mb=2048 -print_final_stats=1 -dict="$(dict_of "$t")" -artifact_prefix=build-fuzz/findings/$t/ \
        build-fuzz/corpus/$t build-fuzz/seeds/$t tests/fuzz/regressions/$t > "$log" 2>&1; then
     grep -E '^(stat::number_of_executed_units|stat::peak_rss_mb)' "$log" | tr -s ' \n' ' ' || true
