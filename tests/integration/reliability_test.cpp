@@ -182,17 +182,35 @@ Interrupted interrupt_run(const std::vector<std::string>& args, double delay, in
 // SIGINT at several points of the demo (assembling and planning, the simulation with the video
 // being rendered and encoded, late in the run) and SIGTERM once: exit 128 + signal, one message,
 // within a second of the signal, and the output's parent folder and the temporary folder as
-// they were (no half-written output folder, no temporary files).
+// they were (no half-written output folder, no temporary files). The points are fractions of an
+// uninterrupted run timed first on this machine: fixed delays let a fast machine finish the run
+// before the last signal (as CI did at 4 s).
 TEST(Reliability, SigintOrSigtermEndsARunWithinASecondAndLeavesNothing) {
+  const std::vector<std::string> args{"scenes/demo.yaml", "--size", "320x240"};
+  const CliRun whole = klimt_cli("run scenes/demo.yaml --size 320x240 --quiet -o " + (scratch() / "uninterrupted").string());
+  ASSERT_EQ(whole.code, 0) << whole.err;
+  const double t = whole.seconds;
+  ASSERT_GT(t, 1.5) << "the demo ran too briefly to be interrupted at several points";
   const fs::path parent = scratch() / "interrupted";
   fs::create_directories(parent);
   struct Case {
     double delay;
     int sig;
   };
-  for (const Case c : {Case{0.5, SIGINT}, Case{2.0, SIGINT}, Case{4.0, SIGINT}, Case{2.5, SIGTERM}}) {
+  for (const Case c : {Case{0.5, SIGINT}, Case{0.35 * t, SIGINT}, Case{0.75 * t, SIGINT}, Case{0.55 * t, SIGTERM}}) {
     SCOPED_TRACE("signal " + std::to_string(c.sig) + " after " + std::to_string(c.delay) + " s");
-    const Interrupted r = interrupt_run({"scenes/demo.yaml", "--size", "320x240", "-o", (parent / "demo").string()}, c.delay, c.sig);
+    std::vector<std::string> a = args;
+    a.insert(a.end(), {"-o", (parent / "demo").string()});
+    // A run that ended before the signal came (the machine got faster than when it was timed)
+    // proves nothing: its output is taken away and the case tried again earlier in the run.
+    Interrupted r;
+    double delay = c.delay;
+    for (int attempt = 0; attempt < 4; ++attempt, delay *= 0.6) {
+      r = interrupt_run(a, delay, c.sig);
+      if (r.code != 0) break;
+      fs::remove_all(parent / "demo");
+    }
+    ASSERT_NE(r.code, 0) << "the run ended before every signal";
     EXPECT_LT(r.after_signal, 1.0);
     // The first signal may come while the process is still starting (the dynamic loader, before
     // main installs its handler; seen on a loaded machine): the default action then ends it,
