@@ -85,6 +85,9 @@ struct SweepOptions {
   int jobs = 0;            ///< worker processes on this machine; 0: the cores (1 per rank under MPI)
   bool resume = false;     ///< keep the variants DIR/results.json already holds for the same inputs
   bool video = true, plots = true;  ///< false: --no-video / --no-plots for every run
+  /// Guards of every variant's run (`klimt run --timeout / --max-memory`); 0: none. A variant
+  /// stopped by one is recorded as failed with the guard's message, and the others go on.
+  double timeout_s = 0, max_memory_mb = 0;
   LoadOptions load;                 ///< package_path is passed on to the runs
   std::string klimt;                ///< the klimt executable that runs each variant; empty: this process's
   std::function<void(const Progress&)> progress;

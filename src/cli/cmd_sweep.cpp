@@ -1,4 +1,4 @@
-// klimt sweep SWEEP.yaml [-j N] [-o DIR] [--no-video] [--no-plots] [--resume] [--json | --quiet]
+// klimt sweep SWEEP.yaml [-j N] [-o DIR] [--no-video] [--no-plots] [--resume] [--timeout S] [--max-memory MB] [--json | --quiet]
 // klimt compare SCENE --robots A.yaml,B.yaml [--robot NAME] [--grippers X.yaml,...] [--gripper NAME] [same options]
 #include <cstdio>
 #include <cstdlib>
@@ -16,6 +16,7 @@ struct SweepArgs {
   Globals globals;
   std::string file, output;
   int jobs = 0;
+  double timeout = 0, max_memory = 0;
   bool no_video = false, no_plots = false, resume = false, json = false, quiet = false;
   // compare
   std::string robots, robot, grippers, gripper;
@@ -35,6 +36,8 @@ int run_it(const sweep::Sweep& s, const SweepArgs& a) {
   o.resume = a.resume;
   o.video = !a.no_video;
   o.plots = !a.no_plots;
+  o.timeout_s = a.timeout;
+  o.max_memory_mb = a.max_memory;
   o.load.package_path = a.globals.package_path;
   const bool talk = speaking_rank() && !a.quiet && !a.json;
   if (talk) {
@@ -109,6 +112,10 @@ void common_options(CLI::App* sub, SweepArgs& a) {
   auto* q = sub->add_flag("--quiet", a.quiet, "Print nothing but errors and warnings");
   auto* j = sub->add_flag("--json", a.json, "Print results.json to standard output");
   q->excludes(j);
+  sub->add_option("--timeout", a.timeout, "Stop any variant's run after this many seconds of wall-clock time (that variant fails)")
+      ->check(CLI::PositiveNumber);
+  sub->add_option("--max-memory", a.max_memory, "Stop any variant's run that holds more than this many MB (that variant fails)")
+      ->check(CLI::PositiveNumber);
 }
 
 }  // namespace

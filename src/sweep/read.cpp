@@ -298,7 +298,12 @@ class SweepReader {
     for (size_t i = 0; i < rows.size(); ++i) s.variants.push_back({static_cast<int>(i), pad(static_cast<int>(i), width), rows[i]});
   }
 
-  // Every value on its own, then every variant, built and read back as the runs will read them.
+  // Every value on its own, built into the scene and read back as the runs will read it: a path
+  // that matches nothing or a value its key refuses stops the sweep here, naming the value. The
+  // combinations are not checked up front: that read the whole grid serially before any worker
+  // started (about 45 ms a variant, 6 % of a short run, 10 points of efficiency at -j 2); a
+  // combination that fails fails its own variant when it runs, with the same message, and `klimt
+  // check SWEEP` still reads every one.
   void check(const Sweep& s) const {
     detail::Builder builder(s, load_);
     const std::string dir = (fs::path("out") / s.name / "variants").string();
@@ -312,16 +317,6 @@ class SweepReader {
         } catch (const Error& e) {
           throw Error(ax.value_where[k] + ": " + ax.label + " = " + ax.values[k] + ": " + e.what());
         }
-      }
-    }
-    for (const Variant& v : s.variants) {
-      std::vector<std::optional<std::string>> all(v.values.begin(), v.values.end());
-      try {
-        builder.check(builder.build(all, v.id, dir), dir);
-      } catch (const Error& e) {
-        std::string values;
-        for (size_t a = 0; a < s.axes.size(); ++a) values += (a ? ", " : "") + s.axes[a].label + " = " + v.values[a];
-        throw Error(where(vary_node_) + ": variant " + v.id + " (" + values + "): " + e.what());
       }
     }
   }

@@ -99,6 +99,8 @@ LocalRunner::LocalRunner(const Sweep& sweep, const SweepOptions& options, const 
   args_ = {"--quiet"};
   if (!options.video) args_.push_back("--no-video");
   if (!options.plots) args_.push_back("--no-plots");
+  if (options.timeout_s > 0) args_.insert(args_.end(), {"--timeout", format_number(options.timeout_s)});
+  if (options.max_memory_mb > 0) args_.insert(args_.end(), {"--max-memory", format_number(options.max_memory_mb)});
   for (const std::string& p : options.load.package_path) {
     args_.push_back("--package-path");
     args_.push_back(p);

@@ -241,6 +241,25 @@ TEST(Sweep, AFailingVariantIsRecordedAndTheOthersComplete) {
   EXPECT_NE(csv.find("001,failed,"), std::string::npos) << csv;
 }
 
+// The run guards pass through to every variant: each one stopped is a failed variant with the
+// guard's message and leaves no folder; the sweep itself completes.
+TEST(Sweep, TimeoutAndMaxMemoryStopVariantsNotTheSweep) {
+  TempDir dir("klimt_sweep");
+  const std::string f = sweep_file(dir, "vary: [{path: simulation.omega, values: [40, 60]}]\nmetrics: [energy]\n");
+  const CliResult r = klimt("sweep " + f + " -j 2 --no-video --timeout 0.3 -o " + (dir / "t").string(), dir.path());
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const json& v : results(dir / "t")["variants"]) {
+    EXPECT_EQ(v["status"], "failed") << v;
+    EXPECT_NE(v["error"].get<std::string>().find("stopped by --timeout 0.3 s"), std::string::npos) << v;
+    EXPECT_FALSE(fs::exists(dir / "t" / "variants" / v["id"].get<std::string>()));
+  }
+  const CliResult m = klimt("sweep " + f + " -j 2 --no-video --max-memory 20 -o " + (dir / "m").string(), dir.path());
+  ASSERT_EQ(m.code, 0) << m.err;
+  for (const json& v : results(dir / "m")["variants"])
+    EXPECT_NE(v["error"].get<std::string>().find("stopped by --max-memory 20 MB"), std::string::npos) << v;
+  EXPECT_EQ(klimt("sweep " + f + " --timeout 0", dir.path()).code, 2);
+}
+
 TEST(Sweep, ACrashingWorkerIsRecordedAndTheOthersComplete) {
   TempDir dir("klimt_sweep");
   // A klimt that dies of SIGSEGV on variant 001 and runs the others.
