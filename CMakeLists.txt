@@ -61,6 +61,7 @@ add_library(klimt_core
   src/model/checks.cpp
   src/kinematics/fk.cpp
   src/kinematics/jacobian.cpp
+  src/kinematics/configuration.cpp
   src/kinematics/ik.cpp
   src/io/resources.cpp
   src/io/yaml_robot_read.cpp

@@ -26,11 +26,12 @@ klimt_test(unit_tests
   unit/profiles_test.cpp
   unit/trajectory_test.cpp
   unit/dynamics_test.cpp
+  unit/floating_base_test.cpp
   unit/checks_test.cpp
   unit/reader_errors_test.cpp
 )
 # The Bullet simulation against closed-form answers (physical validation).
-klimt_test(sim_tests unit/sim_test.cpp unit/joint_dynamics_test.cpp)
+klimt_test(sim_tests unit/sim_test.cpp unit/joint_dynamics_test.cpp unit/floating_sim_test.cpp)
 target_link_libraries(sim_tests PRIVATE klimt::sim)
 if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   klimt_test(conformance_tests conformance/robots_test.cpp conformance/library_conformance_test.cpp)

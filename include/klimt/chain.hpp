@@ -298,4 +298,11 @@ Chain mount(const Chain& host, const std::string& rtcp, const Chain& guest);
 /// `guest` is the guest's name as recorded by mount().
 std::pair<Chain, Chain> separate(const Chain& assembly, const std::string& guest);
 
+/// Frees a robot from its base (legged and mobile robots, a URDF with no floating joint): the
+/// link its one base carries gets a floating joint, and the base moves to the world origin so
+/// that the floating coordinates are that link's world pose. Returns the pose the base gave the
+/// link (the initial pose of the floating joint). Throws klimt::Error naming the file for a
+/// chain on several bases, a base that carries an end effector, or a root link whose joint moves.
+Eigen::Isometry3d free_root(Chain& chain);
+
 }  // namespace klimt

@@ -10,7 +10,8 @@
 // tau_j gains armature a_j + damping v_j + friction sign(v_j) in rnea (and so in
 // nonlinear_effects), M gains the armature on its diagonal in crba. Friction is zero at rest
 // here (no sticking: sim::World makes a joint stick); forward_dynamics sees it as sign(v).
-// Floating joints are not supported here yet (klimt::Error).
+// A floating joint enters with its body twist in body axes (configuration.hpp): six columns of M
+// and six entries of tau, [force; torque about the body origin] in body axes.
 //
 // Every function checks its arguments against the model first (integer compares, no
 // allocation): a vector or matrix of the wrong size, or a Data made for another model, throws

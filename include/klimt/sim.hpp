@@ -196,6 +196,12 @@ class World {
   double closure_residual() const;
   /// Kinetic plus potential energy of the robot and the objects (J), potential from z = 0.
   double energy() const;
+  /// The robot's centre of mass (world), its linear momentum (kg m/s) and its angular momentum
+  /// about the centre of mass (kg m^2/s), world axes, from Bullet's link states.
+  struct Momentum {
+    Eigen::Vector3d com = Eigen::Vector3d::Zero(), p = Eigen::Vector3d::Zero(), L = Eigen::Vector3d::Zero();
+  };
+  Momentum momentum() const;
   /// Contacts of the last step with a normal force above zero (built when asked for).
   const std::vector<Contact>& contacts() const;
 
@@ -294,9 +300,14 @@ class Controller {
 /// model (dependent ones included), in model.joints order; the reference of a dependent joint
 /// is its coupling applied to the reference of its inputs.
 struct Recording {
-  std::vector<std::string> joints;    ///< names
+  std::vector<std::string> joints;    ///< names (every joint but a floating root)
   std::vector<double> t;              ///< s
   std::vector<Eigen::VectorXd> q, qd, tau, qref;  ///< one vector (size joints) per sample
+  /// A floating robot (empty otherwise): the root's pose, x y z qw qx qy qz (world), and of all
+  /// its links the centre of mass, the linear momentum and the angular momentum about the centre
+  /// of mass (World::momentum), per sample.
+  std::vector<Eigen::Matrix<double, 7, 1>> base;
+  std::vector<Eigen::Vector3d> com, p, L;
   /// Elastic joints: their names (model.motors order) and the motor positions at each sample.
   std::vector<std::string> motors;
   std::vector<Eigen::VectorXd> q_motor;
@@ -313,8 +324,9 @@ struct Recording {
   /// event per joint while it stays saturated.
   std::vector<Saturation> saturations;
 
-  /// CSV: t, q.NAME..., qd.NAME..., tau.NAME..., qref.NAME..., energy, and qm.NAME... for the
-  /// motors of elastic joints.
+  /// CSV: t, q.NAME..., qd.NAME..., tau.NAME..., qref.NAME..., energy, qm.NAME... for the
+  /// motors of elastic joints, and for a floating robot base.x base.y base.z base.qw base.qx
+  /// base.qy base.qz com.x com.y com.z p.x p.y p.z L.x L.y L.z.
   std::string csv() const;
 };
 

@@ -194,4 +194,22 @@ std::pair<Chain, Chain> separate(const Chain& assembly, const std::string& guest
   return {host, guest};
 }
 
+Eigen::Isometry3d free_root(Chain& chain) {
+  const std::string where = chain.source.empty() ? chain.name : chain.source;
+  if (chain.bases.size() != 1)
+    throw Error(where + ": --floating-base frees a robot on one base; this one has " + std::to_string(chain.bases.size()));
+  Base& base = chain.bases[0];
+  Link* root = chain.find_link(base.name);
+  if (!root) throw Error(where + ": the base carries '" + base.name + "', not a link: there is no link to free");
+  if (root->joint.type == JointType::Floating) return Eigen::Isometry3d::Identity();
+  if (root->joint.type != JointType::Fixed)
+    throw Error(where + ": link '" + root->name + "' stands on the base with a " + to_string(root->joint.type) +
+                " joint; only a link fixed to its base can be freed");
+  const Eigen::Isometry3d pose = base.attribute.transform();
+  root->joint.type = JointType::Floating;
+  root->joint.axis = Eigen::Vector3d::UnitZ();
+  base.attribute = Attribute{};
+  return pose;
+}
+
 }  // namespace klimt

@@ -1,6 +1,7 @@
 // klimt simulate MODEL [--program P.yaml [--frame TCP]] [--duration T] [--dt 0.001] [--passive] [--q0 ...]
 //                [--controller computed-torque|pd] [--torque-input F.csv | --position-input F.csv]
 //                [--integrator euler|rk4] [--csv OUT] [--json]
+//                [--floating-base [--base-xyz X,Y,Z]] [--gravity GX,GY,GZ] [--qd0 NAME=V,...] [--ground]
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -8,6 +9,7 @@
 #include <sstream>
 
 #include "cli/common.hpp"
+#include "klimt/configuration.hpp"
 #include "klimt/error.hpp"
 #include "klimt/io.hpp"
 #include "klimt/sim.hpp"
@@ -19,9 +21,32 @@ namespace {
 struct SimulateArgs {
   Globals globals;
   std::string model, program, frame, q0, controller = "computed-torque", integrator, csv, torque_input, position_input;
+  std::string base_xyz, gravity, qd0;
   double duration = -1, dt = 1e-3, rate = 100;
-  bool passive = false, json = false, ground = false;
+  bool passive = false, json = false, ground = false, floating_base = false;
 };
+
+Eigen::Vector3d parse_vector3(const std::string& text, const char* option) {
+  const std::vector<double> v = parse_numbers(text, option);
+  if (v.size() != 3) throw Error(std::string(option) + ": expected three numbers X,Y,Z, got " + std::to_string(v.size()));
+  return Eigen::Vector3d(v[0], v[1], v[2]);
+}
+
+// --qd0 NAME=V,...: initial velocities of one-coordinate joints; the rest start at rest.
+Eigen::VectorXd parse_qd0(const Model& m, const std::string& spec) {
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(m.nv);
+  if (spec.empty()) return v;
+  for (const std::string& item : split(spec, ',')) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos) throw Error("--qd0: '" + item + "' is not NAME=VALUE");
+    const std::string name = item.substr(0, eq);
+    const JointInfo& j = m.joints[require_joint(m, name, "--qd0")];
+    if (j.iv < 0) throw Error("--qd0: joint '" + name + "' is dependent; give the joints it depends on");
+    if (j.nv != 1) throw Error("--qd0: joint '" + name + "' is floating; its velocity starts at zero");
+    v[j.iv] = parse_finite(item.substr(eq + 1), "--qd0 " + name);
+  }
+  return v;
+}
 
 nlohmann::json summary_json(const sim::Summary& s, const sim::World& world, const std::string& controller) {
   nlohmann::json joints = nlohmann::json::object();
@@ -33,7 +58,7 @@ nlohmann::json summary_json(const sim::Summary& s, const sim::World& world, cons
     joints[s.joints[i]] = j;
   }
   const sim::World::Stats st = world.stats();
-  return {{"duration", s.duration},
+  nlohmann::json out = {{"duration", s.duration},
           {"steps", s.steps},
           {"wall_time", s.wall_time},
           {"real_time_factor", s.wall_time > 0 ? s.duration / s.wall_time : 0.0},
@@ -52,13 +77,32 @@ nlohmann::json summary_json(const sim::Summary& s, const sim::World& world, cons
             {"coupling_constraints", st.coupling_constraints},
             {"closure_constraints", st.closure_constraints},
             {"limit_constraints", st.limit_constraints}}}};
+  // A floating robot: where its root ended, and its centre of mass and momentum there.
+  for (const JointInfo& j : world.model().joints)
+    if (j.type == JointType::Floating) {
+      const Eigen::VectorXd b = world.q_all().segment<7>(j.iq_all);
+      const sim::World::Momentum mo = world.momentum();
+      auto vec = [](const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
+      out["base"] = {{"link", world.model().bodies[j.body].name},
+                     {"xyz", {b[0], b[1], b[2]}},
+                     {"quat_wxyz", {b[3], b[4], b[5], b[6]}}};
+      out["com"] = vec(mo.com);
+      out["momentum"] = {{"linear", vec(mo.p)}, {"angular", vec(mo.L)}};
+    }
+  return out;
 }
 
 int run_simulate(const SimulateArgs& a) {
-  const Model m = compile(load_chain(a.model, a.globals));
+  if (!a.base_xyz.empty() && !a.floating_base) throw Error("--base-xyz: goes with --floating-base");
+  Chain chain = load_chain(a.model, a.globals);
+  Eigen::Isometry3d base_pose = Eigen::Isometry3d::Identity();
+  if (a.floating_base) base_pose = free_root(chain);
+  if (!a.base_xyz.empty()) base_pose.translation() = parse_vector3(a.base_xyz, "--base-xyz");
+  const Model m = compile(chain);
   if (!(a.dt > 0) || a.dt > 0.1) throw Error("--dt: expected a step in (0, 0.1] s, got " + format_number(a.dt));
   sim::WorldOptions wo;
   wo.dt = a.dt;
+  if (!a.gravity.empty()) wo.gravity = parse_vector3(a.gravity, "--gravity");
   wo.ground = a.ground;
   wo.ground_touches_robot = a.ground;  // there are no objects here: the ground is for the robot
   // A passive run is about free dynamics: RK4 keeps its energy (see sim.hpp).
@@ -69,6 +113,15 @@ int run_simulate(const SimulateArgs& a) {
   so.controller.kind = a.passive ? sim::ControllerKind::Passive : sim::parse_controller(a.controller);
 
   Eigen::VectorXd q0 = a.q0.empty() ? m.q_initial : parse_q(m, a.q0);
+  const Eigen::VectorXd qd0 = parse_qd0(m, a.qd0);
+  // The freed root starts where its base stood (or at --base-xyz).
+  for (int ji : m.independent)
+    if (a.floating_base && m.joints[ji].type == JointType::Floating) {
+      const JointInfo& j = m.joints[ji];
+      const Eigen::Quaterniond r(base_pose.linear());
+      q0.segment<3>(j.iq) = base_pose.translation();
+      q0.segment<4>(j.iq + 3) << r.w(), r.x(), r.y(), r.z();
+    }
   std::optional<Trajectory> trajectory;
   std::optional<sim::JointInput> input;
   double duration = a.duration;
@@ -92,7 +145,7 @@ int run_simulate(const SimulateArgs& a) {
     throw Error("--duration: expected at most 3600 s, got " + format_number(duration));
 
   sim::World world(m, wo);
-  world.set_state(q0, Eigen::VectorXd::Zero(m.nv));
+  world.set_state(q0, qd0);
   sim::Simulation s(world, so);
   if (trajectory) s.follow(&*trajectory);
   if (input) s.follow(&*input);
@@ -143,6 +196,11 @@ void add_simulate(CLI::App& app, Action& action) {
   sub->add_option("--rate", a->rate, "Recorded samples per second (default 100; 0: every step)")
       ->check(CLI::NonNegativeNumber);
   sub->add_flag("--ground", a->ground, "Add a ground plane at z = 0 that the robot's links collide with");
+  sub->add_flag("--floating-base", a->floating_base,
+                "Free the robot from its base (legged and mobile robots): its root link gets a floating joint");
+  sub->add_option("--base-xyz", a->base_xyz, "With --floating-base: the root link's initial position X,Y,Z (m)");
+  sub->add_option("--gravity", a->gravity, "Gravity GX,GY,GZ in m/s^2 (default 0,0,-9.80665)");
+  sub->add_option("--qd0", a->qd0, "Initial joint velocities NAME=V,... (the others start at rest)");
   sub->add_option("--csv", a->csv, "Write the recording as CSV");
   sub->add_flag("--json", a->json, "Print a JSON summary");
   bind_run(sub, action, a, run_simulate);

@@ -30,10 +30,33 @@ Vector6d cross_motion(const Vector6d& m1, const Vector6d& m2) {
   return r;
 }
 
-void check_supported(const Model& model) {
+// A floating joint's six world spatial axes after fk: its velocities are the body twist in body
+// axes (configuration.hpp), [v; w], so column k < 3 translates along body axis k and column 3 + k
+// turns about body axis k through the body origin. They are fixed in the body, so their rate is
+// v_body x S as for every other joint (the cross_motion term of the RNEA).
+Matrix6d floating_axes(const Eigen::Isometry3d& X_WB) {
+  Matrix6d S;
+  const Eigen::Matrix3d& R = X_WB.linear();
+  const Eigen::Vector3d p = X_WB.translation();
+  for (int k = 0; k < 3; ++k) {
+    S.col(k) << Eigen::Vector3d::Zero(), R.col(k);
+    S.col(3 + k) << R.col(k), p.cross(R.col(k));
+  }
+  return S;
+}
+
+// A joint's axes as a 6 x nv block (nv = 1 or 6), at most six columns: no allocation.
+using Axes = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>;
+Axes joint_axes(const Model& model, const Data& d, int body) {
+  const JointInfo& j = model.joints[model.bodies[body].joint];
+  if (j.type == JointType::Floating) return floating_axes(d.X_WB[body]);
+  return d.S[body];
+}
+
+bool has_floating(const Model& model) {
   for (const JointInfo& j : model.joints)
-    if (j.type == JointType::Floating)
-      throw Error(model.name + ": joint '" + j.name + "': floating joints are not supported by the dynamics yet");
+    if (j.type == JointType::Floating) return true;
+  return false;
 }
 
 // After fk: the world spatial axis of body i's joint (revolute axes pass through the body
@@ -118,7 +141,13 @@ void rnea_pass(const Model& model, Data& d, const Eigen::Vector3d& gravity) {
     const Body& b = model.bodies[i];
     const Vector6d vp = b.parent < 0 ? Vector6d::Zero() : d.sv[b.parent];
     const Vector6d ap = b.parent < 0 ? a0 : d.sa[b.parent];
-    if (b.joint >= 0) {
+    if (b.joint >= 0 && model.joints[b.joint].type == JointType::Floating) {
+      const JointInfo& j = model.joints[b.joint];
+      const Matrix6d S = floating_axes(d.X_WB[i]);
+      const Vector6d vj = S * d.v_all.segment<6>(j.iv_all);
+      d.sv[i] = vp + vj;
+      d.sa[i] = ap + S * d.a_all.segment<6>(j.iv_all) + cross_motion(d.sv[i], vj);
+    } else if (b.joint >= 0) {
       const JointInfo& j = model.joints[b.joint];
       place_axis(model, d, i);  // here rather than in a pass of its own: the body is in cache
       const Vector6d vj = d.S[i] * d.v_all[j.iv_all];
@@ -132,7 +161,11 @@ void rnea_pass(const Model& model, Data& d, const Eigen::Vector3d& gravity) {
   }
   for (int i = n - 1; i >= 0; --i) {
     const Body& b = model.bodies[i];
-    if (b.joint >= 0) d.tau_all[model.joints[b.joint].iv_all] = d.S[i].dot(d.sf[i]);
+    if (b.joint >= 0) {
+      const JointInfo& j = model.joints[b.joint];
+      if (j.type == JointType::Floating) d.tau_all.segment<6>(j.iv_all) = floating_axes(d.X_WB[i]).transpose() * d.sf[i];
+      else d.tau_all[j.iv_all] = d.S[i].dot(d.sf[i]);
+    }
     if (b.parent >= 0) d.sf[b.parent] += d.sf[i];
   }
 }
@@ -160,7 +193,6 @@ void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
   detail::check_size("rnea", "a", a.size(), model, Dim::nv);
   detail::check_size("rnea", "tau", tau.size(), model, Dim::nv);
   detail::check_data("rnea", model, d);
-  check_supported(model);
   fk(model, d, q);
   if (!model.couplings.empty()) coupling_jacobian(model, d);
   to_all(model, d, v, d.v_all);
@@ -228,7 +260,6 @@ void crba(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
   detail::check_size("crba", "q", q.size(), model, detail::Dim::nq);
   detail::check_square("crba", "M", M.rows(), M.cols(), model, detail::Dim::nv);
   detail::check_data("crba", model, d);
-  check_supported(model);
   fk(model, d, q);
   if (!model.couplings.empty()) coupling_jacobian(model, d);
   place_axes(model, d);
@@ -238,18 +269,38 @@ void crba(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
   for (int i = n - 1; i >= 0; --i)
     if (model.bodies[i].parent >= 0) d.Ic[model.bodies[i].parent] += d.Ic[i];
   d.M_all.setZero();
-  for (int i = n - 1; i >= 0; --i) {
-    const Body& b = model.bodies[i];
-    if (b.joint < 0) continue;
-    const int ci = model.joints[b.joint].iv_all;
-    const Vector6d F = d.Ic[i] * d.S[i];
-    d.M_all(ci, ci) = d.S[i].dot(F);
-    // In world coordinates F is the same for every ancestor joint.
-    for (int k = b.parent; k >= 0; k = model.bodies[k].parent) {
-      const Body& bk = model.bodies[k];
-      if (bk.joint < 0) continue;
-      const int ck = model.joints[bk.joint].iv_all;
-      d.M_all(ck, ci) = d.M_all(ci, ck) = d.S[k].dot(F);
+  if (!has_floating(model)) {
+    for (int i = n - 1; i >= 0; --i) {
+      const Body& b = model.bodies[i];
+      if (b.joint < 0) continue;
+      const int ci = model.joints[b.joint].iv_all;
+      const Vector6d F = d.Ic[i] * d.S[i];
+      d.M_all(ci, ci) = d.S[i].dot(F);
+      // In world coordinates F is the same for every ancestor joint.
+      for (int k = b.parent; k >= 0; k = model.bodies[k].parent) {
+        const Body& bk = model.bodies[k];
+        if (bk.joint < 0) continue;
+        const int ck = model.joints[bk.joint].iv_all;
+        d.M_all(ck, ci) = d.M_all(ci, ck) = d.S[k].dot(F);
+      }
+    }
+  } else {
+    // The same with blocks: a floating joint has six axes.
+    for (int i = n - 1; i >= 0; --i) {
+      const Body& b = model.bodies[i];
+      if (b.joint < 0) continue;
+      const JointInfo& ji = model.joints[b.joint];
+      const Axes Si = joint_axes(model, d, i);
+      const Axes F = d.Ic[i] * Si;
+      d.M_all.block(ji.iv_all, ji.iv_all, ji.nv, ji.nv) = Si.transpose() * F;
+      for (int k = b.parent; k >= 0; k = model.bodies[k].parent) {
+        const Body& bk = model.bodies[k];
+        if (bk.joint < 0) continue;
+        const JointInfo& jk = model.joints[bk.joint];
+        const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6> Mki = joint_axes(model, d, k).transpose() * F;
+        d.M_all.block(jk.iv_all, ji.iv_all, jk.nv, ji.nv) = Mki;
+        d.M_all.block(ji.iv_all, jk.iv_all, ji.nv, jk.nv) = Mki.transpose();
+      }
     }
   }
   for (const JointInfo& j : model.joints)

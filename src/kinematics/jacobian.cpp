@@ -53,11 +53,11 @@ void jacobian_all(const Model& model, const Data& data, FrameId frame, Expressed
         J.col(j.iv_all).head<3>() = X_WB.linear() * j.axis;
         break;
       case JointType::Floating: {
-        // Velocities: linear velocity of the body origin and angular velocity, in joint axes.
-        const Eigen::Isometry3d X_WJ = bd.parent < 0 ? bd.X_PJ : data.X_WB[bd.parent] * bd.X_PJ;
+        // Velocities: the body twist, linear velocity of the body origin and angular velocity,
+        // in the body's own axes (configuration.hpp).
         const Eigen::Vector3d p_WB = X_WB.translation();
         for (int k = 0; k < 3; ++k) {
-          const Eigen::Vector3d e = X_WJ.linear().col(k);
+          const Eigen::Vector3d e = X_WB.linear().col(k);
           J.col(j.iv_all + k).head<3>() = e;
           J.col(j.iv_all + 3 + k).head<3>() = e.cross(p_WF - p_WB);
           J.col(j.iv_all + 3 + k).tail<3>() = e;

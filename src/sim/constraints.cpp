@@ -23,7 +23,7 @@ int JointSpaceConstraint::getIslandIdA() const {
 int JointSpaceConstraint::getIslandIdB() const { return getIslandIdA(); }
 
 CouplingConstraint::CouplingConstraint(btMultiBody* body, const Model& model, Data& data, int coupling, double erp)
-    : JointSpaceConstraint(body, model.joints[model.couplings[coupling].joint].body, /*rows=*/1,
+    : JointSpaceConstraint(body, bullet_link(model, model.joints[model.couplings[coupling].joint].body), /*rows=*/1,
                            /*unilateral=*/false, MAX_MULTIBODY_CONSTRAINT_TYPE),
       model_(model),
       data_(data),
@@ -35,12 +35,14 @@ void CouplingConstraint::createConstraintRows(btMultiBodyConstraintArray& rows, 
   if (m_numDofsFinalized != m_jacSizeBoth) finalizeMultiDof();
   const Coupling& c = model_.couplings[coupling_];
   // The joint values as Bullet has them now.
-  for (const JointInfo& j : model_.joints) data_.q_all[j.iq_all] = m_bodyA->getJointPos(j.body);
+  // (A floating root is never a coupling's input.)
+  for (const JointInfo& j : model_.joints)
+    if (j.nq == 1) data_.q_all[j.iq_all] = m_bodyA->getJointPos(bullet_link(model_, j.body));
   const double f = evaluate_coupling(model_, data_, coupling_);
   btScalar* jac = jacobianA(0);
   for (int k = 0; k < m_jacSizeA; ++k) jac[k] = 0;
   // Bullet's Jacobian columns: 6 for the base, then each link's degrees of freedom.
-  const auto column = [&](int joint) { return 6 + m_bodyA->getLink(model_.joints[joint].body).m_dofOffset; };
+  const auto column = [&](int joint) { return 6 + m_bodyA->getLink(bullet_link(model_, model_.joints[joint].body)).m_dofOffset; };
   jac[column(c.joint)] = 1;
   for (int input : c.inputs) {
     const int iq = model_.joints[input].iq_all;

@@ -9,6 +9,14 @@
 
 namespace klimt::sim {
 
+/// Whether body 0 is a floating root: then it is the multibody's moving base, and every other
+/// body's Bullet link index is one less than its body index.
+inline bool has_floating_root(const Model& model) {
+  return !model.bodies.empty() && model.bodies[0].joint >= 0 && model.joints[model.bodies[0].joint].type == JointType::Floating;
+}
+/// The Bullet link of a body: its index, one less under a floating root; -1 for that root (the base).
+inline int bullet_link(const Model& model, int body) { return body - (has_floating_root(model) ? 1 : 0); }
+
 /// Rows on the joints of one multibody: the Jacobian storage and the island both kinds share.
 class JointSpaceConstraint : public btMultiBodyConstraint {
  public:

@@ -2,6 +2,7 @@
 // the tracking error), PD only, and passive.
 #include <cmath>
 
+#include "klimt/configuration.hpp"
 #include "klimt/sim.hpp"
 #include "model/checks.hpp"
 
@@ -21,6 +22,17 @@ ControllerKind parse_controller(const std::string& text) {
     if (text == to_string(k)) return k;
   throw Error("controller: unknown controller '" + text + "' (expected computed-torque, pd or passive)");
 }
+
+namespace {
+
+// The joint whose velocities include independent velocity iv (a floating joint spans six).
+int joint_of_velocity(const Model& m, int iv) {
+  for (int ji : m.independent)
+    if (iv >= m.joints[ji].iv && iv < m.joints[ji].iv + m.joints[ji].nv) return ji;
+  return -1;
+}
+
+}  // namespace
 
 Gains default_gains(const Model& m, const ControllerOptions& options, const Eigen::Ref<const Eigen::VectorXd>& q) {
   if (q.size() != m.nq)
@@ -60,7 +72,7 @@ Gains default_gains(const Model& m, const ControllerOptions& options, const Eige
       throw Error("controller: a gain override names velocity " + std::to_string(o.iv) + ", the model has " +
                   std::to_string(m.nv));
     if ((o.kp && !valid(*o.kp)) || (o.kd && !valid(*o.kd)))
-      throw Error("controller: the gains of joint '" + m.joints[m.independent[o.iv]].name + "' must be finite and not negative");
+      throw Error("controller: the gains of joint '" + m.joints[joint_of_velocity(m, o.iv)].name + "' must be finite and not negative");
     if (o.kp) g.kp[o.iv] = *o.kp;
     if (o.kd) g.kd[o.iv] = *o.kd;
   }
@@ -70,11 +82,14 @@ Gains default_gains(const Model& m, const ControllerOptions& options, const Eige
 struct Controller::Impl {
   Impl(const Model& plant, const ControllerOptions& o)
       : options(o), model(o.model ? *o.model : plant), data(model), a_cmd(model.nv), effort(model.nv),
-        motor_inertia(Eigen::VectorXd::Zero(model.nv)) {}
+        error(model.nv), motor_inertia(Eigen::VectorXd::Zero(model.nv)) {}
   ControllerOptions options;
   const Model& model;  // the dynamics the controller believes in
   Data data;
   Eigen::VectorXd kp, kd, a_cmd, effort;
+  Eigen::VectorXd error;  // q_ref - q on the configuration space (configuration.hpp)
+  // A floating root is not actuated: the velocities it spans get no torque.
+  int floating_iv = -1;
   Eigen::VectorXd motor_inertia;  // per independent joint; 0 for a rigid one
   bool elastic = false;
 };
@@ -89,10 +104,14 @@ Controller::Controller(const Model& model, const ControllerOptions& options)
   if (!(options.omega > 0) || !(options.zeta >= 0))
     throw Error("controller: omega must be positive and zeta not negative, got " + format_number(options.omega) +
                 " and " + format_number(options.zeta));
-  for (int k = 0; k < m.nv; ++k) {
-    const JointInfo& j = m.joints[m.independent[k]];
-    s.effort[k] = j.effort;
-    if (j.elastic) s.motor_inertia[k] = j.elastic->motor_inertia;
+  for (int ji : m.independent) {
+    const JointInfo& j = m.joints[ji];
+    if (j.type == JointType::Floating) {
+      if (s.floating_iv >= 0) throw Error("controller: the model '" + m.name + "' has more than one floating joint");
+      s.floating_iv = j.iv;
+    }
+    for (int c = 0; c < j.nv; ++c) s.effort[j.iv + c] = j.effort;
+    if (j.elastic) s.motor_inertia[j.iv] = j.elastic->motor_inertia;
   }
   s.elastic = !m.motors.empty();
   Gains g = default_gains(m, options, options.q_gains.size() ? options.q_gains : m.q_initial);
@@ -122,10 +141,12 @@ void Controller::compute(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen
       tau.setZero();
       break;
     case ControllerKind::Pd:
-      tau = s.kp.cwiseProduct(q_ref - q) + s.kd.cwiseProduct(v_ref - v);
+      difference(s.model, q, q_ref, s.error);
+      tau = s.kp.cwiseProduct(s.error) + s.kd.cwiseProduct(v_ref - v);
       break;
     case ControllerKind::ComputedTorque:
-      s.a_cmd = a_ref + s.kp.cwiseProduct(q_ref - q) + s.kd.cwiseProduct(v_ref - v);
+      difference(s.model, q, q_ref, s.error);
+      s.a_cmd = a_ref + s.kp.cwiseProduct(s.error) + s.kd.cwiseProduct(v_ref - v);
       rnea(s.model, s.data, q, v, s.a_cmd, tau, s.options.gravity);
       // The motors of elastic joints are accelerated too (the links, through their springs).
       if (s.elastic) tau += s.motor_inertia.cwiseProduct(s.a_cmd);
@@ -135,6 +156,12 @@ void Controller::compute(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen
     const double limit = s.effort[k];
     saturated[k] = std::abs(tau[k]) > limit;
     if (saturated[k]) tau[k] = std::copysign(limit, tau[k]);
+  }
+  // Computed torque on a floating robot asks the root for a wrench no motor gives: dropped (the
+  // joints' share of it is what the motors can do).
+  if (s.floating_iv >= 0) {
+    tau.segment<6>(s.floating_iv).setZero();
+    saturated.segment<6>(s.floating_iv).setZero();
   }
 }
 

@@ -56,6 +56,10 @@ struct Simulation::Impl {
   Recording recording;
   // Per joint (all movable joints, model.joints order), over every step.
   std::vector<double> max_error, max_tau, sum_tau2;
+  // The joints recorded and summarised (all but a floating root), the root's joint (-1: none),
+  // and per independent velocity its joint.
+  std::vector<int> recorded, joint_of_v;
+  int floating = -1;
   long steps = 0;
   double next_record = 0;
   double max_coupling = 0, max_closure = 0, energy_start = 0, max_drift = 0;
@@ -87,7 +91,17 @@ Simulation::Simulation(World& world, const SimulationOptions& options)
   s.tau_all = Eigen::VectorXd::Zero(m.nv_all);
   s.saturated = Eigen::VectorXi::Zero(m.nv);
   s.was_saturated = Eigen::VectorXi::Zero(m.nv);
-  for (const JointInfo& j : m.joints) s.recording.joints.push_back(j.name);
+  for (size_t i = 0; i < m.joints.size(); ++i) {
+    if (m.joints[i].type == JointType::Floating) {
+      s.floating = static_cast<int>(i);
+      continue;
+    }
+    s.recorded.push_back(static_cast<int>(i));
+    s.recording.joints.push_back(m.joints[i].name);
+  }
+  s.joint_of_v.assign(m.nv, -1);
+  for (int ji : m.independent)
+    for (int c = 0; c < m.joints[ji].nv; ++c) s.joint_of_v[m.joints[ji].iv + c] = ji;
   const size_t n = m.joints.size();
   s.max_error.assign(n, 0);
   s.max_tau.assign(n, 0);
@@ -165,10 +179,10 @@ void Simulation::step() {
   const Eigen::VectorXd& q_all = s.world.q_all();
   const Eigen::VectorXd& v_all = s.world.v_all();
   // The independent state, read out of every coordinate.
-  for (int k = 0; k < m.nv; ++k) {
-    const JointInfo& j = m.joints[m.independent[k]];
-    s.q[k] = q_all[j.iq_all];
-    s.v[k] = v_all[j.iv_all];
+  for (int ji : m.independent) {
+    const JointInfo& j = m.joints[ji];
+    s.q.segment(j.iq, j.nq) = q_all.segment(j.iq_all, j.nq);
+    s.v.segment(j.iv, j.nv) = v_all.segment(j.iv_all, j.nv);
   }
   s.q_meas = s.q;
   s.v_meas = s.v;
@@ -193,7 +207,7 @@ void Simulation::step() {
   // Saturation events: one per joint while it stays saturated.
   for (int k = 0; k < m.nv; ++k) {
     if (s.saturated[k] && !s.was_saturated[k]) {
-      const JointInfo& j = m.joints[m.independent[k]];
+      const JointInfo& j = m.joints[s.joint_of_v[k]];
       s.recording.saturations.push_back({t, j.name, s.tau[k], j.effort});
     }
     s.was_saturated[k] = s.saturated[k];
@@ -207,8 +221,11 @@ void Simulation::step() {
   // Tracking error against the reference of this step, every joint.
   expand_dependent(m, s.ref_data, s.q_ref);
   s.tau_all.setZero();
-  for (int k = 0; k < m.nv; ++k) s.tau_all[m.joints[m.independent[k]].iv_all] = s.tau[k];
-  for (size_t i = 0; i < m.joints.size(); ++i) {
+  for (int ji : m.independent) {
+    const JointInfo& j = m.joints[ji];
+    s.tau_all.segment(j.iv_all, j.nv) = s.tau.segment(j.iv, j.nv);
+  }
+  for (int i : s.recorded) {
     const JointInfo& j = m.joints[i];
     s.max_error[i] = std::max(s.max_error[i], std::abs(s.world.q_all()[j.iq_all] - s.ref_data.q_all[j.iq_all]));
     const double tj = s.tau_all[j.iv_all];
@@ -223,11 +240,11 @@ void Simulation::Impl::record() {
   const Model& m = model;
   const double t = world.time();
   Recording& r = recording;
-  const size_t n = m.joints.size();
+  const size_t n = recorded.size();
   Eigen::VectorXd q(n), qd(n), tq(n), qr(n);
   expand_dependent(m, ref_data, q_ref);
   for (size_t i = 0; i < n; ++i) {
-    const JointInfo& j = m.joints[i];
+    const JointInfo& j = m.joints[recorded[i]];
     q[i] = world.q_all()[j.iq_all];
     qd[i] = world.v_all()[j.iv_all];
     tq[i] = tau_all[j.iv_all];
@@ -239,6 +256,13 @@ void Simulation::Impl::record() {
   r.tau.push_back(tq);
   r.qref.push_back(qr);
   if (!m.motors.empty()) r.q_motor.push_back(world.motor_q());
+  if (floating >= 0) {
+    r.base.push_back(world.q_all().segment<7>(m.joints[floating].iq_all));
+    const World::Momentum mo = world.momentum();
+    r.com.push_back(mo.com);
+    r.p.push_back(mo.p);
+    r.L.push_back(mo.L);
+  }
   const double e = world.energy();
   r.energy.push_back(e);
   if (std::abs(energy_start) > 0) max_drift = std::max(max_drift, std::abs(e - energy_start) / std::abs(energy_start));
@@ -271,9 +295,9 @@ Summary Simulation::summary() const {
   out.steps = s.steps;
   out.wall_time = s.wall;
   out.joints = s.recording.joints;
-  out.max_tracking_error = s.max_error;
-  out.max_torque = s.max_tau;
-  for (size_t i = 0; i < m.joints.size(); ++i) {
+  for (int i : s.recorded) {
+    out.max_tracking_error.push_back(s.max_error[i]);
+    out.max_torque.push_back(s.max_tau[i]);
     out.rms_torque.push_back(s.steps > 0 ? std::sqrt(s.sum_tau2[i] / s.steps) : 0.0);
     out.effort_limit.push_back(m.joints[i].effort);
   }
@@ -295,6 +319,8 @@ std::string Recording::csv() const {
     for (const std::string& name : joints) out << ',' << prefix << name;
   out << ",energy";
   for (const std::string& name : motors) out << ",qm." << name;
+  if (!base.empty())
+    out << ",base.x,base.y,base.z,base.qw,base.qx,base.qy,base.qz,com.x,com.y,com.z,p.x,p.y,p.z,L.x,L.y,L.z";
   out << '\n';
   for (size_t k = 0; k < t.size(); ++k) {
     out << t[k];
@@ -303,6 +329,11 @@ std::string Recording::csv() const {
     out << ',' << energy[k];
     if (!motors.empty())
       for (Eigen::Index i = 0; i < q_motor[k].size(); ++i) out << ',' << q_motor[k][i];
+    if (!base.empty()) {
+      for (int i = 0; i < 7; ++i) out << ',' << base[k][i];
+      for (const std::vector<Eigen::Vector3d>* column : {&com, &p, &L})
+        for (int i = 0; i < 3; ++i) out << ',' << (*column)[k][i];
+    }
     out << '\n';
   }
   return out.str();

@@ -53,6 +53,14 @@ Eigen::Isometry3d to_eigen(const btTransform& X) {
   return out;
 }
 
+// The independent coordinates from all of them (a floating joint's seven at once). No allocation.
+void gather_q(const Model& m, const Eigen::VectorXd& q_all, Eigen::Ref<Eigen::VectorXd> q) {
+  for (int ji : m.independent) {
+    const JointInfo& j = m.joints[ji];
+    q.segment(j.iq, j.nq) = q_all.segment(j.iq_all, j.nq);
+  }
+}
+
 }  // namespace
 
 const char* to_string(Integrator integrator) { return integrator == Integrator::Rk4 ? "rk4" : "euler"; }
@@ -95,6 +103,14 @@ struct World::Impl {
   ShapeStore shapes;
 
   std::unique_ptr<btMultiBody> mb;
+  // A floating root (body 0) is the multibody's moving base: the other bodies are Bullet links
+  // one index down (offset 1), and the motors of elastic joints follow them.
+  int offset = 0;
+  int link(int body) const { return body - offset; }
+  int motor_link(int k) const { return static_cast<int>(model.bodies.size()) - offset + k; }
+  btTransform link_transform(int body) const {
+    return link(body) < 0 ? mb->getBaseWorldTransform() : mb->getLink(link(body)).m_cachedWorldTransform;
+  }
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
   std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
   std::vector<Eigen::Isometry3d> X_BC;  // inertia frame in the body frame
@@ -150,6 +166,8 @@ struct World::Impl {
   void add_constraints();
   void add_ground();
   void read_state();
+  void set_base_state(const JointInfo& j, const double* q, const double* v);
+  void read_base_state(const JointInfo& j);
   Eigen::Vector3d unmovable_offset(int body_a, const Eigen::Vector3d& pa_W, int body_b, const Eigen::Vector3d& pb_W);
   void apply_torques();
   void set_up_losses();
@@ -163,15 +181,25 @@ struct World::Impl {
 
 void World::Impl::build_multibody() {
   const int n = static_cast<int>(model.bodies.size());
-  for (const JointInfo& j : model.joints)
-    if (j.type == JointType::Floating)
-      throw Error(model.source + ": joint '" + j.name +
-                  "': floating joints cannot be simulated yet (mount the robot on a fixed base, or "
-                  "give the base prismatic and revolute joints)");
-  // A fixed, massless base at the world origin: every root body hangs from it by its b_att; so do
-  // the motors of elastic joints, after the bodies.
   const int motors = static_cast<int>(model.motors.size());
-  mb = std::make_unique<btMultiBody>(n + motors, 0.0, btVector3(0, 0, 0), /*fixedBase=*/true, /*canSleep=*/false);
+  // A floating joint is simulated as the multibody's free base: on the root body, the one root.
+  offset = has_floating_root(model) ? 1 : 0;
+  for (const JointInfo& j : model.joints) {
+    if (j.type != JointType::Floating) continue;
+    if (j.body != 0)
+      throw Error(model.source + ": joint '" + j.name +
+                  "': a floating joint is simulated only at the root of the tree (the link every other one hangs from)");
+    for (int i = 1; i < n; ++i)
+      if (model.bodies[i].parent < 0)
+        throw Error(model.source + ": link '" + model.bodies[i].name + "' is attached to the world beside the floating link '" +
+                    model.bodies[0].name + "': a floating robot has one root");
+    if (motors > 0)
+      throw Error(model.source + ": joint '" + j.name + "': elastic joints on a floating robot cannot be simulated yet");
+  }
+  // A fixed, massless base at the world origin: every root body hangs from it by its b_att; so do
+  // the motors of elastic joints, after the bodies. Under a floating root the base is that body.
+  mb = std::make_unique<btMultiBody>(n - offset + motors, 0.0, btVector3(0, 0, 0), /*fixedBase=*/offset == 0,
+                                     /*canSleep=*/false);
   mb->setBaseWorldTransform(btTransform::getIdentity());
   X_BC.assign(n, Eigen::Isometry3d::Identity());
   mass.assign(n, 0);
@@ -196,7 +224,8 @@ void World::Impl::build_multibody() {
     if (b.inertia.isZero(0)) R_BC.setIdentity();
     X_BC[i].linear() = R_BC;
     X_BC[i].translation() = b.com;
-    const bool needs_mass = b.joint >= 0 && subtree[i] <= 0;
+    // A floating root needs mass of its own (Bullet's base inertia is inverted by itself).
+    const bool needs_mass = b.joint >= 0 && (subtree[i] <= 0 || (i < offset && b.mass <= 0));
     mass[i] = needs_mass ? options.min_mass : b.mass;
     if (mass[i] > 0)
       for (int k = 0; k < 3; ++k) moments[k] = std::max(moments[k], options.min_inertia);
@@ -211,21 +240,26 @@ void World::Impl::build_multibody() {
     const Eigen::Vector3d p_CpPivot = X_PCp.inverse() * Eigen::Vector3d(b.X_PJ.translation());
     const btVector3 parent_com_to_pivot = to_bt(p_CpPivot);
     const btVector3 pivot_to_com = to_bt(Eigen::Vector3d(R_BC.transpose() * b.com));
-    const int parent = b.parent;  // Bullet link index = body index; -1 = the base
+    if (i < offset) {
+      mb->setBaseMass(mass[i]);
+      mb->setBaseInertia(to_bt(moments));
+      continue;
+    }
+    const int parent = b.parent < 0 ? -1 : link(b.parent);  // -1: the base
     if (b.joint < 0) {
-      mb->setupFixed(i, mass[i], to_bt(moments), parent, rot_parent_to_this, parent_com_to_pivot, pivot_to_com, true);
+      mb->setupFixed(link(i), mass[i], to_bt(moments), parent, rot_parent_to_this, parent_com_to_pivot, pivot_to_com, true);
     } else {
       const JointInfo& j = model.joints[b.joint];
       const btVector3 axis = to_bt(Eigen::Vector3d(R_BC.transpose() * j.axis));
       if (j.type == JointType::Prismatic)
-        mb->setupPrismatic(i, mass[i], to_bt(moments), parent, rot_parent_to_this, axis, parent_com_to_pivot,
+        mb->setupPrismatic(link(i), mass[i], to_bt(moments), parent, rot_parent_to_this, axis, parent_com_to_pivot,
                            pivot_to_com, true);
       else
-        mb->setupRevolute(i, mass[i], to_bt(moments), parent, rot_parent_to_this, axis, parent_com_to_pivot,
+        mb->setupRevolute(link(i), mass[i], to_bt(moments), parent, rot_parent_to_this, axis, parent_com_to_pivot,
                           pivot_to_com, true);
     }
   }
-  add_motors(n);
+  add_motors(motor_link(0));
   // Bullet's defaults are not physical: no damping, no speed clamp below the divergence check.
   mb->setLinearDamping(0);
   mb->setAngularDamping(0);
@@ -236,7 +270,7 @@ void World::Impl::build_multibody() {
   mb->setHasSelfCollision(options.self_collision);
   mb->finalizeMultiDof();
   world->addMultiBody(mb.get());
-  stats.links = n + motors;
+  stats.links = n - offset + motors;
   stats.motors = motors;
 }
 
@@ -308,7 +342,7 @@ void World::Impl::add_colliders() {
     }
     const bool has_shape = compound->getNumChildShapes() > 0;
     if (!has_shape) compound->addChildShape(btTransform::getIdentity(), shapes.placeholder());
-    auto collider = std::make_unique<btMultiBodyLinkCollider>(mb.get(), i);
+    auto collider = std::make_unique<btMultiBodyLinkCollider>(mb.get(), link(i));
     collider->setCollisionShape(compound);
     collider->setFriction(options.link_friction);
     collider->setUserIndex(i);
@@ -316,19 +350,20 @@ void World::Impl::add_colliders() {
     // A link without geometry still needs a collider (constraints on it act only then), but one
     // that touches nothing.
     world->addCollisionObject(collider.get(), kRobotGroup, has_shape ? mask : 0);
-    mb->getLink(i).m_collider = collider.get();
+    if (link(i) < 0) mb->setBaseCollider(collider.get());
+    else mb->getLink(link(i)).m_collider = collider.get();
     colliders[i] = std::move(collider);
   }
   // The motors touch nothing.
   for (int k = 0; k < static_cast<int>(model.motors.size()); ++k) {
     btCompoundShape* compound = shapes.compound();
     compound->addChildShape(btTransform::getIdentity(), shapes.placeholder());
-    auto collider = std::make_unique<btMultiBodyLinkCollider>(mb.get(), n + k);
+    auto collider = std::make_unique<btMultiBodyLinkCollider>(mb.get(), motor_link(k));
     collider->setCollisionShape(compound);
     collider->setUserIndex(n + k);
     collider->setUserIndex2(0);  // not a body of the model (it collides with nothing anyway)
     world->addCollisionObject(collider.get(), kRobotGroup, 0);
-    mb->getLink(n + k).m_collider = collider.get();
+    mb->getLink(motor_link(k)).m_collider = collider.get();
     colliders.push_back(std::move(collider));
   }
   stats.colliders = static_cast<int>(colliders.size());
@@ -338,9 +373,9 @@ void World::Impl::add_constraints() {
   // Dependent joints: a gear for q = m x + offset, klimt's coupling row for expressions.
   for (int c = 0; c < static_cast<int>(model.couplings.size()); ++c) {
     const Coupling& cp = model.couplings[c];
-    const int follower = model.joints[cp.joint].body;
+    const int follower = link(model.joints[cp.joint].body);
     if (cp.linear) {
-      const int leader = model.joints[cp.inputs[0]].body;
+      const int leader = link(model.joints[cp.inputs[0]].body);
       auto gear = std::make_unique<btMultiBodyGearConstraint>(mb.get(), follower, mb.get(), leader, btVector3(0, 0, 0),
                                                               btVector3(0, 0, 0), btMatrix3x3::getIdentity(),
                                                               btMatrix3x3::getIdentity());
@@ -364,12 +399,12 @@ void World::Impl::add_constraints() {
       // Against the world: the closure frame is a world pose.
       std::unique_ptr<btMultiBodyConstraint> con;
       if (lc.fixed)
-        con = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), lc.body_b, nullptr, to_bt(Eigen::Vector3d(X_CbJ.translation())),
+        con = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), link(lc.body_b), nullptr, to_bt(Eigen::Vector3d(X_CbJ.translation())),
                                                            to_bt(Eigen::Vector3d(lc.X_AF.translation())),
                                                            to_bt(Eigen::Matrix3d(X_CbJ.linear())),
                                                            to_bt(Eigen::Matrix3d(lc.X_AF.linear())));
       else
-        con = std::make_unique<btMultiBodyPoint2Point>(mb.get(), lc.body_b, nullptr,
+        con = std::make_unique<btMultiBodyPoint2Point>(mb.get(), link(lc.body_b), nullptr,
                                                        to_bt(Eigen::Vector3d(X_CbJ.translation())),
                                                        to_bt(Eigen::Vector3d(lc.X_AF.translation())));
       add_constraint(std::move(con));
@@ -377,13 +412,13 @@ void World::Impl::add_constraints() {
       const Eigen::Isometry3d X_CaF = X_BC[lc.body_a].inverse() * lc.X_AF;
       std::unique_ptr<btMultiBodyConstraint> con;
       if (lc.fixed)
-        con = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), lc.body_a, mb.get(), lc.body_b,
+        con = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), link(lc.body_a), mb.get(), link(lc.body_b),
                                                            to_bt(Eigen::Vector3d(X_CaF.translation())),
                                                            to_bt(Eigen::Vector3d(X_CbJ.translation())),
                                                            to_bt(Eigen::Matrix3d(X_CaF.linear())),
                                                            to_bt(Eigen::Matrix3d(X_CbJ.linear())));
       else
-        con = std::make_unique<btMultiBodyPoint2Point>(mb.get(), lc.body_a, mb.get(), lc.body_b,
+        con = std::make_unique<btMultiBodyPoint2Point>(mb.get(), link(lc.body_a), mb.get(), link(lc.body_b),
                                                        to_bt(Eigen::Vector3d(X_CaF.translation())),
                                                        to_bt(Eigen::Vector3d(X_CbJ.translation())));
       add_constraint(std::move(con));
@@ -394,7 +429,7 @@ void World::Impl::add_constraints() {
   for (const JointInfo& j : model.joints) {
     if (j.iv < 0 || !(std::isfinite(j.lower) || std::isfinite(j.upper))) continue;
     const double lower = std::isfinite(j.lower) ? j.lower : -1e9, upper = std::isfinite(j.upper) ? j.upper : 1e9;
-    auto limit = std::make_unique<JointLimitConstraint>(mb.get(), j.body, lower, upper);
+    auto limit = std::make_unique<JointLimitConstraint>(mb.get(), link(j.body), lower, upper);
     add_constraint(std::move(limit));
     ++stats.limit_constraints;
   }
@@ -403,7 +438,7 @@ void World::Impl::add_constraints() {
   // otherwise, implicitly (a torque -friction sign(v) would chatter about rest).
   for (const JointInfo& j : model.joints) {
     if (!(j.friction > 0)) continue;
-    auto row = std::make_unique<btMultiBodyJointMotor>(mb.get(), j.body, 0.0, j.friction * options.dt);
+    auto row = std::make_unique<btMultiBodyJointMotor>(mb.get(), link(j.body), 0.0, j.friction * options.dt);
     row->finalizeMultiDof();
     friction_rows.emplace_back(row.get(), static_cast<int>(&j - model.joints.data()));
     world->addMultiBodyConstraint(row.get());
@@ -553,7 +588,7 @@ void World::attach(int index, FrameId frame) {
   const Eigen::Isometry3d X_WO = object_pose(index);
   const Eigen::Isometry3d X_CO = X_WC.inverse() * X_WO;
   o.attachment = std::make_unique<btMultiBodyFixedConstraint>(
-      s.mb.get(), body, o.body.get(), to_bt(Eigen::Vector3d(X_CO.translation())), btVector3(0, 0, 0),
+      s.mb.get(), s.link(body), o.body.get(), to_bt(Eigen::Vector3d(X_CO.translation())), btVector3(0, 0, 0),
       to_bt(Eigen::Matrix3d(X_CO.linear())), btMatrix3x3::getIdentity());
   o.attachment->setMaxAppliedImpulse(kMaxImpulse);
   o.attachment->finalizeMultiDof();
@@ -582,7 +617,7 @@ int World::add_point_closure(int body_a, const Eigen::Vector3d& p_A, int body_b,
   const Eigen::Isometry3d X_a = body_pose(body_a), X_b = body_pose(body_b);
   const Eigen::Vector3d d_null = s.unmovable_offset(body_a, X_a * p_A, body_b, X_b * p_B);
   const Eigen::Vector3d p_B_held = p_B + X_b.linear().transpose() * d_null;
-  auto con = std::make_unique<btMultiBodyPoint2Point>(s.mb.get(), body_a, s.mb.get(), body_b,
+  auto con = std::make_unique<btMultiBodyPoint2Point>(s.mb.get(), s.link(body_a), s.mb.get(), s.link(body_b),
                                                       to_bt(Eigen::Vector3d(s.X_BC[body_a].inverse() * p_A)),
                                                       to_bt(Eigen::Vector3d(s.X_BC[body_b].inverse() * p_B_held)));
   s.add_constraint(std::move(con));
@@ -601,15 +636,18 @@ void World::set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
   coupling_jacobian(m, s.data);
   const Eigen::VectorXd v_all = s.data.dqall_dq * v;
   for (const JointInfo& j : m.joints) {
-    s.mb->setJointPos(j.body, s.data.q_all[j.iq_all]);
-    s.mb->setJointVel(j.body, v_all[j.iv_all]);
+    if (j.type == JointType::Floating) {
+      s.set_base_state(j, s.data.q_all.data() + j.iq_all, v_all.data() + j.iv_all);
+      continue;
+    }
+    s.mb->setJointPos(s.link(j.body), s.data.q_all[j.iq_all]);
+    s.mb->setJointVel(s.link(j.body), v_all[j.iv_all]);
   }
   // Springs relaxed: each motor where its link is.
-  const int n = static_cast<int>(m.bodies.size());
   for (size_t k = 0; k < m.motors.size(); ++k) {
     const JointInfo& j = m.joints[m.motors[k]];
-    s.mb->setJointPos(n + static_cast<int>(k), s.data.q_all[j.iq_all]);
-    s.mb->setJointVel(n + static_cast<int>(k), v_all[j.iv_all]);
+    s.mb->setJointPos(s.motor_link(static_cast<int>(k)), s.data.q_all[j.iq_all]);
+    s.mb->setJointVel(s.motor_link(static_cast<int>(k)), v_all[j.iv_all]);
   }
   s.mb->forwardKinematics(s.scratch_q, s.scratch_m);
   s.mb->updateCollisionObjectWorldTransforms(s.scratch_q, s.scratch_m);
@@ -624,10 +662,9 @@ void World::set_motor_state(const Eigen::Ref<const Eigen::VectorXd>& theta, cons
                 std::to_string(theta_dot.size()) + " entries, the model '" + s.model.name + "' has " +
                 std::to_string(motors) + " elastic joints");
   if (!theta.allFinite() || !theta_dot.allFinite()) throw Error("simulation: the motor state is not finite");
-  const int n = static_cast<int>(s.model.bodies.size());
   for (int k = 0; k < motors; ++k) {
-    s.mb->setJointPos(n + k, theta[k]);
-    s.mb->setJointVel(n + k, theta_dot[k]);
+    s.mb->setJointPos(s.motor_link(k), theta[k]);
+    s.mb->setJointVel(s.motor_link(k), theta_dot[k]);
   }
   s.mb->forwardKinematics(s.scratch_q, s.scratch_m);
   s.mb->updateCollisionObjectWorldTransforms(s.scratch_q, s.scratch_m);
@@ -648,14 +685,54 @@ void World::set_link_torque(const Eigen::Ref<const Eigen::VectorXd>& tau) {
 
 void World::Impl::read_state() {
   for (const JointInfo& j : model.joints) {
-    q_all[j.iq_all] = mb->getJointPos(j.body);
-    v_all[j.iv_all] = mb->getJointVel(j.body);
+    if (j.type == JointType::Floating) {
+      read_base_state(j);
+      continue;
+    }
+    q_all[j.iq_all] = mb->getJointPos(link(j.body));
+    v_all[j.iv_all] = mb->getJointVel(link(j.body));
   }
-  const int n = static_cast<int>(model.bodies.size());
   for (int k = 0; k < motor_q.size(); ++k) {
-    motor_q[k] = mb->getJointPos(n + k);
-    motor_v[k] = mb->getJointVel(n + k);
+    motor_q[k] = mb->getJointPos(motor_link(k));
+    motor_v[k] = mb->getJointVel(motor_link(k));
   }
+}
+
+// The floating root's coordinates (position, quaternion w x y z of its joint motion) and body
+// twist (configuration.hpp) to Bullet's base: the pose of its inertia frame C, the velocity of its
+// centre of mass and the angular velocity, both in world axes.
+void World::Impl::set_base_state(const JointInfo& j, const double* q, const double* v) {
+  const Body& b = model.bodies[j.body];
+  const Eigen::Isometry3d X_WB = b.X_PJ * joint_motion(j, q);
+  mb->setBaseWorldTransform(to_bt(Eigen::Isometry3d(X_WB * X_BC[j.body])));
+  const Eigen::Matrix3d& R = X_WB.linear();
+  const Eigen::Vector3d w_W = R * Eigen::Vector3d(v[3], v[4], v[5]);
+  const Eigen::Vector3d v_com = R * Eigen::Vector3d(v[0], v[1], v[2]) + w_W.cross(R * b.com);
+  mb->setBaseVel(to_bt(v_com));
+  mb->setBaseOmega(to_bt(w_W));
+}
+
+void World::Impl::read_base_state(const JointInfo& j) {
+  const Body& b = model.bodies[j.body];
+  const Eigen::Isometry3d X_WB = to_eigen(mb->getBaseWorldTransform()) * X_BC[j.body].inverse();
+  // The joint motion: X_PJ^-1 X_WB (the root hangs from the world by X_PJ).
+  const Eigen::Isometry3d M = b.X_PJ.inverse() * X_WB;
+  Eigen::Quaterniond r(M.linear());
+  r.normalize();
+  // The sign of the quaternion kept from the last state (both are the same rotation).
+  const double dot = r.w() * q_all[j.iq_all + 3] + r.x() * q_all[j.iq_all + 4] + r.y() * q_all[j.iq_all + 5] +
+                     r.z() * q_all[j.iq_all + 6];
+  if (dot < 0) r.coeffs() = -r.coeffs();
+  q_all.segment<3>(j.iq_all) = M.translation();
+  q_all[j.iq_all + 3] = r.w();
+  q_all[j.iq_all + 4] = r.x();
+  q_all[j.iq_all + 5] = r.y();
+  q_all[j.iq_all + 6] = r.z();
+  const Eigen::Matrix3d& R = X_WB.linear();
+  const Eigen::Vector3d w_W = to_eigen(mb->getBaseOmega());
+  const Eigen::Vector3d v_origin = to_eigen(mb->getBaseVel()) - w_W.cross(R * b.com);
+  v_all.segment<3>(j.iv_all) = R.transpose() * v_origin;
+  v_all.segment<3>(j.iv_all + 3) = R.transpose() * w_W;
 }
 
 std::string World::Impl::collider_name(const btCollisionObject* object) const {
@@ -672,12 +749,13 @@ void World::Impl::check_divergence() {
                               " s): " + body + " " + what,
                           steps, time, body);
   };
-  for (const JointInfo& j : model.joints) {
-    const double q = q_all[j.iq_all], v = v_all[j.iv_all];
-    if (!std::isfinite(q) || !std::isfinite(v)) fail("link '" + model.bodies[j.body].name + "'", "has no finite state");
-    if (std::abs(v) > options.divergence_speed)
-      fail("link '" + model.bodies[j.body].name + "'", "moves at " + format_number(v) + " (joint '" + j.name + "')");
-  }
+  for (const JointInfo& j : model.joints)
+    for (int k = 0; k < j.nv; ++k) {
+      const double q = q_all[j.iq_all + k], v = v_all[j.iv_all + k];
+      if (!std::isfinite(q) || !std::isfinite(v)) fail("link '" + model.bodies[j.body].name + "'", "has no finite state");
+      if (std::abs(v) > options.divergence_speed)
+        fail("link '" + model.bodies[j.body].name + "'", "moves at " + format_number(v) + " (joint '" + j.name + "')");
+    }
   for (int k = 0; k < motor_q.size(); ++k) {
     // The name only when it fails: this runs every step and must not allocate.
     auto name = [&] { return "the motor of joint '" + model.joints[model.motors[k]].name + "'"; };
@@ -738,7 +816,7 @@ Eigen::Vector3d World::Impl::unmovable_offset(int a, const Eigen::Vector3d& pa_W
   // minitaur's legs, whose axes are parallel to 5 digits, have 4e-5 out of their plane, where
   // closing its 1e-5 m took 0.7 rad of the joints.
   constexpr double kUnmovable = 1e-3;
-  for (int k = 0; k < model.nq; ++k) ff_q[k] = q_all[model.joints[model.independent[k]].iq_all];
+  gather_q(model, q_all, ff_q);
   fk(model, data, ff_q);
   Eigen::Matrix<double, 6, Eigen::Dynamic> Ja(6, model.nv), Jb(6, model.nv);
   jacobian(model, data, FrameId{a, -1}, Expressed::World, Ja);
@@ -764,22 +842,33 @@ Eigen::Vector3d World::Impl::unmovable_offset(int a, const Eigen::Vector3d& pa_W
 void World::Impl::apply_torques() {
   mb->clearForcesAndTorques();
   tau_all_applied.setZero();
-  for (int k = 0; k < model.nv; ++k) {
-    const JointInfo& j = model.joints[model.independent[k]];
-    tau_all_applied[j.iv_all] = (j.motor < 0 ? tau[k] : 0.0) + tau_link[k];
+  for (int ji : model.independent) {
+    const JointInfo& j = model.joints[ji];
+    for (int c = 0; c < j.nv; ++c) tau_all_applied[j.iv_all + c] = (j.motor < 0 ? tau[j.iv + c] : 0.0) + tau_link[j.iv + c];
   }
   // The springs of elastic joints at the start of the step: on the link, and back on the motor
   // with the actuator's torque.
-  const int n = static_cast<int>(model.bodies.size());
   for (int k = 0; k < motor_q.size(); ++k) {
     const JointInfo& j = model.joints[model.motors[k]];
     const Elastic& e = *j.elastic;
     const double spring = e.stiffness * (motor_q[k] - q_all[j.iq_all]) + e.damping * (motor_v[k] - v_all[j.iv_all]);
     tau_all_applied[j.iv_all] += spring;
-    mb->addJointTorque(n + k, tau[j.iv] - spring);
+    mb->addJointTorque(motor_link(k), tau[j.iv] - spring);
   }
   if (has_losses) add_loss_torques();
-  for (const JointInfo& j : model.joints) mb->addJointTorque(j.body, tau_all_applied[j.iv_all]);
+  for (const JointInfo& j : model.joints) {
+    if (j.type != JointType::Floating) {
+      mb->addJointTorque(link(j.body), tau_all_applied[j.iv_all]);
+      continue;
+    }
+    // The root's generalised force, [force; torque about the body origin] in body axes, as a
+    // force at the centre of mass and a torque about it in world axes.
+    const Eigen::Matrix3d R = to_eigen(mb->getBaseWorldTransform()).linear() * X_BC[j.body].linear().transpose();
+    const Eigen::Vector3d f = R * Eigen::Vector3d(tau_all_applied.segment<3>(j.iv_all));
+    const Eigen::Vector3d n_o = R * Eigen::Vector3d(tau_all_applied.segment<3>(j.iv_all + 3));
+    mb->addBaseForce(to_bt(f));
+    mb->addBaseTorque(to_bt(Eigen::Vector3d(n_o - (R * model.bodies[j.body].com).cross(f))));
+  }
 }
 
 // Armature and viscous damping, which Bullet's multibody does not have, as joint torques that
@@ -792,7 +881,7 @@ void World::Impl::apply_torques() {
 // that a. Rows (contacts, limits) act on top of it with the rigid bodies' inertia; the friction
 // rows are scaled to what the armature and the damping make of an impulse (below).
 void World::Impl::add_loss_torques() {
-  for (int k = 0; k < model.nq; ++k) loss_q[k] = q_all[model.joints[model.independent[k]].iq_all];
+  gather_q(model, q_all, loss_q);
   crba(model, loss_data, loss_q, loss_M);  // M_rigid + G'AG; also fills G (dqall_dq)
   if (!friction_rows.empty()) {
     // The rigid bodies' M alone (Bullet's), for the friction rows.
@@ -860,8 +949,8 @@ void World::Impl::add_loss_torques() {
 bool World::Impl::feeds_forward() const {
   if (options.integrator != Integrator::Rk4 || constraints.empty()) return false;
   // The probe steps the whole world: free objects would move twice (and an attached one is held
-  // by a row of its own). A floating root is not in the all-coordinate dynamics, nor are the
-  // rotors of elastic joints.
+  // by a row of its own). A floating root is Bullet's base, not a joint of the probe's copy, nor
+  // are the rotors of elastic joints in the all-coordinate dynamics.
   for (const auto& o : objects)
     if (o->spec.mass > 0) return false;
   for (const JointInfo& j : model.joints)
@@ -882,16 +971,16 @@ void World::Impl::rk4_step_with_constraint_forces() {
   mb->useRK4Integration(false);
   world->stepSimulation(options.dt, 0, options.dt);
   for (const JointInfo& j : model.joints) {
-    ff_a_all[j.iv_all] = (mb->getJointVel(j.body) - v_all[j.iv_all]) / options.dt;
-    mb->setJointPos(j.body, q_all[j.iq_all]);
-    mb->setJointVel(j.body, v_all[j.iv_all]);
+    ff_a_all[j.iv_all] = (mb->getJointVel(link(j.body)) - v_all[j.iv_all]) / options.dt;
+    mb->setJointPos(link(j.body), q_all[j.iq_all]);
+    mb->setJointVel(link(j.body), v_all[j.iv_all]);
   }
   mb->forwardKinematics(scratch_q, scratch_m);
   mb->updateCollisionObjectWorldTransforms(scratch_q, scratch_m);
-  for (int k = 0; k < model.nq; ++k) ff_q[k] = q_all[model.joints[model.independent[k]].iq_all];
+  gather_q(model, q_all, ff_q);
   detail::rnea_all(model, ff_data, ff_q, v_all, ff_a_all, options.gravity);
   mb->clearForcesAndTorques();
-  for (const JointInfo& j : model.joints) mb->addJointTorque(j.body, ff_data.tau_all[j.iv_all]);
+  for (const JointInfo& j : model.joints) mb->addJointTorque(link(j.body), ff_data.tau_all[j.iv_all]);
   for (const auto& c : constraints) world->removeMultiBodyConstraint(c.get());
   mb->useRK4Integration(true);
   world->stepSimulation(options.dt, 0, options.dt);
@@ -902,10 +991,10 @@ void World::Impl::rk4_step_with_constraint_forces() {
   // stay: the next probe makes them agree, and projecting them too would take energy (1e-6 of
   // the Panda's in 0.3 s).
   read_state();
-  for (int k = 0; k < model.nq; ++k) ff_q[k] = q_all[model.joints[model.independent[k]].iq_all];
+  gather_q(model, q_all, ff_q);
   expand_dependent(model, data, ff_q);
   for (const JointInfo& j : model.joints)
-    if (j.iq < 0) mb->setJointPos(j.body, data.q_all[j.iq_all]);
+    if (j.iq < 0) mb->setJointPos(link(j.body), data.q_all[j.iq_all]);
   mb->forwardKinematics(scratch_q, scratch_m);
   mb->updateCollisionObjectWorldTransforms(scratch_q, scratch_m);
 }
@@ -920,21 +1009,24 @@ const Eigen::VectorXd& World::motor_v() const { return impl_->motor_v; }
 Eigen::VectorXd World::q() const {
   const Model& m = impl_->model;
   Eigen::VectorXd q(m.nq);
-  for (int k = 0; k < m.nq; ++k) q[k] = impl_->q_all[m.joints[m.independent[k]].iq_all];
+  gather_q(m, impl_->q_all, q);
   return q;
 }
 
 Eigen::VectorXd World::v() const {
   const Model& m = impl_->model;
   Eigen::VectorXd v(m.nv);
-  for (int k = 0; k < m.nv; ++k) v[k] = impl_->v_all[m.joints[m.independent[k]].iv_all];
+  for (int ji : m.independent) {
+    const JointInfo& j = m.joints[ji];
+    v.segment(j.iv, j.nv) = impl_->v_all.segment(j.iv_all, j.nv);
+  }
   return v;
 }
 
 Eigen::Isometry3d World::body_pose(int body) const {
   const Impl& s = *impl_;
   detail::check_index("World::body_pose", "body", "bodies", body, static_cast<long>(s.model.bodies.size()), &s.model);
-  return to_eigen(s.mb->getLink(body).m_cachedWorldTransform) * s.X_BC[body].inverse();
+  return to_eigen(s.link_transform(body)) * s.X_BC[body].inverse();
 }
 
 double World::coupling_residual() const {
@@ -970,8 +1062,8 @@ double World::energy() const {
   const Eigen::Vector3d g = s.options.gravity;
   double e = 0;
   for (int i = 0; i < static_cast<int>(s.model.bodies.size()); ++i) {
-    const Eigen::Vector3d w = to_eigen(s.scratch_omega[i + 1]), v = to_eigen(s.scratch_vel[i + 1]);
-    const Eigen::Vector3d p = to_eigen(s.mb->getLink(i).m_cachedWorldTransform.getOrigin());
+    const Eigen::Vector3d w = to_eigen(s.scratch_omega[s.link(i) + 1]), v = to_eigen(s.scratch_vel[s.link(i) + 1]);
+    const Eigen::Vector3d p = to_eigen(s.link_transform(i).getOrigin());
     e += 0.5 * s.mass[i] * v.squaredNorm() + 0.5 * w.dot(s.inertia[i].cwiseProduct(w)) - s.mass[i] * g.dot(p);
   }
   // The motors spin (their centres stay put or move across gravity) and their springs store energy.
@@ -989,6 +1081,29 @@ double World::energy() const {
          o->spec.mass * g.dot(to_eigen(b.getWorldTransform().getOrigin()));
   }
   return e;
+}
+
+World::Momentum World::momentum() const {
+  Impl& s = *impl_;
+  s.mb->forwardKinematics(s.scratch_q, s.scratch_m);
+  s.mb->compTreeLinkVelocities(s.scratch_omega.data(), s.scratch_vel.data());
+  Momentum out;
+  double total = 0;
+  const int n = static_cast<int>(s.model.bodies.size());
+  for (int i = 0; i < n; ++i) {
+    out.com += s.mass[i] * to_eigen(s.link_transform(i).getOrigin());
+    total += s.mass[i];
+  }
+  if (total > 0) out.com /= total;
+  for (int i = 0; i < n; ++i) {
+    // Bullet's velocities are in each link's inertia frame, at its centre of mass.
+    const btTransform X = s.link_transform(i);
+    const Eigen::Matrix3d R = to_eigen(X).linear();
+    const Eigen::Vector3d w = to_eigen(s.scratch_omega[s.link(i) + 1]), v = R * to_eigen(s.scratch_vel[s.link(i) + 1]);
+    out.p += s.mass[i] * v;
+    out.L += (to_eigen(X.getOrigin()) - out.com).cross(s.mass[i] * v) + R * s.inertia[i].cwiseProduct(w);
+  }
+  return out;
 }
 
 const std::vector<Contact>& World::contacts() const {

@@ -414,6 +414,72 @@ TEST(Cli, SimulatePassiveSwingsFreelyAndKeepsItsEnergy) {
   EXPECT_LT(j["energy"]["max_relative_drift"].get<double>(), 1e-9);  // measured 4e-11
 }
 
+// --floating-base frees a robot's root (issue 11): the quadruped stands on the ground under PD,
+// falls ballistically without it, and keeps its momentum with no gravity while a leg swings.
+TEST(Cli, SimulateFloatingBase) {
+  const klimt::test::TempDir tmp("klimt_cli_floating");
+  const std::string robot = src("assets/robots/quadruped.yaml"), csv = (tmp / "stand.csv").string();
+  const CliRun stand = klimt_cli("simulate " + robot + " --floating-base --base-xyz 0,0,0.42 --ground --controller pd "
+                                 "--duration 2 --json --csv " + csv);
+  ASSERT_EQ(stand.code, 0) << stand.err;
+  const auto j = nlohmann::json::parse(stand.out);
+  EXPECT_EQ(j["base"]["link"], "torso");
+  // Standing, not lying on the ground: with the default PD gains (diag(M) omega^2) the knees give
+  // 0.15 rad and the landing sets it back 7.6 cm (measured); it stands at 0.373 m.
+  EXPECT_GT(j["base"]["xyz"][2].get<double>(), 0.33);
+  EXPECT_LT(std::abs(j["base"]["xyz"][0].get<double>()), 0.15);
+  EXPECT_LT(std::abs(j["momentum"]["linear"][2].get<double>()), 0.1);
+  EXPECT_FALSE(j["joints"].contains("torso"));  // the root is no joint of the table
+  EXPECT_TRUE(j["joints"].contains("fl_knee"));
+  std::ifstream f(csv);
+  std::string header;
+  std::getline(f, header);
+  EXPECT_NE(header.find(",base.x,base.y,base.z,base.qw,base.qx,base.qy,base.qz,com.x,com.y,com.z,p.x,p.y,p.z,L.x,L.y,L.z"),
+            std::string::npos) << header;
+  // Free fall: the centre of mass drops by g t^2 / 2 whatever the legs do.
+  const CliRun fall = klimt_cli("simulate " + robot + " --floating-base --base-xyz 0,0,5 --passive --duration 0.5 --json");
+  ASSERT_EQ(fall.code, 0) << fall.err;
+  const auto jf = nlohmann::json::parse(fall.out);
+  // (its momentum: M g t, M = 11.6 kg, t = 0.5 s)
+  EXPECT_NEAR(jf["momentum"]["linear"][2].get<double>(), -11.6 * 9.80665 * 0.5, 1e-6);
+  EXPECT_NEAR(jf["momentum"]["linear"][0].get<double>(), 0, 1e-9);
+  EXPECT_LT(jf["base"]["xyz"][2].get<double>(), 5 - 1.2);
+  // No gravity, a hip set swinging: the momentum of the whole stays what it was (to Bullet's
+  // first-order integration of a free base: 0.4 % of it in 1 s, see floating_sim_test.cpp).
+  const std::string csv2 = (tmp / "swing.csv").string();
+  const CliRun swing = klimt_cli("simulate " + robot + " --floating-base --base-xyz 0,0,1 --passive --gravity 0,0,0 "
+                                 "--qd0 fl_hip=3,hr_knee=-2 --duration 1 --rate 0 --csv " + csv2);
+  ASSERT_EQ(swing.code, 0) << swing.err;
+  std::ifstream g(csv2);
+  std::string line, first, last;
+  std::getline(g, header);
+  std::getline(g, first);
+  while (std::getline(g, line)) last = line;
+  auto tail6 = [](const std::string& row) {
+    std::vector<double> v;
+    std::stringstream ss(row);
+    for (std::string cell; std::getline(ss, cell, ',');) v.push_back(std::stod(cell));
+    return std::vector<double>(v.end() - 6, v.end());  // p.x .. L.z
+  };
+  const std::vector<double> a = tail6(first), b = tail6(last);
+  double moving = 0;
+  for (int k = 0; k < 6; ++k) {
+    EXPECT_NEAR(a[k], b[k], 1e-2 * std::max(std::abs(a[k]), 0.1)) << k;
+    moving += std::abs(a[k]);
+  }
+  EXPECT_GT(moving, 0.1);
+  // Refused: a root that already moves, options that do not go together, values of the wrong shape.
+  const fs::path pendulum = tmp / "pendulum.yaml";
+  std::ofstream(pendulum) << kPendulum;
+  for (const std::string& args : {"simulate " + pendulum.string() + " --floating-base",
+                                  "simulate " + robot + " --base-xyz 0,0,1",
+                                  "simulate " + robot + " --floating-base --gravity 0,-9.8",
+                                  "simulate " + robot + " --floating-base --qd0 elbow=1"}) {
+    SCOPED_TRACE(args);
+    expect_one_message(klimt_cli(args));
+  }
+}
+
 TEST(Cli, SimulateFollowsAPositionInput) {
   const klimt::test::TempDir tmp("klimt_cli_position");
   const fs::path model = tmp / "pendulum.yaml", input = tmp / "positions.csv", csv = tmp / "out.csv";

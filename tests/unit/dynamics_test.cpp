@@ -141,16 +141,5 @@ TEST(Dynamics, EnergyBalance) {
   EXPECT_NEAR(power, (kinetic(h) - kinetic(-h)) / (2 * h), 1e-6);
 }
 
-TEST(Dynamics, FloatingJointsAreRefused) {
-  const Model m = compile(read_yaml_robot(
-      "name: f\nlinks: [{name: b, joint: {type: floating}, inertial: {mass: 1, inertia: [1, 1, 1, 0, 0, 0]}}]\nbases: [{name: b}]\n",
-      "f.yaml"));
-  Data d(m);
-  Eigen::VectorXd tau(6);
-  Eigen::VectorXd q = m.q_initial;
-  test::expect_error([&] { rnea(m, d, q, Eigen::VectorXd::Zero(6), Eigen::VectorXd::Zero(6), tau); },
-                     {"floating joints are not supported"});
-}
-
 }  // namespace
 }  // namespace klimt

@@ -89,16 +89,16 @@ bases: [{name: body, origin: {xyz: [0, 0, 1], rpy: [0.1, 0.2, 0.3]}}]
   const FrameId tip = find_frame(m, "tip");
   Eigen::Matrix<double, 6, Eigen::Dynamic> J(6, 7);
   jacobian(m, d, tip, Expressed::World, J);
-  // Velocity v integrated over a small dt: translations in the joint frame, rotation as
-  // q <- exp(w dt) q in joint axes.
+  // Velocity v integrated over a small dt by hand: the body twist, both parts in body axes
+  // (configuration.hpp), so p <- p + R v dt and r <- r exp(w dt).
   Eigen::VectorXd v(7);
   v << 0.3, -0.1, 0.2, 0.5, -0.4, 0.2, 0.7;
   const double dt = 1e-7;
   const Eigen::Quaterniond r(q[3], q[4], q[5], q[6]);
   const Eigen::Vector3d w = v.segment<3>(3);
-  const Eigen::Quaterniond r2 = Eigen::Quaterniond(Eigen::AngleAxisd(w.norm() * dt, w.normalized())) * r;
+  const Eigen::Quaterniond r2 = r * Eigen::Quaterniond(Eigen::AngleAxisd(w.norm() * dt, w.normalized()));
   Eigen::VectorXd q2 = q;
-  q2.head<3>() += v.head<3>() * dt;
+  q2.head<3>() += r.normalized() * Eigen::Vector3d(v.head<3>()) * dt;
   q2.segment<4>(3) << r2.w(), r2.x(), r2.y(), r2.z();
   q2[7] += v[6] * dt;
   fk(m, d2, q2);

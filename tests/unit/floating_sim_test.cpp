@@ -1,0 +1,165 @@
+// Floating bases in the simulator (issue 11): Bullet's free multibody against klimt's own
+// floating dynamics (an independent implementation of the same physics), momentum kept without
+// gravity, and a quadruped standing on the ground under PD.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+
+#include "klimt/configuration.hpp"
+#include "klimt/dynamics.hpp"
+#include "klimt/io.hpp"
+#include "klimt/sim.hpp"
+#include "floating_support.hpp"
+#include "test_support.hpp"
+
+namespace klimt {
+namespace {
+
+// A free torso with a two-link arm whose joints are not parallel (as in floating_base_test).
+const char* kChain = R"(
+name: free_arm
+links:
+  - {name: torso, joint: {type: floating}, inertial: {mass: 3, com: [0.02, -0.01, 0.1], inertia: [0.05, 0.04, 0.03, 0.002, 0, 0]},
+     successors: [{name: upper, origin: {xyz: [0.2, 0, 0.1]}}]}
+  - {name: upper, joint: {type: revolute, axis: [0, 1, 0]}, inertial: {mass: 1, com: [0.15, 0, 0], inertia: [0.002, 0.01, 0.01, 0, 0, 0]},
+     successors: [{name: fore, origin: {xyz: [0.3, 0, 0]}}]}
+  - {name: fore, joint: {type: revolute, axis: [0, 0, 1]}, inertial: {mass: 0.6, com: [0.12, 0.01, 0], inertia: [0.001, 0.005, 0.005, 0, 0, 0]}}
+bases: [{name: torso, origin: {xyz: [0, 0, 1]}}]
+)";
+
+using test::rk4_step;
+
+sim::WorldOptions free_space(const Eigen::Vector3d& gravity) {
+  sim::WorldOptions o;
+  o.ground = false;
+  o.integrator = sim::Integrator::Rk4;
+  o.gravity = gravity;
+  return o;
+}
+
+// Bullet integrates a free base to first order only, RK4 or not: what it leaves of a conserved
+// quantity halves with the step (measured without gravity over 1 s at 1 kHz: momentum 2.1e-4,
+// angular momentum 3.5e-5, energy 2.7e-5 J of 0.29 J, each half at 0.5 kHz; Euler three times
+// that). So these tests run at two steps and ask for small errors that fall with the step: the
+// two dynamics converge to the same motion, and it keeps what physics keeps.
+struct Gap {
+  double pose = 0, twist = 0;
+};
+
+Gap bullet_against_klimt(const Model& m, double dt) {
+  Eigen::VectorXd q = m.q_initial, v(m.nv);
+  q.segment<4>(3) = Eigen::Vector4d(std::cos(0.2), 0.3 * std::sin(0.2), 0, std::sin(0.2) * std::sqrt(0.91));
+  q[7] = 0.4;
+  q[8] = -0.7;
+  v << 0.2, -0.1, 0.3, 0.5, -0.8, 0.4, 2.0, -1.5;
+  sim::WorldOptions o = free_space(kGravity);
+  o.dt = dt;
+  sim::World world(m, o);
+  world.set_state(q, v);
+  // The state reads back as it was set (the conversions to Bullet's base and back).
+  EXPECT_LT((world.q() - q).norm(), 1e-14);
+  EXPECT_LT((world.v() - v).norm(), 1e-13);
+  Data d(m);
+  for (int k = 0; k < static_cast<int>(std::lround(0.5 / dt)); ++k) {
+    world.step();
+    rk4_step(m, d, q, v, dt, kGravity);
+  }
+  // It fell: 0.5 g t^2 of its centre of mass, about 1.2 m.
+  EXPECT_LT(world.q()[2], 0.2);
+  Eigen::VectorXd dq(m.nv);
+  difference(m, q, world.q(), dq);
+  return {dq.norm(), (world.v() - v).norm()};
+}
+
+TEST(FloatingSim, BulletsFreeMultibodyFollowsKlimtsDynamics) {
+  const Model m = compile(read_yaml_robot(kChain, "free_arm.yaml"));
+  // Half a second of tumbling while falling: the same pose and twist (measured at 1 kHz: 3.4e-5
+  // and 1.6e-4).
+  const Gap a = bullet_against_klimt(m, 1e-3), b = bullet_against_klimt(m, 5e-4);
+  EXPECT_LT(a.pose, 2e-4);
+  EXPECT_LT(a.twist, 1e-3);
+  EXPECT_LT(b.pose, 0.6 * a.pose);
+  EXPECT_LT(b.twist, 0.6 * a.twist);
+}
+
+TEST(FloatingSim, WithoutGravityMomentumIsKept) {
+  const Model m = compile(read_yaml_robot(kChain, "free_arm.yaml"));
+  Eigen::VectorXd v(m.nv);
+  v << 0.2, -0.1, 0.3, 0.5, -0.8, 0.4, 2.0, -1.5;
+  auto drift = [&](double dt) {
+    sim::WorldOptions o = free_space(Eigen::Vector3d::Zero());
+    o.dt = dt;
+    sim::World world(m, o);
+    world.set_state(m.q_initial, v);
+    const sim::World::Momentum start = world.momentum();
+    const double e0 = world.energy();
+    EXPECT_GT(start.p.norm(), 0.1);  // it moves
+    for (int k = 0; k < static_cast<int>(std::lround(1.0 / dt)); ++k) world.step();
+    const sim::World::Momentum end = world.momentum();
+    return std::array<double, 4>{(end.p - start.p).norm(), (end.L - start.L).norm(), std::abs(world.energy() - e0) / e0,
+                                 (end.com - start.com - start.p / 4.6).norm()};
+  };
+  const std::array<double, 4> a = drift(1e-3), b = drift(5e-4);
+  EXPECT_LT(a[0], 2e-3);
+  EXPECT_LT(a[1], 4e-4);
+  EXPECT_LT(a[2], 1e-3);
+  EXPECT_LT(a[3], 1e-3);
+  for (int k = 0; k < 4; ++k) EXPECT_LT(b[k], 0.6 * a[k]) << k;
+}
+
+// The quadruped of assets/robots, freed and dropped 1.5 cm onto the ground, holding its standing
+// pose with PD on its eight joints: it lands, sags a little and stays up, level, where it fell.
+TEST(FloatingSim, AQuadrupedStandsOnTheGroundUnderPd) {
+  Chain c = load_robot(test::source_path("assets/robots/quadruped.yaml"));
+  free_root(c);
+  const Model m = compile(c);
+  ASSERT_EQ(m.nv, 14);
+  sim::WorldOptions wo;
+  wo.ground = true;
+  wo.ground_touches_robot = true;
+  sim::World world(m, wo);
+  Eigen::VectorXd q0 = m.q_initial;
+  q0[2] = 0.42;
+  world.set_state(q0, Eigen::VectorXd::Zero(m.nv));
+  sim::SimulationOptions so;
+  so.controller.kind = sim::ControllerKind::Pd;
+  so.controller.kp = Eigen::VectorXd::Constant(m.nv, 300);
+  so.controller.kd = Eigen::VectorXd::Constant(m.nv, 6);
+  sim::Simulation s(world, so);
+  s.run_until(3.0);
+  const Eigen::VectorXd q = world.q();
+  // The knee's load, a quarter of 11.6 kg at 0.113 m, against kp 300: a sag of about 0.01 rad.
+  EXPECT_GT(q[2], 0.38);
+  EXPECT_LT(q[2], 0.41);
+  const Eigen::Quaterniond r(q[3], q[4], q[5], q[6]);
+  EXPECT_LT(Eigen::AngleAxisd(r).angle(), 0.05);
+  EXPECT_LT(q.head<2>().norm(), 0.02);
+  for (int k = 7; k < m.nq; ++k) EXPECT_NEAR(q[k], q0[k], 0.05) << m.joints[k - 6].name;
+  // Standing still: the momentum is gone, the centre of mass above the feet.
+  const sim::World::Momentum mo = world.momentum();
+  EXPECT_LT(mo.p.norm(), 1e-2);
+  EXPECT_LT(mo.com.head<2>().norm(), 0.02);
+  int feet = 0;
+  for (const sim::Contact& ct : world.contacts()) feet += ct.body_a == "ground" || ct.body_b == "ground";
+  EXPECT_GE(feet, 4);
+  // The recording carries the base and the momentum columns.
+  const std::string csv = s.recording().csv();
+  EXPECT_NE(csv.find(",base.x,base.y,base.z,base.qw,base.qx,base.qy,base.qz,com.x,com.y,com.z,p.x,p.y,p.z,L.x,L.y,L.z\n"),
+            std::string::npos);
+  EXPECT_EQ(csv.find("q.torso"), std::string::npos);
+}
+
+TEST(FloatingSim, AFloatingJointOffTheRootIsRefused) {
+  const Model m = compile(read_yaml_robot(R"(
+name: two
+links:
+  - {name: a, joint: {type: revolute, axis: [0, 0, 1]}, inertial: {mass: 1, inertia: [1, 1, 1, 0, 0, 0]}, successors: [{name: b}]}
+  - {name: b, joint: {type: floating}, inertial: {mass: 1, inertia: [1, 1, 1, 0, 0, 0]}}
+bases: [{name: a}]
+)", "two.yaml"));
+  test::expect_error([&] { sim::World w(m, sim::WorldOptions{}); }, {"two.yaml", "joint 'b'", "only at the root"});
+}
+
+}  // namespace
+}  // namespace klimt
