@@ -90,6 +90,13 @@ struct SweepOptions {
   double timeout_s = 0, max_memory_mb = 0;
   LoadOptions load;                 ///< package_path is passed on to the runs
   std::string klimt;                ///< the klimt executable that runs each variant; empty: this process's
+  /// klimt's command line as a function (the CLI's own main): where given, `klimt` is empty and
+  /// this process has one thread, each variant runs in a forked child that calls it with `klimt
+  /// run ...` instead of executing klimt again. That saves the process start of every variant
+  /// (about 0.12 s here: loading and initialising some 170 shared libraries, a quarter of a
+  /// short run) and changes nothing else: the child is a process of its own, with its own log,
+  /// exit status and output folder, started from the same state each time.
+  std::function<int(int argc, char** argv)> in_process;
   std::function<void(const Progress&)> progress;
 };
 

@@ -39,6 +39,8 @@ int run_it(const sweep::Sweep& s, const SweepArgs& a) {
   o.timeout_s = a.timeout;
   o.max_memory_mb = a.max_memory;
   o.load.package_path = a.globals.package_path;
+  // Each variant in a forked child of this process, without starting klimt again.
+  o.in_process = run_command_line;
   const bool talk = speaking_rank() && !a.quiet && !a.json;
   if (talk) {
     std::fprintf(stderr, "%s: %zu variants of %s\n", s.name.c_str(), s.variants.size(), s.scene.c_str());

@@ -43,6 +43,10 @@ void bind_run(CLI::App* sub, Action& action, std::shared_ptr<Args> args, int (*r
 
 Chain load_chain(const std::string& path, const Globals& globals);
 
+/// The whole command line (main.cpp): parses argv, runs the command, prints an error as one
+/// line and returns the exit code. `klimt sweep` calls it in its forked workers.
+int run_command_line(int argc, char** argv);
+
 /// The whole text of a file. Throws klimt::Error naming the path when it cannot be read.
 std::string read_text_file(const std::string& path);
 

@@ -5,7 +5,7 @@
 #include "cli/common.hpp"
 #include "klimt/error.hpp"
 
-int main(int argc, char** argv) {
+int klimt::cli::run_command_line(int argc, char** argv) {
   CLI::App app{"klimt: model, compose and compute robot manipulators and grippers"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "klimt 0.1.0");
@@ -41,3 +41,5 @@ int main(int argc, char** argv) {
     return 1;
   }
 }
+
+int main(int argc, char** argv) { return klimt::cli::run_command_line(argc, argv); }

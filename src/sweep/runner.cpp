@@ -8,6 +8,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
@@ -111,8 +113,24 @@ LocalRunner::LocalRunner(const Sweep& sweep, const SweepOptions& options, const 
     env_.emplace_back(*e);
     lp = lp || env_.back().rfind("LP_NUM_THREADS=", 0) == 0;
   }
-  if (!lp) env_.push_back("LP_NUM_THREADS=" + std::to_string(std::max(1, cores() / std::max(1, share))));
+  if (!lp) {
+    lp_threads_ = std::to_string(std::max(1, cores() / std::max(1, share)));
+    env_.push_back("LP_NUM_THREADS=" + lp_threads_);
+  }
+  if (options.klimt.empty()) in_process_ = options.in_process;
 }
+
+namespace {
+
+// The threads of this process (a fork of a process with more than one may only exec).
+int threads_of_this_process() {
+  std::error_code ec;
+  int n = 0;
+  for (auto it = fs::directory_iterator("/proc/self/task", ec); !ec && it != fs::directory_iterator(); it.increment(ec)) ++n;
+  return ec ? 0 : n;
+}
+
+}  // namespace
 
 LocalRunner::~LocalRunner() {
   for (const Job& j : running_) kill(j.pid, SIGKILL);
@@ -138,6 +156,9 @@ void LocalRunner::start(const Variant& v) {
   const int log_fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (log_fd < 0) throw Error(log + ": cannot be written: " + std::strerror(errno));
   const int null_fd = ::open("/dev/null", O_RDWR | O_CLOEXEC);
+  const bool in_process = in_process_ && threads_of_this_process() == 1;
+  // Nothing buffered here may be written twice by the child.
+  std::fflush(nullptr);
   const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid < 0) {
@@ -154,6 +175,15 @@ void LocalRunner::start(const Variant& v) {
       dup2(null_fd, STDOUT_FILENO);
     }
     dup2(log_fd, STDERR_FILENO);
+    if (in_process) {
+      // One thread: the child may do anything the parent could. The sweep's signal handlers go,
+      // the run installs its own; the rendering threads as an exec'd run would get them.
+      for (int s : {SIGINT, SIGTERM, SIGHUP}) signal(s, SIG_DFL);
+      if (!lp_threads_.empty()) setenv("LP_NUM_THREADS", lp_threads_.c_str(), 1);
+      const int code = in_process_(static_cast<int>(argv.size()) - 1, argv.data());
+      std::fflush(nullptr);
+      _exit(code);
+    }
     execve(exe_.c_str(), argv.data(), envp.data());
     _exit(127);
   }

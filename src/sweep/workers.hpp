@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <csignal>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -68,6 +69,8 @@ class LocalRunner {
   std::string variants_dir_, exe_;
   std::vector<std::string> args_;  ///< after the scene and the output folder
   std::vector<std::string> env_;
+  std::function<int(int, char**)> in_process_;  ///< SweepOptions::in_process, when it may be used
+  std::string lp_threads_;                       ///< LP_NUM_THREADS for in-process children; empty: set
   int jobs_;
   std::vector<Job> running_;
 };

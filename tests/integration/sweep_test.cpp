@@ -260,6 +260,34 @@ TEST(Sweep, TimeoutAndMaxMemoryStopVariantsNotTheSweep) {
   EXPECT_EQ(klimt("sweep " + f + " --timeout 0", dir.path()).code, 2);
 }
 
+// SweepOptions::in_process: each variant's child calls the function with klimt's arguments
+// (`klimt run SCENE -o DIR ...`) instead of starting the executable; here it leaves a mark and
+// then runs the real CLI, so the results are as always.
+TEST(Sweep, VariantsRunInForkedChildrenThatCallTheCommandLine) {
+  TempDir dir("klimt_sweep");
+  const klimt::sweep::Sweep s = klimt::sweep::read_sweep(src("tests/data/sweep/failing.yaml"));
+  klimt::sweep::SweepOptions o;
+  o.output_dir = (dir / "out").string();
+  o.jobs = 2;
+  const std::string marks = (dir / "marks").string();
+  fs::create_directories(marks);
+  o.in_process = [marks](int argc, char** argv) {
+    EXPECT_GE(argc, 5);
+    std::ofstream(marks + "/" + fs::path(argv[2]).stem().string()) << argv[1] << " " << argv[4];
+    execv(KLIMT_CLI, argv);
+    return 127;
+  };
+  const klimt::sweep::SweepResult r = klimt::sweep::run_sweep(s, o);
+  EXPECT_EQ(r.ok, 2);
+  EXPECT_EQ(r.failed, 1);
+  for (const char* id : {"000", "001", "002"}) {
+    const std::string mark = slurp(fs::path(marks) / id);
+    EXPECT_EQ(mark.rfind("run ", 0), 0u) << id << ": " << mark;
+    EXPECT_NE(mark.find((dir / "out" / "variants" / id).string()), std::string::npos) << mark;
+  }
+  EXPECT_NE(json::parse(r.results_json)["variants"][1]["error"].get<std::string>().find("out of reach"), std::string::npos);
+}
+
 TEST(Sweep, ACrashingWorkerIsRecordedAndTheOthersComplete) {
   TempDir dir("klimt_sweep");
   // A klimt that dies of SIGSEGV on variant 001 and runs the others.
