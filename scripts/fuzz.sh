@@ -6,9 +6,17 @@
 # Corpora grow in build-fuzz/corpus/TARGET (kept between runs); a finding lands in
 # build-fuzz/findings/TARGET/ and makes the script exit 1.
 #   scripts/fuzz.sh [SECONDS] [TARGET...]     e.g. scripts/fuzz.sh 600 urdf mesh
-# FUZZ_NICE (default 19) is the niceness the fuzzers run at, FUZZ_JOBS parallel targets (default 1).
+# FUZZ_NICE (default 19) is the niceness the fuzzers (and, where autogroup scheduling is on, their
+# whole session, build included) run at; FUZZ_SEED the libFuzzer seed (see below).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Under autogroup scheduling (on in this kernel: /proc/sys/kernel/sched_autogroup_enabled) nice
+# orders processes of one session only: fuzzers at nice 19 still took half the machine from a build
+# in another session. So a niced run moves to a session of its own and nices that whole group.
+if [ "${FUZZ_NICE:-19}" != 0 ] && [ -z "${KLIMT_FUZZ_SESSION:-}" ] && [ -w /proc/self/autogroup ] && command -v setsid >/dev/null; then
+  KLIMT_FUZZ_SESSION=1 exec setsid -w "$0" "$@"
+fi
+[ -n "${KLIMT_FUZZ_SESSION:-}" ] && { echo "${FUZZ_NICE:-19}" > /proc/self/autogroup; } 2>/dev/null || true
 ROOT=$PWD
 SECONDS_EACH=${1:-30}
 shift || true

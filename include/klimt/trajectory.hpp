@@ -42,6 +42,9 @@ struct Motion {
   double accel = 1.0;
   double blend = 0;     ///< blend radius into the next motion (m for the TCP, rad for joint moves)
   double wait = 0;      ///< WAIT: seconds
+  /// The TCP of this motion's Cartesian target (a frame of the model); empty: PlanOptions::frame.
+  /// A work cell of several robots moves each one's own TCP.
+  std::string frame;
 };
 
 struct PlanOptions {

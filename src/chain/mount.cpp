@@ -20,6 +20,7 @@ void rename_elements(Chain& chain, const std::map<std::string, std::string>& map
   for (EndEffector& e : chain.end_effectors) re(e.name);
   for (Link& l : chain.links) {
     re(l.name);
+    if (!l.joint.name.empty()) re(l.joint.name);
     for (Successor& s : l.successors) re(s.name);
     for (std::string& d : l.depends.on) re(d);
   }
@@ -73,9 +74,15 @@ Chain mount(const Chain& host, const std::string& rtcp, const Chain& guest) {
   record.host_link = holder ? holder->name : "";
 
   // Clashing guest names get the guest's name as prefix.
+  // Joint names too (a URDF's, or `joint: {name}`): two arms of one model beside each other would
+  // otherwise have two joints 'a1', and a lookup by name find the first.
   std::set<std::string> taken;
-  for (const Link& l : host.links) taken.insert(l.name);
+  for (const Link& l : host.links) {
+    taken.insert(l.name);
+    if (!l.joint.name.empty()) taken.insert(l.joint.name);
+  }
   for (const EndEffector& e : host.end_effectors) taken.insert(e.name);
+  const std::set<std::string> host_names = taken;
   std::map<std::string, std::string> to_new;
   auto claim = [&](const std::string& n) {
     std::string fresh = n;
@@ -92,6 +99,8 @@ Chain mount(const Chain& host, const std::string& rtcp, const Chain& guest) {
   };
   for (const Link& l : guest.links) record.links.push_back(claim(l.name));
   for (const EndEffector& e : guest.end_effectors) record.end_effectors.push_back(claim(e.name));
+  for (const Link& l : guest.links)
+    if (!l.joint.name.empty() && !to_new.count(l.joint.name) && host_names.count(l.joint.name)) claim(l.joint.name);
 
   Chain g = guest;
   rename_elements(g, to_new);

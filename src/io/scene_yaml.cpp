@@ -459,18 +459,11 @@ class SceneReader {
   void check_robots(const Scene& s, const YAML::Node& list) const {
     std::set<std::string> names;
     int roots = 0;
-    std::string first_root;
     size_t k = 0;
     for (const YAML::Node& n : list) {
       const SceneRobot& r = s.robots[k++];
       if (!names.insert(r.name).second) fail(n, "robot '" + r.name + "': a second robot with this name");
-      if (r.mount_on.empty()) {
-        if (++roots > 1)
-          fail(n, "robot '" + r.name + "': a second robot that is not mounted ('" + first_root +
-                      "' is the first); one scene simulates one multibody, so every other robot must be mounted "
-                      "(mount: {on: ROBOT, at: RTCP})");
-        first_root = r.name;
-      }
+      if (r.mount_on.empty()) ++roots;  // several on the ground: a work cell
     }
     if (roots == 0) fail(list, "every robot is mounted on another: one must stand on the ground (give it 'base', not 'mount')");
     // Hosts exist; no mount cycles (every chain of hosts ends at the root).

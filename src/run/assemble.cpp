@@ -158,12 +158,30 @@ void mount_all(const Scene& scene, std::vector<Loaded>& loaded, Assembly& a) {
   };
   int root = -1;
   for (size_t i = 0; i < loaded.size(); ++i)
-    if (loaded[i].scene->mount_on.empty()) root = static_cast<int>(i);
+    if (loaded[i].scene->mount_on.empty() && root < 0) root = static_cast<int>(i);
   if (root < 0) throw Error(scene.source + ": no robot stands on the ground (every robot is mounted)");
   a.chain = loaded[root].chain;
   prefix_bases(a.chain, loaded[root].scene->base);
   a.chain.name = scene.name;
   loaded[root].mounted = true;
+  // Every other robot on the ground (a work cell) is mounted on an RTCP of the world: a base at
+  // the origin that carries it. mount() then places its bases, renames what clashes (two arms of
+  // one model) and records it, as for a robot mounted on another.
+  for (Loaded& g : loaded) {
+    if (g.mounted || !g.scene->mount_on.empty()) continue;
+    const std::string ground = g.scene->name + "@world";
+    a.chain.bases.push_back({ground, Attribute{}, 0});
+    a.chain.end_effectors.push_back({ground, EndEffectorKind::RTCP, 0});
+    Chain guest = g.chain;
+    prefix_bases(guest, g.scene->base);
+    try {
+      a.chain = mount(a.chain, ground, guest);
+    } catch (const Error& e) {
+      throw Error(g.scene->where + ": placing it beside '" + loaded[root].scene->name + "': " + e.what());
+    }
+    for (const auto& [fresh, original] : a.chain.mounts.back().renamed) g.to_assembly[original] = fresh;
+    g.mounted = true;
+  }
   for (bool progress = true; progress;) {
     progress = false;
     for (Loaded& g : loaded) {

@@ -77,11 +77,12 @@ bool cartesian(const Motion& m) {
   return m.kind == Motion::Kind::Lin || m.kind == Motion::Kind::Circ || (m.kind == Motion::Kind::Ptp && m.goal);
 }
 
-// Programs of motions: one trajectory planned on the whole assembly with the root's TCP.
+// Programs of motions: one trajectory planned on the whole assembly, each Cartesian motion with
+// the TCP of its robot (one that stands on the ground; a work cell has several).
 void plan_motions(const Scene& scene, const Assembly& a, ScenePlan& plan) {
   std::string tcp;
   for (const AssembledRobot& r : a.robots)
-    if (r.host.empty()) tcp = r.tcp_name;
+    if (r.host.empty() && tcp.empty()) tcp = r.tcp_name;
   std::vector<Motion> motions;
   std::vector<int> motion_of_entry(scene.program.size(), -1);
   for (size_t i = 0; i < scene.program.size(); ++i) {
@@ -99,6 +100,7 @@ void plan_motions(const Scene& scene, const Assembly& a, ScenePlan& plan) {
         if (!r.tcp.valid()) throw Error(s.label + ": robot '" + r.name + "' has no TCP for a Cartesian target (give it 'tcp:')");
       }
       m = resolve_motion(s.spec, a.model, r.scope);
+      if (cartesian(s.spec.motion)) m.frame = r.tcp_name;
     }
     m.label = s.label;
     motion_of_entry[i] = static_cast<int>(motions.size());

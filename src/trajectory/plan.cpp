@@ -318,12 +318,14 @@ Trajectory plan(const Model& model, const std::vector<Motion>& motions, const Ei
     if (!planner.tcp.valid()) planner.tcp.body = static_cast<int>(model.bodies.size()) - 1;
   }
 
+  const FrameId default_tcp = planner.tcp;
   Trajectory tr;
   tr.q0_ = q_start;
   Eigen::VectorXd q = q_start;  // nominal configuration at the end of the motions so far
   double t = 0;                 // start time of the next motion
   double overlap = 0;           // blend of the previous motion into the next
   for (const Motion& m : motions) {
+    planner.tcp = m.frame.empty() ? default_tcp : require_frame(model, m.frame, m.label.empty() ? "plan" : m.label);
     std::shared_ptr<MotionPlan> p;
     Eigen::VectorXd q_end = q;
     const double t_start = std::max(0.0, t - overlap);

@@ -5,6 +5,8 @@ extern "C" {
 #include <libavformat/avformat.h>
 }
 #include <gtest/gtest.h>
+
+#include <algorithm>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -262,6 +264,54 @@ TEST(Run, MobileManipulatorDrivesPicksAndPlaces) {
   EXPECT_EQ(r["grasps"][0]["mechanism"], "suction");
   EXPECT_LT(r["grasps"][0]["place_error"].get<double>(), 3e-3);  // measured 2.5e-4
   EXPECT_TRUE(r["grasp_success"].get<bool>());
+}
+
+// A work cell (issue 11): two arms of one model on the ground hand a part over. Each Cartesian
+// target moves its own robot (the other's planned joints stay where they are), the second arm's
+// joints are its own (prefixed, not the first's), and the part ends where it should.
+TEST(Run, TwoArmsOnTheGroundHandAPartOver) {
+  fs::path dir;
+  const json r = run_scene("scenes/two_arms.yaml", "--no-video --no-plots", dir);
+  ASSERT_FALSE(r.empty());
+  ASSERT_EQ(r["robots"].size(), 2u);
+  EXPECT_TRUE(r["robots"][1]["mounted_on"].is_null());
+  EXPECT_EQ(r["robots"][1]["tcp"], "right/flange");
+  EXPECT_EQ(r["robots"][1]["joints"][0], "right/a1");
+  ASSERT_EQ(r["grasps"].size(), 2u);
+  EXPECT_EQ(r["grasps"][0]["robot"], "left");
+  EXPECT_EQ(r["grasps"][1]["robot"], "right");
+  EXPECT_TRUE(r["grasp_success"].get<bool>());
+  EXPECT_LT(r["grasps"][1]["place_error"].get<double>(), 3e-3);  // measured 5.2e-4
+  expect_tracking(r, {"a1", "a2", "a3", "right/a1", "right/a2", "right/a3"}, 0.02);
+  // While the right arm moves, the left arm's plan holds still, and the other way round.
+  std::ifstream csv(dir / "trajectory.csv");
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::string> head;
+  for (std::stringstream ss(line); std::getline(ss, line, ',');) head.push_back(line);
+  const auto col = [&](const std::string& name) { return std::find(head.begin(), head.end(), name) - head.begin(); };
+  const long left = col("q_plan:a2"), right = col("q_plan:right/a2");
+  ASSERT_LT(left, static_cast<long>(head.size()));
+  ASSERT_LT(right, static_cast<long>(head.size()));
+  std::vector<std::vector<double>> rows;
+  while (std::getline(csv, line)) {
+    std::vector<double> v;
+    for (std::stringstream ss(line); std::getline(ss, line, ',');) v.push_back(std::stod(line));
+    rows.push_back(v);
+  }
+  int checked = 0;
+  for (const json& mo : r["motions"]) {
+    if (mo["kind"] == "attach" || mo["kind"] == "detach" || !mo.contains("robot")) continue;
+    const long other = mo["robot"] == "left" ? right : left;
+    const double t0 = mo["start"].get<double>(), t1 = t0 + mo["duration"].get<double>();
+    double lo = 1e9, hi = -1e9;
+    for (const auto& v : rows)
+      if (v[0] >= t0 && v[0] <= t1) lo = std::min(lo, v[other]), hi = std::max(hi, v[other]);
+    if (hi < lo) continue;
+    EXPECT_LT(hi - lo, 1e-9) << mo["label"];
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
 }
 
 // 10-90 % rise time of the unit step of omega^2 / (s^2 + 2 zeta omega s + omega^2), by bisection

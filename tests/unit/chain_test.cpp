@@ -151,6 +151,28 @@ TEST_F(ChainTest, ClashingNamesGetThePrefixAndSeparateRestoresThem) {
   EXPECT_TRUE(equal(g, m1()));
 }
 
+// Two robots of one model in one chain (a work cell, an arm with a second gripper of its kind):
+// joint names that the files give (URDF's, `joint: {name}`) clash too, and are prefixed with
+// the links; separate() gives the originals back.
+TEST_F(ChainTest, MountPrefixesClashingJointNames) {
+  Chain host = m2();
+  host.links[0].joint.name = "finger";
+  Chain guest = m2();
+  guest.name = "twin";
+  guest.links[0].joint.name = "finger";
+  host.end_effectors.push_back({"spot", EndEffectorKind::RTCP, 0});
+  host.bases.push_back({"spot", Attribute{}, 0});
+  const Chain k = mount(host, "spot", guest);
+  const Model m = compile(k);
+  const int a = m.joint_index("finger"), b = m.joint_index("twin/finger");
+  ASSERT_GE(a, 0);
+  ASSERT_GE(b, 0);
+  EXPECT_NE(a, b);
+  const auto [h, g] = separate(k, "twin");
+  EXPECT_EQ(g.links[0].joint.name, "finger");
+  EXPECT_TRUE(equal(g, guest));
+}
+
 TEST_F(ChainTest, MountRejectsVtcpAndUnknownEndEffectors) {
   test::expect_error([] { mount(m1(), "VTCP", m2()); }, {"VTCP", "only be mounted on an RTCP"});
   test::expect_error([] { mount(m2(), "TCP", m1()); }, {"unknown end effector 'TCP'", "RTCP"});

@@ -84,7 +84,6 @@ TEST(SceneErrors, EveryMessageNamesItsLine) {
       {"robots:\n  - {name: a, model: x.yaml}\n  - {name: b, model: y.yaml, mount: {at: RTCP}}\n", "mount needs 'on'", 3},
       {"robots:\n  - {name: arm, model: x.yaml, tcp: {name: t}}\n", "tcp is a frame name, or {name, link", 2},
       {"robots:\n  - {name: a, model: x.yaml}\n  - {name: a, model: y.yaml, mount: {on: a}}\n", "a second robot with this name", 3},
-      {"robots:\n  - {name: a, model: x.yaml}\n  - {name: b, model: y.yaml}\n", "a second robot that is not mounted", 3},
       {"robots:\n  - {name: a, model: x.yaml, mount: {on: b}}\n  - {name: b, model: y.yaml, mount: {on: a}}\n",
        "every robot is mounted on another", 2},
       {"robots:\n  - {name: a, model: x.yaml}\n  - {name: b, model: y.yaml, mount: {on: b}}\n", "robot 'b': mounted on itself", 3},

@@ -77,8 +77,6 @@ TEST_F(SceneTest, BadInputNamesFileLineAndEntry) {
   test::expect_error([&] { scene("robots:\n  - {name: arm, modle: x.yaml}\n"); }, {src + ":2", "unknown key 'modle'"});
   test::expect_error([&] { scene("robots:\n  - {name: arm}\n"); }, {src + ":2", "robot 'arm'", "needs 'model'"});
   test::expect_error([&] { scene("robots: []\n"); }, {src, "needs 'robots'"});
-  test::expect_error([&] { scene("robots:\n  - {name: a, model: x.yaml}\n  - {name: b, model: y.yaml}\n"); },
-                     {src + ":3", "robot 'b'", "not mounted", "one multibody"});
   test::expect_error([&] { scene("robots:\n  - {name: a, model: x.yaml}\n  - {name: b, model: y.yaml, mount: {on: c}}\n"); },
                      {src + ":3", "mounted on 'c'"});
   test::expect_error(
