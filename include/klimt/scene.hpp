@@ -46,6 +46,9 @@ struct SceneRobot {
   /// Start configuration of its independent joints (empty: the robot file's values).
   std::vector<MotionSpec::JointValue> initial;
   bool initial_in_order = false;
+  /// A free robot (legged, mobile): its root link gets a floating joint (klimt::free_root) that
+  /// starts at the robot's base pose, and the robot's links touch the ground.
+  bool floating = false;
   std::string where;  ///< "scene.yaml:LINE: robot 'NAME'"
 };
 

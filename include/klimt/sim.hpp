@@ -300,9 +300,11 @@ class Controller {
 /// model (dependent ones included), in model.joints order; the reference of a dependent joint
 /// is its coupling applied to the reference of its inputs.
 struct Recording {
-  std::vector<std::string> joints;    ///< names (every joint but a floating root)
+  std::vector<std::string> joints;    ///< names, every joint of the model in its order
   std::vector<double> t;              ///< s
-  std::vector<Eigen::VectorXd> q, qd, tau, qref;  ///< one vector (size joints) per sample
+  /// One vector (size joints) per sample; a floating root's entries are 0 (its pose is `base`).
+  std::vector<Eigen::VectorXd> q, qd, tau, qref;
+  int floating = -1;                  ///< index of the floating root in `joints`; -1: none
   /// A floating robot (empty otherwise): the root's pose, x y z qw qx qy qz (world), and of all
   /// its links the centre of mass, the linear momentum and the angular momentum about the centre
   /// of mass (World::momentum), per sample.
@@ -324,8 +326,8 @@ struct Recording {
   /// event per joint while it stays saturated.
   std::vector<Saturation> saturations;
 
-  /// CSV: t, q.NAME..., qd.NAME..., tau.NAME..., qref.NAME..., energy, qm.NAME... for the
-  /// motors of elastic joints, and for a floating robot base.x base.y base.z base.qw base.qx
+  /// CSV: t, q.NAME..., qd.NAME..., tau.NAME..., qref.NAME... (every joint but a floating root),
+  /// energy, qm.NAME... for the motors of elastic joints, and for a floating robot base.x base.y base.z base.qw base.qx
   /// base.qy base.qz com.x com.y com.z p.x p.y p.z L.x L.y L.z.
   std::string csv() const;
 };
@@ -335,7 +337,7 @@ struct Summary {
   double duration = 0;   ///< simulated s
   long steps = 0;
   double wall_time = 0;  ///< s
-  std::vector<std::string> joints;
+  std::vector<std::string> joints;  ///< every joint but a floating root
   std::vector<double> max_tracking_error, max_torque, rms_torque, effort_limit;  ///< per joint
   int saturations = 0;
   double max_coupling_residual = 0, max_closure_residual = 0;

@@ -177,7 +177,7 @@ class SceneReader {
   }
 
   SceneRobot robot(const YAML::Node& n) const {
-    keys(n, "robot", {"name", "model", "base", "mount", "tcp", "initial"});
+    keys(n, "robot", {"name", "model", "base", "mount", "tcp", "initial", "floating"});
     SceneRobot r;
     if (!n["name"]) fail(n, "robot: needs a 'name'");
     r.name = str(n["name"], "robot name");
@@ -196,6 +196,10 @@ class SceneReader {
     }
     if (n["base"] && n["mount"]) fail(n, "robot '" + r.name + "': give 'base' (a robot on the ground) or 'mount' (on another robot), not both");
     if (n["base"]) r.base = pose(n["base"], "robot '" + r.name + "': base");
+    if (n["floating"]) {
+      r.floating = flag(n["floating"], "robot '" + r.name + "': floating");
+      if (r.floating && n["mount"]) fail(n["floating"], "robot '" + r.name + "': a mounted robot cannot float (it moves with its host)");
+    }
     if (n["mount"]) {
       const YAML::Node& m = n["mount"];
       r.base = pose(m, "robot '" + r.name + "': mount", {"on", "at"});

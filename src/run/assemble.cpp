@@ -29,6 +29,9 @@ struct Loaded {
   Model own;
   std::map<std::string, std::string> to_assembly;  ///< own name -> name in the assembly
   bool mounted = false;
+  /// A floating robot: its root link (own name) and the world pose it starts at.
+  std::string floating_link;
+  Eigen::Isometry3d floating_pose = Eigen::Isometry3d::Identity();
   std::string name(const std::string& own_name) const {
     auto it = to_assembly.find(own_name);
     return it == to_assembly.end() ? own_name : it->second;
@@ -57,6 +60,14 @@ Loaded load(const SceneRobot& r, const LoadOptions& options) {
     throw Error(r.where + ": model '" + r.model + "': " + e.what());
   }
   l.chain.name = r.name;  // a mount prefixes clashing names with the scene's robot name
+  if (r.floating) {
+    try {
+      l.floating_pose = r.base * free_root(l.chain);
+    } catch (const Error& e) {
+      throw Error(r.where + ": floating: " + e.what());
+    }
+    l.floating_link = l.chain.bases.front().name;
+  }
   if (!r.tcp_link.empty()) {
     Link* link = l.chain.find_link(r.tcp_link);
     if (!link) {
@@ -161,7 +172,8 @@ void mount_all(const Scene& scene, std::vector<Loaded>& loaded, Assembly& a) {
     if (loaded[i].scene->mount_on.empty() && root < 0) root = static_cast<int>(i);
   if (root < 0) throw Error(scene.source + ": no robot stands on the ground (every robot is mounted)");
   a.chain = loaded[root].chain;
-  prefix_bases(a.chain, loaded[root].scene->base);
+  // A floating robot's base pose is in its coordinates (start_configuration), not its base.
+  if (!loaded[root].scene->floating) prefix_bases(a.chain, loaded[root].scene->base);
   a.chain.name = scene.name;
   loaded[root].mounted = true;
   // Every other robot on the ground (a work cell) is mounted on an RTCP of the world: a base at
@@ -173,7 +185,7 @@ void mount_all(const Scene& scene, std::vector<Loaded>& loaded, Assembly& a) {
     a.chain.bases.push_back({ground, Attribute{}, 0});
     a.chain.end_effectors.push_back({ground, EndEffectorKind::RTCP, 0});
     Chain guest = g.chain;
-    prefix_bases(guest, g.scene->base);
+    if (!g.scene->floating) prefix_bases(guest, g.scene->base);
     try {
       a.chain = mount(a.chain, ground, guest);
     } catch (const Error& e) {
@@ -227,6 +239,7 @@ AssembledRobot robot_in_assembly(const Loaded& l, const Model& m) {
     r.scope.names.push_back(j.name);
   }
   for (const JointInfo& j : l.own.joints) {
+    if (j.type == JointType::Floating) continue;  // its pose is the base's, not a joint's plot
     const int aj = m.joint_index(l.name(j.name));
     if (aj >= 0) r.joints.push_back(aj);
   }
@@ -257,6 +270,13 @@ std::string tcp_of(const std::vector<Loaded>& loaded, size_t i) {
 Eigen::VectorXd start_configuration(const std::vector<Loaded>& loaded, const Assembly& a) {
   const Model& m = a.model;
   Eigen::VectorXd q = m.q_initial;
+  for (const Loaded& l : loaded) {
+    if (l.floating_link.empty()) continue;
+    const JointInfo& j = m.joints[m.bodies[m.body_index(l.name(l.floating_link))].joint];
+    const Eigen::Quaterniond r(l.floating_pose.linear());
+    q.segment<3>(j.iq) = l.floating_pose.translation();
+    q.segment<4>(j.iq + 3) << r.w(), r.x(), r.y(), r.z();
+  }
   for (size_t i = 0; i < loaded.size(); ++i) {
     const SceneRobot& sr = *loaded[i].scene;
     if (sr.initial.empty()) continue;

@@ -14,11 +14,18 @@ void planned_at_samples(RunData& data) {
   const Model& m = data.assembly->model;
   const ScenePlan& plan = *data.plan;
   Data d(m);
-  Eigen::VectorXd q(m.nq), v(m.nv), a(m.nv), tau(m.nv);
+  // The plan has a rate per coordinate (nq); velocities are per independent velocity (nv): the
+  // same but for a floating root, whose planned twist is zero.
+  Eigen::VectorXd q(m.nq), vq(m.nq), aq(m.nq), v = Eigen::VectorXd::Zero(m.nv), a = Eigen::VectorXd::Zero(m.nv), tau(m.nv);
   data.qd_plan.clear();
   data.tau_plan.clear();
   for (double t : data.recording.t) {
-    plan.sample(t, q, v, a);
+    plan.sample(t, q, vq, aq);
+    for (int ji : m.independent)
+      if (m.joints[ji].nq == 1) {
+        v[m.joints[ji].iv] = vq[m.joints[ji].iq];
+        a[m.joints[ji].iv] = aq[m.joints[ji].iq];
+      }
     expand_dependent(m, d, q);
     coupling_jacobian(m, d);
     const Eigen::VectorXd v_all = d.dqall_dq * v;
@@ -37,22 +44,33 @@ void planned_at_samples(RunData& data) {
 std::string trajectory_csv(const RunData& data) {
   const Model& m = data.assembly->model;
   const sim::Recording& r = data.recording;
+  // Every joint but a floating root (whose pose is in the base columns).
+  std::vector<int> joint;
+  for (int j = 0; j < static_cast<int>(m.joints.size()); ++j)
+    if (j != r.floating) joint.push_back(j);
   std::ostringstream out;
   out.precision(9);
   out << "t";
   for (const char* kind : {"q_plan", "q", "qd_plan", "qd"})
-    for (const std::string& n : r.joints) out << ',' << kind << ':' << n;
-  for (size_t j = 0; j < m.joints.size(); ++j)
+    for (int j : joint) out << ',' << kind << ':' << r.joints[j];
+  for (int j : joint)
     if (m.joints[j].iv >= 0) out << ",tau_plan:" << r.joints[j];
-  for (const std::string& n : r.joints) out << ",tau:" << n;
+  for (int j : joint) out << ",tau:" << r.joints[j];
+  if (!r.base.empty())
+    out << ",base.x,base.y,base.z,base.qw,base.qx,base.qy,base.qz,com.x,com.y,com.z,p.x,p.y,p.z,L.x,L.y,L.z";
   out << '\n';
   for (size_t k = 0; k < r.t.size(); ++k) {
     out << r.t[k];
     for (const auto* v : {&r.qref[k], &r.q[k], &data.qd_plan[k], &r.qd[k]})
-      for (Eigen::Index j = 0; j < v->size(); ++j) out << ',' << (*v)[j];
-    for (size_t j = 0; j < m.joints.size(); ++j)
+      for (int j : joint) out << ',' << (*v)[j];
+    for (int j : joint)
       if (m.joints[j].iv >= 0) out << ',' << data.tau_plan[k][m.joints[j].iv];
-    for (Eigen::Index j = 0; j < r.tau[k].size(); ++j) out << ',' << r.tau[k][j];
+    for (int j : joint) out << ',' << r.tau[k][j];
+    if (!r.base.empty()) {
+      for (int i = 0; i < 7; ++i) out << ',' << r.base[k][i];
+      for (const std::vector<Eigen::Vector3d>* c : {&r.com, &r.p, &r.L})
+        for (int i = 0; i < 3; ++i) out << ',' << (*c)[k][i];
+    }
     out << '\n';
   }
   return out.str();

@@ -26,7 +26,10 @@ SimulationSetup build_simulation(const Scene& scene, const Assembly& assembly, c
   const Model& m = assembly.model;
   const SceneSimulation& ss = scene.simulation;
   SimulationSetup s;
-  s.world = std::make_unique<sim::World>(m, ss.world);
+  // A floating robot stands on the ground (the others stand on it without touching it).
+  sim::WorldOptions wo = ss.world;
+  for (const JointInfo& j : m.joints) wo.ground_touches_robot = wo.ground_touches_robot || j.type == JointType::Floating;
+  s.world = std::make_unique<sim::World>(m, wo);
   s.world->set_state(plan.q_start, Eigen::VectorXd::Zero(m.nv));
   for (size_t o = 0; o < scene.objects.size(); ++o) {
     sim::ObjectSpec spec = scene.objects[o].spec;

@@ -60,6 +60,10 @@ struct Simulation::Impl {
   // and per independent velocity its joint.
   std::vector<int> recorded, joint_of_v;
   int floating = -1;
+  // A trajectory's samples have a rate per coordinate (nq); a floating robot has nq != nv: they
+  // are sampled here and the one-coordinate joints' rates taken over (the root's are zero).
+  Eigen::VectorXd v_coords, a_coords;
+  void sample(const Trajectory& tr, double t);
   long steps = 0;
   double next_record = 0;
   double max_coupling = 0, max_closure = 0, energy_start = 0, max_drift = 0;
@@ -87,17 +91,20 @@ Simulation::Simulation(World& world, const SimulationOptions& options)
   s.q_ref = s.q_hold;
   s.v_ref = Eigen::VectorXd::Zero(m.nv);
   s.a_ref = Eigen::VectorXd::Zero(m.nv);
+  s.v_coords = Eigen::VectorXd::Zero(m.nq);
+  s.a_coords = Eigen::VectorXd::Zero(m.nq);
   s.tau = Eigen::VectorXd::Zero(m.nv);
   s.tau_all = Eigen::VectorXd::Zero(m.nv_all);
   s.saturated = Eigen::VectorXi::Zero(m.nv);
   s.was_saturated = Eigen::VectorXi::Zero(m.nv);
   for (size_t i = 0; i < m.joints.size(); ++i) {
+    s.recording.joints.push_back(m.joints[i].name);
     if (m.joints[i].type == JointType::Floating) {
       s.floating = static_cast<int>(i);
+      s.recording.floating = s.floating;
       continue;
     }
     s.recorded.push_back(static_cast<int>(i));
-    s.recording.joints.push_back(m.joints[i].name);
   }
   s.joint_of_v.assign(m.nv, -1);
   for (int ji : m.independent)
@@ -157,9 +164,9 @@ void Simulation::Impl::reference(double t) {
     (*function)(t, q_ref, v_ref, a_ref);
   } else if (trajectory) {
     if (t < trajectory->duration()) {
-      trajectory->sample(t, q_ref, v_ref, a_ref);
+      sample(*trajectory, t);
     } else {
-      trajectory->sample(trajectory->duration(), q_ref, v_ref, a_ref);
+      sample(*trajectory, trajectory->duration());
       v_ref.setZero();
       a_ref.setZero();
     }
@@ -167,6 +174,20 @@ void Simulation::Impl::reference(double t) {
     interpolate(*input, t, q_ref, &v_ref);
   } else {
     q_ref = q_hold;
+  }
+}
+
+void Simulation::Impl::sample(const Trajectory& tr, double t) {
+  if (model.nq == model.nv) {
+    tr.sample(t, q_ref, v_ref, a_ref);
+    return;
+  }
+  tr.sample(t, q_ref, v_coords, a_coords);
+  for (int ji : model.independent) {
+    const JointInfo& j = model.joints[ji];
+    if (j.nq != 1) continue;
+    v_ref[j.iv] = v_coords[j.iq];
+    a_ref[j.iv] = a_coords[j.iq];
   }
 }
 
@@ -240,11 +261,11 @@ void Simulation::Impl::record() {
   const Model& m = model;
   const double t = world.time();
   Recording& r = recording;
-  const size_t n = recorded.size();
-  Eigen::VectorXd q(n), qd(n), tq(n), qr(n);
+  const size_t n = m.joints.size();
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(n), qd = q, tq = q, qr = q;
   expand_dependent(m, ref_data, q_ref);
-  for (size_t i = 0; i < n; ++i) {
-    const JointInfo& j = m.joints[recorded[i]];
+  for (const int i : recorded) {
+    const JointInfo& j = m.joints[i];
     q[i] = world.q_all()[j.iq_all];
     qd[i] = world.v_all()[j.iv_all];
     tq[i] = tau_all[j.iv_all];
@@ -294,8 +315,8 @@ Summary Simulation::summary() const {
   out.duration = s.world.time();
   out.steps = s.steps;
   out.wall_time = s.wall;
-  out.joints = s.recording.joints;
   for (int i : s.recorded) {
+    out.joints.push_back(m.joints[i].name);
     out.max_tracking_error.push_back(s.max_error[i]);
     out.max_torque.push_back(s.max_tau[i]);
     out.rms_torque.push_back(s.steps > 0 ? std::sqrt(s.sum_tau2[i] / s.steps) : 0.0);
@@ -316,7 +337,8 @@ std::string Recording::csv() const {
   out.precision(10);
   out << "t";
   for (const char* prefix : {"q.", "qd.", "tau.", "qref."})
-    for (const std::string& name : joints) out << ',' << prefix << name;
+    for (size_t i = 0; i < joints.size(); ++i)
+      if (static_cast<int>(i) != floating) out << ',' << prefix << joints[i];
   out << ",energy";
   for (const std::string& name : motors) out << ",qm." << name;
   if (!base.empty())
@@ -325,7 +347,8 @@ std::string Recording::csv() const {
   for (size_t k = 0; k < t.size(); ++k) {
     out << t[k];
     for (const std::vector<Eigen::VectorXd>* column : {&q, &qd, &tau, &qref})
-      for (Eigen::Index i = 0; i < (*column)[k].size(); ++i) out << ',' << (*column)[k][i];
+      for (Eigen::Index i = 0; i < (*column)[k].size(); ++i)
+        if (i != floating) out << ',' << (*column)[k][i];
     out << ',' << energy[k];
     if (!motors.empty())
       for (Eigen::Index i = 0; i < q_motor[k].size(); ++i) out << ',' << q_motor[k][i];

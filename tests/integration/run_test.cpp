@@ -314,6 +314,41 @@ TEST(Run, TwoArmsOnTheGroundHandAPartOver) {
   EXPECT_GE(checked, 10);
 }
 
+// A legged robot on a floating base (issue 11): the quadruped dropped from 1.5 cm stands at its
+// standing height (0.405 m less the knees' sag under kp 300, about 1 mm), crouches and stands up
+// again where it landed; trajectory.csv carries its base and momentum.
+TEST(Run, QuadrupedStandsCrouchesAndStandsUp) {
+  fs::path dir;
+  const json r = run_scene("scenes/quadruped.yaml", "--no-video --no-plots", dir);
+  ASSERT_FALSE(r.empty());
+  std::ifstream csv(dir / "trajectory.csv");
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::string> head;
+  for (std::stringstream ss(line); std::getline(ss, line, ',');) head.push_back(line);
+  const auto col = [&](const std::string& name) {
+    const long c = std::find(head.begin(), head.end(), name) - head.begin();
+    EXPECT_LT(c, static_cast<long>(head.size())) << name;
+    return c;
+  };
+  const long x = col("base.x"), y = col("base.y"), z = col("base.z");
+  EXPECT_EQ(std::find(head.begin(), head.end(), "q:dog"), head.end());
+  double z_stand = 0, z_low = 1e9, z_end = 0, drift = 0;
+  while (std::getline(csv, line)) {
+    std::vector<double> v;
+    for (std::stringstream ss(line); std::getline(ss, line, ',');) v.push_back(std::stod(line));
+    if (std::abs(v[0] - 0.9) < 1e-9) z_stand = v[z];
+    z_low = std::min(z_low, v[z]);
+    z_end = v[z];
+    drift = std::max(drift, std::hypot(v[x], v[y]));
+  }
+  EXPECT_NEAR(z_stand, 0.405, 0.01);  // measured 0.4039
+  EXPECT_NEAR(z_end, 0.405, 0.01);
+  EXPECT_LT(z_low, 0.34);  // crouched: measured 0.321
+  EXPECT_LT(drift, 0.03);  // measured 0.019
+  expect_tracking(r, {"fl_hip", "fl_knee", "hr_hip", "hr_knee"}, 0.05);
+}
+
 // 10-90 % rise time of the unit step of omega^2 / (s^2 + 2 zeta omega s + omega^2), by bisection
 // on its closed form over the first rise.
 double second_order_rise_time(double omega, double zeta) {
