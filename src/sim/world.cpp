@@ -195,6 +195,10 @@ void World::Impl::build_multibody() {
                     model.bodies[0].name + "': a floating robot has one root");
     if (motors > 0)
       throw Error(model.source + ": joint '" + j.name + "': elastic joints on a floating robot cannot be simulated yet");
+    const Body& root = model.bodies[0];
+    if (!(root.mass > 0) || !(root.inertia.diagonal().array() > 0).all())
+      throw Error(model.source + ": link '" + root.name + "': a floating base needs a mass and an inertia of its own (give it 'inertial'), got mass " +
+                  format_number(root.mass));
   }
   // A fixed, massless base at the world origin: every root body hangs from it by its b_att; so do
   // the motors of elastic joints, after the bodies. Under a floating root the base is that body.
@@ -224,8 +228,7 @@ void World::Impl::build_multibody() {
     if (b.inertia.isZero(0)) R_BC.setIdentity();
     X_BC[i].linear() = R_BC;
     X_BC[i].translation() = b.com;
-    // A floating root needs mass of its own (Bullet's base inertia is inverted by itself).
-    const bool needs_mass = b.joint >= 0 && (subtree[i] <= 0 || (i < offset && b.mass <= 0));
+    const bool needs_mass = b.joint >= 0 && subtree[i] <= 0;
     mass[i] = needs_mass ? options.min_mass : b.mass;
     if (mass[i] > 0)
       for (int k = 0; k < 3; ++k) moments[k] = std::max(moments[k], options.min_inertia);

@@ -159,6 +159,15 @@ links:
 bases: [{name: a}]
 )", "two.yaml"));
   test::expect_error([&] { sim::World w(m, sim::WorldOptions{}); }, {"two.yaml", "joint 'b'", "only at the root"});
+  // Bullet inverts a free base's own inertia: a root without one is refused, named.
+  const Model bare = compile(read_yaml_robot(R"(
+name: bare
+links:
+  - {name: torso, joint: {type: floating}, successors: [{name: leg}]}
+  - {name: leg, joint: {type: revolute, axis: [0, 1, 0]}, inertial: {mass: 1, inertia: [1, 1, 1, 0, 0, 0]}}
+bases: [{name: torso}]
+)", "bare.yaml"));
+  test::expect_error([&] { sim::World w(bare, sim::WorldOptions{}); }, {"bare.yaml", "link 'torso'", "floating base needs a mass"});
 }
 
 }  // namespace
