@@ -28,6 +28,10 @@ namespace {
 
 // Collision groups: the robot's links, free objects, the ground.
 constexpr int kRobotGroup = 1 << 6, kObjectGroup = 1 << 7, kGroundGroup = 1 << 8;
+// Each tree of bodies under the world (a robot on the ground with what is mounted on it) gets a
+// group bit of its own, so that the robots of a work cell collide with each other while a robot's
+// own links do not (unless self_collision); trees beyond the last bit share it.
+constexpr int kFirstTreeBit = 9, kTreeBits = 20;
 // User index 2 of a collision object tells what it is; user index 1 which one.
 constexpr int kKindLink = 1, kKindObject = 2, kKindGround = 3;
 // A constraint's impulse cap: effectively unbounded, the constraints are meant to hold.
@@ -270,7 +274,11 @@ void World::Impl::build_multibody() {
   mb->setMaxAppliedImpulse(kMaxImpulse);
   mb->setUseGyroTerm(true);
   mb->useRK4Integration(options.integrator == Integrator::Rk4);
-  mb->setHasSelfCollision(options.self_collision);
+  // Bullet checks pairs of one multibody only with self-collision on (and never parent and
+  // child); the group bits of add_colliders() then say which pairs.
+  int trees = 0;
+  for (const Body& b : model.bodies) trees += b.parent < 0;
+  mb->setHasSelfCollision(options.self_collision || trees > 1);
   mb->finalizeMultiDof();
   world->addMultiBody(mb.get());
   stats.links = n - offset + motors;
@@ -331,9 +339,19 @@ void World::Impl::check_springs() const {
 
 void World::Impl::add_colliders() {
   const int n = static_cast<int>(model.bodies.size());
-  const int mask = kObjectGroup | (options.self_collision ? kRobotGroup : 0) | (options.ground_touches_robot ? kGroundGroup : 0);
+  // The tree of every body (its root's index among the roots) and the trees' bits.
+  std::vector<int> tree_bit(n, 0);
+  int all_trees = 0, roots = 0;
+  for (int i = 0; i < n; ++i) {
+    const int p = model.bodies[i].parent;
+    tree_bit[i] = p < 0 ? 1 << (kFirstTreeBit + std::min(roots++, kTreeBits - 1)) : tree_bit[p];
+    all_trees |= tree_bit[i];
+  }
   colliders.resize(n);
   for (int i = 0; i < n; ++i) {
+    const int own = tree_bit[i];
+    const int mask = kObjectGroup | (all_trees & ~own) | (options.self_collision ? own : 0) |
+                     (options.ground_touches_robot ? kGroundGroup : 0);
     const Body& b = model.bodies[i];
     // Collision geometry, or the visual geometry where a link gives none.
     const std::vector<Geometry>& geometry = !model.collision[i].empty() ? model.collision[i] : model.visual[i];
@@ -352,7 +370,7 @@ void World::Impl::add_colliders() {
     collider->setUserIndex2(kKindLink);
     // A link without geometry still needs a collider (constraints on it act only then), but one
     // that touches nothing.
-    world->addCollisionObject(collider.get(), kRobotGroup, has_shape ? mask : 0);
+    world->addCollisionObject(collider.get(), kRobotGroup | own, has_shape ? mask : 0);
     if (link(i) < 0) mb->setBaseCollider(collider.get());
     else mb->getLink(link(i)).m_collider = collider.get();
     colliders[i] = std::move(collider);

@@ -281,8 +281,14 @@ TEST(Run, TwoArmsOnTheGroundHandAPartOver) {
   EXPECT_EQ(r["grasps"][0]["robot"], "left");
   EXPECT_EQ(r["grasps"][1]["robot"], "right");
   EXPECT_TRUE(r["grasp_success"].get<bool>());
-  EXPECT_LT(r["grasps"][1]["place_error"].get<double>(), 3e-3);  // measured 5.2e-4
+  EXPECT_LT(r["grasps"][1]["place_error"].get<double>(), 3e-3);  // measured 6.5e-4
   expect_tracking(r, {"a1", "a2", "a3", "right/a1", "right/a2", "right/a3"}, 0.02);
+  // The robots collide with each other (one multibody, a group per robot): the cell is laid out
+  // so that they never touch.
+  for (const json& mo : r["motions"])
+    for (const json& p : mo["contacts"]["pairs"])
+      EXPECT_FALSE(p["a"].get<std::string>().rfind("link", 0) == 0 && p["b"].get<std::string>().rfind("link", 0) == 0)
+          << mo["label"] << ": " << p;
   // While the right arm moves, the left arm's plan holds still, and the other way round.
   std::ifstream csv(dir / "trajectory.csv");
   std::string line;

@@ -150,6 +150,40 @@ TEST(FloatingSim, AQuadrupedStandsOnTheGroundUnderPd) {
   EXPECT_EQ(csv.find("q.torso"), std::string::npos);
 }
 
+// Two robots on the ground (two trees under the world, as a work cell compiles) collide with
+// each other, and a robot's own links still do not: a slider driven into another pushes it.
+TEST(WorkCell, TwoRobotsCollidersTouchAndPush) {
+  const Model m = compile(read_yaml_robot(R"(
+name: pushers
+links:
+  - {name: a, joint: {type: prismatic, axis: [1, 0, 0]}, inertial: {mass: 1, inertia: [0.01, 0.01, 0.01, 0, 0, 0]},
+     collision: [{box: [0.1, 0.1, 0.1]}], successors: [{name: a_tip, origin: {xyz: [0.02, 0, 0]}}]}
+  - {name: a_tip, inertial: {mass: 0.1, inertia: [0.001, 0.001, 0.001, 0, 0, 0]}, collision: [{box: [0.1, 0.1, 0.1]}]}
+  - {name: b, joint: {type: prismatic, axis: [1, 0, 0]}, inertial: {mass: 1, inertia: [0.01, 0.01, 0.01, 0, 0, 0]},
+     collision: [{box: [0.1, 0.1, 0.1]}]}
+bases: [{name: a, origin: {xyz: [0, 0, 0.5]}}, {name: b, origin: {xyz: [0.4, 0, 0.5]}}]
+)", "pushers.yaml"));
+  sim::WorldOptions o;
+  o.ground = false;
+  sim::World world(m, o);
+  Eigen::VectorXd tau = Eigen::VectorXd::Zero(m.nv);
+  const int a = m.joints[m.joint_index("a")].iv, b = m.joints[m.joint_index("b")].iv;
+  tau[a] = 2.0;
+  bool touched = false;
+  for (int k = 0; k < 2000; ++k) {
+    world.set_torque(tau);
+    world.step();
+    for (const sim::Contact& c : world.contacts())
+      touched = touched || (c.body_a == "link 'b'" && c.body_b.rfind("link 'a", 0) == 0) ||
+                (c.body_b == "link 'b'" && c.body_a.rfind("link 'a", 0) == 0);
+  }
+  EXPECT_TRUE(touched);
+  // a reached b after its 0.28 m gap (a and a_tip, overlapping each other all along, never
+  // collided: a robot's own links do not) and pushed it on.
+  EXPECT_GT(world.q()[b], 0.1);
+  EXPECT_GT(world.q()[a], 0.38);
+}
+
 TEST(FloatingSim, AFloatingJointOffTheRootIsRefused) {
   const Model m = compile(read_yaml_robot(R"(
 name: two
