@@ -1,7 +1,7 @@
 // The plan's collision check: the moving links' collision shapes (as oriented bounding boxes,
 // meshes by their bounds) against the static objects (mass 0) and the ground, along the planned
 // reference. Free objects are not checked: grasping touches them on purpose. Self collision is
-// left to the simulation.
+// left to the simulation; the robots of a work cell are checked against each other at the start.
 #include <cmath>
 #include <cstdio>
 
@@ -64,6 +64,54 @@ std::string mm(double m) {
 
 }  // namespace
 
+namespace {
+
+// The robots of a work cell collide with each other in the simulation; overlapping at the start
+// they would explode apart in its first step. Each tree of bodies under the world is one robot on
+// the ground with what is mounted on it.
+void check_robots_apart(const Scene& scene, const Assembly& a) {
+  const Model& m = a.model;
+  const int n = static_cast<int>(m.bodies.size());
+  std::vector<int> tree(n);
+  int trees = 0;
+  for (int b = 0; b < n; ++b) tree[b] = m.bodies[b].parent < 0 ? trees++ : tree[m.bodies[b].parent];
+  if (trees < 2) return;
+  std::vector<std::string> robot(trees);
+  for (const AssembledRobot& r : a.robots)
+    if (r.host.empty())
+      for (int j : r.joints) robot[tree[m.joints[j].body]] = r.name;
+  Data d(m);
+  fk(m, d, a.q_start);
+  struct Shape {
+    int body;
+    Obb box;
+  };
+  std::vector<Shape> shapes;
+  for (int b = 0; b < n; ++b)
+    for (const Geometry& g : m.collision[b]) {
+      Obb box;
+      try {
+        if (!geometry_box(g, box)) continue;
+      } catch (const Error& e) {
+        throw Error(scene.source + ": collision check: link '" + m.bodies[b].name + "': " + e.what());
+      }
+      box.X_WB = d.X_WB[b] * box.X_WB;
+      shapes.push_back({b, box});
+    }
+  for (size_t i = 0; i < shapes.size(); ++i)
+    for (size_t k = i + 1; k < shapes.size(); ++k) {
+      const int bi = shapes[i].body, bk = shapes[k].body;
+      if (tree[bi] == tree[bk]) continue;
+      const double depth = overlap(shapes[i].box, shapes[k].box);
+      if (depth > kTolerance)
+        throw Error(scene.source + ": robots '" + robot[tree[bi]] + "' and '" + robot[tree[bk]] + "' overlap at the start: link '" +
+                    m.bodies[bi].name + "' and link '" + m.bodies[bk].name + "' by " + mm(depth) +
+                    " (their bounding boxes; move a base or give 'initial:' joint values)");
+    }
+}
+
+}  // namespace
+
 void check_collisions(const Scene& scene, const Assembly& a, const ScenePlan& plan,
                       const std::vector<Eigen::Isometry3d>& poses) {
   const Model& m = a.model;
@@ -105,6 +153,7 @@ void check_collisions(const Scene& scene, const Assembly& a, const ScenePlan& pl
     box.X_WB = poses[o] * box.X_WB;
     statics.push_back({obj.spec.name, box});
   }
+  check_robots_apart(scene, a);
   const sim::WorldOptions& w = scene.simulation.world;
   if (shapes.empty() || (statics.empty() && !w.ground)) return;
 

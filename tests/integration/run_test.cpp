@@ -522,6 +522,11 @@ TEST(Run, RefusesBadScenesBeforeWritingAnything) {
                      "objects:\n  - {name: wall, box: [0.1, 2, 2], mass: 0, pose: {xyz: [0.6, 0, 1]}}\n"
                      "program:\n  - ptp: {robot: arm, to: [0, 0, 0, 0, 0, 0]}\n",
                  {":6:", "program entry 1 (ptp)", "the plan collides", "object 'wall'"});
+  // Two robots on the ground whose stretched arms overlap at the start: both named, and the links.
+  expect_refused("overlapping",
+                 std::string(kArm) +
+                     "  - {name: twin, model: ../assets/robots/industrial6.yaml, base: {xyz: [1.6, 0, 0], rpy: [0, 0, 3.14159265]}}\n",
+                 {"robots 'arm' and 'twin' overlap at the start", "link 'twin/"});
   // A run that diverges stops and says where (a divergence speed no motion stays under).
   expect_refused("diverges",
                  std::string(kArm) + "program:\n  - ptp: {robot: arm, to: [0.5, 0, 0, 0, 0, 0]}\n"
