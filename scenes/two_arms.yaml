@@ -2,7 +2,8 @@
 # The left arm picks a part from its table with a suction tool (attach) on one side, lifts it to
 # the middle, the right arm takes it by the opposite side, the left lets go, and the right puts
 # it down on its own table (the part at the tables' edges: the wrists pass beside them). Each
-# Cartesian target moves its own robot's TCP; the motions follow one another.
+# Cartesian target moves its own robot's TCP; the motions follow one another, except those of a
+# `parallel:` block, which start together (one per robot).
 # Run it with `build/klimt run scenes/two_arms.yaml`; outputs land in out/two_arms/.
 name: two_arms
 robots:
@@ -30,13 +31,16 @@ program:
   - lin: {robot: right, to: {xyz: [0.8305, 0, 0.8], rpy: [0, -1.5707963, 0]}, speed: 0.1}
   - detach: part
   - attach: {object: part, to: right}
-  - lin: {robot: left, to: {xyz: [0.6, 0, 0.8], rpy: [0, 1.5707963, 0]}, speed: 0.2}
-  - lin: {robot: right, to: {xyz: [0.93, 0.5, 0.6], rpy: [0, -1.5707963, 0]}, speed: 0.3}
+  # The left arm backs off while the right one carries the part over: together.
+  - parallel:
+      - lin: {robot: left, to: {xyz: [0.6, 0, 0.8], rpy: [0, 1.5707963, 0]}, speed: 0.2}
+      - lin: {robot: right, to: {xyz: [0.93, 0.5, 0.6], rpy: [0, -1.5707963, 0]}, speed: 0.3}
   - lin: {robot: right, to: {xyz: [0.93, 0.5, 0.4305], rpy: [0, -1.5707963, 0]}, speed: 0.1}
   - detach: part
   - lin: {robot: right, to: {xyz: [1.05, 0.5, 0.4305], rpy: [0, -1.5707963, 0]}, speed: 0.2}
-  - ptp: {robot: left, to: [-0.6, 0, 0, 0, 0, 0], speed: 0.5}
-  - ptp: {robot: right, to: [-0.6, 0, 0, 0, 0, 0], speed: 0.5}
+  - parallel:
+      - ptp: {robot: left, to: [-0.6, 0, 0, 0, 0, 0], speed: 0.5}
+      - ptp: {robot: right, to: [-0.6, 0, 0, 0, 0, 0], speed: 0.5}
 simulation: {dt: 0.001, controller: computed-torque, settle: 0.5}
 camera: {position: [0.8, -2.7, 1.7], target: [0.8, 0, 0.55], fov: 45}
 output: {video: true, fps: 30, size: [960, 540], plots: true}

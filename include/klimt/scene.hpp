@@ -78,6 +78,8 @@ struct SceneStep {
   std::string robot;  ///< the robot it commands (empty for wait, detach)
   MotionSpec spec;    ///< Motion; Step: spec.joints are the targets
   std::string object;  ///< Attach, Detach
+  /// A motion after the first of a `parallel:` block: it starts with the motion before it.
+  bool with_previous = false;
 };
 
 struct SceneSimulation {

@@ -45,6 +45,10 @@ struct Motion {
   /// The TCP of this motion's Cartesian target (a frame of the model); empty: PlanOptions::frame.
   /// A work cell of several robots moves each one's own TCP.
   std::string frame;
+  /// Starts together with the motion before it instead of after it (a concurrent motion of
+  /// another robot: a scene's `parallel:` block). The two must move different joints; the next
+  /// motion starts when both have ended.
+  bool with_previous = false;
 };
 
 struct PlanOptions {

@@ -102,7 +102,13 @@ class SceneReader {
     if (root["program"]) {
       if (!root["program"].IsSequence()) fail(root["program"], "'program' must be a list of entries (ptp, lin, circ, grip, wait, step, attach, detach)");
       int index = 0;
-      for (const YAML::Node& e : root["program"]) s.program.push_back(step(e, ++index, s));
+      for (const YAML::Node& e : root["program"]) {
+        if (e.IsMap() && e.size() == 1 && e["parallel"]) {
+          parallel(e["parallel"], index, s);
+          continue;
+        }
+        s.program.push_back(step(e, ++index, s));
+      }
     }
     check_program(s);
     check_gains(s);
@@ -452,6 +458,28 @@ class SceneReader {
     st.spec = detail::read_motion_spec(entry, index, source_, {"robot"}, "program entry");
     if (kind != "wait") st.robot = robot_of(body);
     return st;
+  }
+
+  // parallel: [MOTION, MOTION, ...]: motions of different robots that start together; the entry
+  // after the block starts when the longest has ended.
+  void parallel(const YAML::Node& list, int& index, Scene& s) const {
+    if (!list.IsSequence() || list.size() < 2)
+      fail(list, "parallel: a list of at least two motions (ptp, lin, circ, grip) of different robots");
+    std::set<std::string> robots;
+    bool first = true;
+    for (const YAML::Node& e : list) {
+      SceneStep st = step(e, ++index, s);
+      const std::string kind = e.begin()->first.Scalar();
+      if (st.kind != SceneStep::Kind::Motion || kind == "wait")
+        fail(e, st.label.substr(st.label.find("program entry")) + ": a parallel block holds ptp, lin, circ and grip motions only");
+      if (!robots.insert(st.robot).second)
+        fail(e, st.label.substr(st.label.find("program entry")) + ": robot '" + st.robot +
+                    "' has a motion already in this parallel block (one motion per robot)");
+      st.with_previous = !first;
+      st.label += " (parallel)";
+      first = false;
+      s.program.push_back(std::move(st));
+    }
   }
 
   void object_exists(const Scene& s, const YAML::Node& n, const std::string& name, const std::string& what) const {

@@ -102,6 +102,7 @@ void plan_motions(const Scene& scene, const Assembly& a, ScenePlan& plan) {
       m = resolve_motion(s.spec, a.model, r.scope);
       if (cartesian(s.spec.motion)) m.frame = r.tcp_name;
     }
+    m.with_previous = s.with_previous;
     m.label = s.label;
     motion_of_entry[i] = static_cast<int>(motions.size());
     motions.push_back(std::move(m));

@@ -324,11 +324,19 @@ Trajectory plan(const Model& model, const std::vector<Motion>& motions, const Ei
   Eigen::VectorXd q = q_start;  // nominal configuration at the end of the motions so far
   double t = 0;                 // start time of the next motion
   double overlap = 0;           // blend of the previous motion into the next
+  // The motion group that runs together (Motion::with_previous): where and when it started, and
+  // what its motions moved so far.
+  Eigen::VectorXd group_from = q_start, group_moved = Eigen::VectorXd::Zero(model.nq);
+  double group_start = 0;
   for (const Motion& m : motions) {
     planner.tcp = m.frame.empty() ? default_tcp : require_frame(model, m.frame, m.label.empty() ? "plan" : m.label);
+    const bool together = m.with_previous && m.kind != Motion::Kind::Wait && !tr.plans_.empty();
+    if (m.with_previous && !together)
+      throw Error(m.label + ": starts with the motion before it, but there is none (or it is a wait)");
+    const Eigen::VectorXd q_from = together ? group_from : q;
     std::shared_ptr<MotionPlan> p;
-    Eigen::VectorXd q_end = q;
-    const double t_start = std::max(0.0, t - overlap);
+    Eigen::VectorXd q_end = q_from;
+    const double t_start = together ? group_start : std::max(0.0, t - overlap);
     switch (m.kind) {
       case Motion::Kind::Wait:
         tr.spans_.push_back({m.label, t, m.wait});
@@ -340,14 +348,14 @@ Trajectory plan(const Model& model, const std::vector<Motion>& motions, const Ei
         if (m.goal) {
           IkTarget target;
           target.frame = planner.tcp;
-          fk(model, planner.data, q);
+          fk(model, planner.data, q_from);
           target.X_WT = frame_pose(planner.data, planner.tcp);
           target.X_WT.translation() = m.goal->xyz;
           if (m.goal->has_orientation) target.X_WT.linear() = m.goal->rotation.toRotationMatrix();
           IkOptions io;
           io.null_space = NullSpace::Seed;  // the solution near the current configuration
           io.time_budget = 0.05;
-          const IkResult r = planner.ik.solve({target}, q, io);
+          const IkResult r = planner.ik.solve({target}, q_from, io);
           if (!r.success)
             throw Error(m.label + ": " + at_time(t_start) + ": target out of reach (best: " + format_number(r.pos_error) +
                         " m, " + format_number(r.rot_error) + " rad off)" + planner.joint_at_limit(r.q));
@@ -357,12 +365,28 @@ Trajectory plan(const Model& model, const std::vector<Motion>& motions, const Ei
         planner.check_inside(m, q_end, t_start);
         if (m.speed <= 0 || m.speed > 1 || m.accel <= 0 || m.accel > 1)
           throw Error(m.label + ": speed and accel of a joint move are fractions of the joint limits, in (0, 1]");
-        p = planner.joint_move(m, q, q_end);
+        p = planner.joint_move(m, q_from, q_end);
         break;
       case Motion::Kind::Lin:
       case Motion::Kind::Circ:
-        p = planner.cartesian_move(m, q, t_start, q_end);
+        p = planner.cartesian_move(m, q_from, t_start, q_end);
         break;
+    }
+    const Eigen::VectorXd moved = q_end - q_from;
+    if (together) {
+      // Displacements add up: the motions of a group must move different joints.
+      for (int k = 0; k < model.nq; ++k)
+        if (std::abs(moved[k]) > 1e-12 && std::abs(group_moved[k]) > 1e-12)
+          throw Error(m.label + ": runs together with the motion before it, and both move coordinate " + std::to_string(k) +
+                      " (motions that run together move different robots' joints)");
+      tr.plans_.push_back(p);
+      tr.t0_.push_back(group_start);
+      tr.spans_.push_back({m.label, group_start, p->duration()});
+      t = std::max(t, group_start + p->duration());
+      group_moved += moved;
+      q += moved;
+      overlap = 0;
+      continue;
     }
     // Blending: never more than half of either motion.
     const double start = std::max(0.0, t - std::min(overlap, 0.5 * p->duration()));
@@ -371,6 +395,9 @@ Trajectory plan(const Model& model, const std::vector<Motion>& motions, const Ei
     tr.spans_.push_back({m.label, start, p->duration()});
     t = start + p->duration();
     overlap = std::min(planner.blend_time(m, *p, q), 0.5 * p->duration());
+    group_from = q;
+    group_start = start;
+    group_moved = moved;
     q = q_end;
   }
   tr.duration_ = t;

@@ -267,8 +267,9 @@ TEST(Run, MobileManipulatorDrivesPicksAndPlaces) {
 }
 
 // A work cell (issue 11): two arms of one model on the ground hand a part over. Each Cartesian
-// target moves its own robot (the other's planned joints stay where they are), the second arm's
-// joints are its own (prefixed, not the first's), and the part ends where it should.
+// target moves its own robot (the other's planned joints stay where they are) but in the two
+// `parallel:` blocks, which start together; the second arm's joints are its own (prefixed, not
+// the first's), and the part ends where it should.
 TEST(Run, TwoArmsOnTheGroundHandAPartOver) {
   fs::path dir;
   const json r = run_scene("scenes/two_arms.yaml", "--no-video --no-plots", dir);
@@ -305,9 +306,20 @@ TEST(Run, TwoArmsOnTheGroundHandAPartOver) {
     for (std::stringstream ss(line); std::getline(ss, line, ',');) v.push_back(std::stod(line));
     rows.push_back(v);
   }
-  int checked = 0;
+  int checked = 0, together = 0;
+  double previous_start = -1;
   for (const json& mo : r["motions"]) {
     if (mo["kind"] == "attach" || mo["kind"] == "detach" || !mo.contains("robot")) continue;
+    // A parallel block's motions start together, and both robots move.
+    if (mo["label"].get<std::string>().find("(parallel)") != std::string::npos) {
+      if (mo["label"].get<std::string>().find("entry 11") != std::string::npos ||
+          mo["label"].get<std::string>().find("entry 16") != std::string::npos) {
+        EXPECT_NEAR(mo["start"].get<double>(), previous_start, 1e-12) << mo["label"];
+        ++together;
+      }
+      previous_start = mo["start"].get<double>();
+      continue;
+    }
     const long other = mo["robot"] == "left" ? right : left;
     const double t0 = mo["start"].get<double>(), t1 = t0 + mo["duration"].get<double>();
     double lo = 1e9, hi = -1e9;
@@ -317,7 +329,8 @@ TEST(Run, TwoArmsOnTheGroundHandAPartOver) {
     EXPECT_LT(hi - lo, 1e-9) << mo["label"];
     ++checked;
   }
-  EXPECT_GE(checked, 10);
+  EXPECT_GE(checked, 8);
+  EXPECT_EQ(together, 2);
 }
 
 // A legged robot on a floating base (issue 11): the quadruped dropped from 1.5 cm stands at its

@@ -84,6 +84,14 @@ TEST(SceneErrors, EveryMessageNamesItsLine) {
       {"robots:\n  - {name: a, model: x.yaml}\n  - {name: b, model: y.yaml, mount: {at: RTCP}}\n", "mount needs 'on'", 3},
       {"robots:\n  - {name: arm, model: x.yaml, tcp: {name: t}}\n", "tcp is a frame name, or {name, link", 2},
       {"robots:\n  - {name: a, model: x.yaml}\n  - {name: a, model: y.yaml, mount: {on: a}}\n", "a second robot with this name", 3},
+      {"robots:\n  - {name: a, model: x.yaml}\n  - {name: b, model: y.yaml}\nprogram:\n  - parallel: [{ptp: {robot: a, to: [0]}}]\n",
+       "parallel: a list of at least two motions", 5},
+      {"robots:\n  - {name: a, model: x.yaml}\n  - {name: b, model: y.yaml}\nprogram:\n  - parallel:\n"
+       "      - ptp: {robot: a, to: [0]}\n      - ptp: {robot: a, to: [1]}\n",
+       "program entry 2 (ptp): robot 'a' has a motion already in this parallel block", 7},
+      {"robots:\n  - {name: a, model: x.yaml}\n  - {name: b, model: y.yaml}\nprogram:\n  - parallel:\n"
+       "      - ptp: {robot: a, to: [0]}\n      - wait: 1\n",
+       "program entry 2 (wait): a parallel block holds ptp, lin, circ and grip motions only", 7},
       {"robots:\n  - {name: a, model: x.yaml, mount: {on: b}}\n  - {name: b, model: y.yaml, mount: {on: a}}\n",
        "every robot is mounted on another", 2},
       {"robots:\n  - {name: a, model: x.yaml}\n  - {name: b, model: y.yaml, mount: {on: b}}\n", "robot 'b': mounted on itself", 3},
