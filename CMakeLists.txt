@@ -33,6 +33,11 @@ find_package(nlohmann_json 3.10 REQUIRED CONFIG)
 # meet the user's own (float) Bullet.
 pkg_check_modules(KLIMT_MUPARSER REQUIRED IMPORTED_TARGET muparser)
 pkg_check_modules(KLIMT_TINYXML REQUIRED IMPORTED_TARGET tinyxml)
+# Meshes: assimp's formats, and VRML / Inventor scene graphs through Coin3D (Debian libcoin-dev);
+# zlib inflates gzip-compressed VRML.
+find_package(assimp 5.2 REQUIRED CONFIG)
+find_package(Coin REQUIRED CONFIG)
+find_package(ZLIB REQUIRED)
 include(GNUInstallDirs)
 
 # Project code: warnings are errors. Applied per target so that third-party code is not affected.
@@ -69,6 +74,13 @@ add_library(klimt_core
   src/io/urdf_write.cpp
   src/io/load.cpp
   src/io/mesh_guard.cpp
+  # The one mesh loader (assimp and Coin3D) of the renderer, the colliders and mass properties.
+  src/io/mesh_file.cpp
+  # CAD models (issue 12): VRML97 / VRML 1.0 / Inventor through Coin3D, the robot formats on them.
+  src/cad/scene.cpp
+  src/cad/openhrp.cpp
+  src/cad/xml_robots.cpp
+  src/cad/import.cpp
   src/dynamics/dynamics.cpp
   src/trajectory/profiles.cpp
   src/trajectory/plan.cpp
@@ -99,7 +111,8 @@ target_include_directories(klimt_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_S
 target_compile_features(klimt_core PUBLIC cxx_std_20)
 target_compile_options(klimt_core PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(klimt_core PUBLIC Eigen3::Eigen
-  PRIVATE yaml-cpp urdfdom::urdfdom_model PkgConfig::KLIMT_MUPARSER PkgConfig::KLIMT_TINYXML)
+  PRIVATE yaml-cpp urdfdom::urdfdom_model PkgConfig::KLIMT_MUPARSER PkgConfig::KLIMT_TINYXML
+          assimp::assimp Coin::Coin ZLIB::ZLIB)
 
 if(KLIMT_FUZZ)
   add_subdirectory(tests/fuzz)
@@ -109,7 +122,6 @@ endif()
 # klimt::sim — Bullet multibodies (double precision: bullet-float64.pc defines
 # BT_USE_DOUBLE_PRECISION; a plain find_package(Bullet) would silently pick the float build).
 pkg_check_modules(KLIMT_BULLET REQUIRED IMPORTED_TARGET bullet-float64)
-find_package(assimp 5.2 REQUIRED CONFIG)
 add_library(klimt_sim
   src/sim/shapes.cpp
   src/sim/constraints.cpp
@@ -120,7 +132,7 @@ add_library(klimt_sim
 add_library(klimt::sim ALIAS klimt_sim)
 target_include_directories(klimt_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt_sim PRIVATE ${KLIMT_WARNINGS})
-target_link_libraries(klimt_sim PUBLIC klimt::core PRIVATE PkgConfig::KLIMT_BULLET assimp::assimp)
+target_link_libraries(klimt_sim PUBLIC klimt::core PRIVATE PkgConfig::KLIMT_BULLET)
 
 # klimt::render — offscreen rendering (OSMesa, assimp, libpng, libav*), see render/CMakeLists.txt
 add_subdirectory(render)
@@ -133,6 +145,7 @@ add_executable(klimt
   src/cli/cmd_check.cpp
   src/cli/cmd_fk.cpp
   src/cli/cmd_convert.cpp
+  src/cli/cmd_import.cpp
   src/cli/cmd_mount.cpp
   src/cli/cmd_ik.cpp
   src/cli/cmd_plan.cpp

@@ -1,5 +1,5 @@
 # klimt::render — offscreen rendering with OSMesa (OpenGL 3.3 core on llvmpipe), meshes through
-# assimp (simplified into levels of detail by meshoptimizer), PNG through libpng, MP4 through libavcodec/libavformat/libswscale, GIF by klimt itself.
+# the one mesh loader of klimt::core (src/io/mesh_file.hpp: assimp, Coin3D) (simplified into levels of detail by meshoptimizer), PNG through libpng, MP4 through libavcodec/libavformat/libswscale, GIF by klimt itself.
 # It sees only klimt's public headers; the core never includes GL.
 #
 # Link order matters: libOSMesa exports every gl* function, and a libGL linked before it makes
@@ -7,7 +7,6 @@
 pkg_check_modules(KLIMT_OSMESA REQUIRED IMPORTED_TARGET osmesa)
 # GLOBAL: the render tests read videos back with libav* too.
 pkg_check_modules(KLIMT_LIBAV REQUIRED IMPORTED_TARGET GLOBAL libavcodec libavformat libswscale libavutil)
-find_package(assimp 5.2 REQUIRED CONFIG)
 find_package(PNG REQUIRED)
 find_package(meshoptimizer REQUIRED CONFIG)  # Debian: libmeshoptimizer-dev
 
@@ -56,9 +55,9 @@ add_library(klimt_render
 add_library(klimt::render ALIAS klimt_render)
 target_include_directories(klimt_render PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+                                        PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_compile_options(klimt_render PRIVATE ${KLIMT_WARNINGS})
 target_compile_definitions(klimt_render PRIVATE GL_GLEXT_PROTOTYPES=1)
 target_link_libraries(klimt_render
   PUBLIC klimt::core
-  PRIVATE PkgConfig::KLIMT_OSMESA assimp::assimp meshoptimizer::meshoptimizer PNG::PNG PkgConfig::KLIMT_LIBAV)
+  PRIVATE PkgConfig::KLIMT_OSMESA meshoptimizer::meshoptimizer PNG::PNG PkgConfig::KLIMT_LIBAV)

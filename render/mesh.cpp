@@ -1,10 +1,5 @@
-// Meshes through assimp: read once, flattened into one vertex and index array per file with one
+// Meshes through the one mesh loader (src/io/mesh_file.hpp): read once, flattened into one vertex and index array per file with one
 // part per material, scale applied, and shared through MeshCache.
-#include <assimp/Importer.hpp>
-#include <assimp/config.h>
-#include <assimp/material.h>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
 #include <meshoptimizer.h>
 
 #include <algorithm>
@@ -17,81 +12,13 @@
 #include <unordered_map>
 
 #include "internal.hpp"
+#include "io/mesh_file.hpp"
 #include "klimt/error.hpp"
 #include "klimt/check.hpp"
 
 namespace klimt::render {
 
 namespace {
-
-namespace fs = std::filesystem;
-
-// How one assimp material is drawn.
-struct MaterialLook {
-  Eigen::Vector4d diffuse{1, 1, 1, 1};
-  bool own = false;  // not assimp's default material
-  float specular = 0.3f, shininess = 48.0f;
-};
-
-MaterialLook material_look(const aiMaterial* material) {
-  MaterialLook look;
-  if (!material) return look;
-  aiColor4D c;
-  // glTF's PBR base colour first, then the classic diffuse colour.
-  if (material->Get(AI_MATKEY_BASE_COLOR, c) == AI_SUCCESS || material->Get(AI_MATKEY_COLOR_DIFFUSE, c) == AI_SUCCESS)
-    look.diffuse = Eigen::Vector4d(c.r, c.g, c.b, c.a);
-  // A material of the file's own: named, and not the one assimp adds to formats without
-  // materials; or unnamed (glTF, X3D, PLY) with a colour other than plain white.
-  aiString name;
-  if (material->Get(AI_MATKEY_NAME, name) == AI_SUCCESS && name.length > 0)
-    look.own = std::strcmp(name.C_Str(), AI_DEFAULT_MATERIAL_NAME) != 0;
-  else
-    look.own = look.diffuse.head<3>() != Eigen::Vector3d::Ones();
-  float opacity = 1;
-  if (material->Get(AI_MATKEY_OPACITY, opacity) == AI_SUCCESS && opacity >= 0 && opacity <= 1)
-    look.diffuse[3] = std::min(look.diffuse[3], static_cast<double>(opacity));
-  float shininess = 0;
-  if (material->Get(AI_MATKEY_SHININESS, shininess) == AI_SUCCESS && shininess > 1)
-    look.shininess = std::clamp(shininess, 8.0f, 256.0f);
-  aiColor3D s;
-  if (material->Get(AI_MATKEY_COLOR_SPECULAR, s) == AI_SUCCESS) {
-    float strength = 1;
-    material->Get(AI_MATKEY_SHININESS_STRENGTH, strength);
-    const float v = std::max({s.r, s.g, s.b}) * (strength > 0 ? strength : 1.0f);
-    // Files often say "specular 1" for plastic; keep highlights moderate.
-    look.specular = std::clamp(0.12f + 0.4f * v, 0.1f, 0.5f);
-  }
-  for (int i = 0; i < 4; ++i) look.diffuse[i] = std::clamp(look.diffuse[i], 0.0, 1.0);
-  return look;
-}
-
-struct Collected {
-  const aiMesh* mesh;
-  aiMatrix4x4 transform;
-};
-
-void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, std::vector<Collected>& out) {
-  const aiMatrix4x4 transform = parent * node->mTransformation;
-  for (unsigned i = 0; i < node->mNumMeshes; ++i) out.push_back({scene->mMeshes[node->mMeshes[i]], transform});
-  for (unsigned i = 0; i < node->mNumChildren; ++i) collect(scene, node->mChildren[i], transform, out);
-}
-
-// True when (nearly) every triangle has one normal at all three corners.
-bool faceted(const aiScene* scene) {
-  std::size_t faces = 0, flat = 0;
-  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-    const aiMesh* mesh = scene->mMeshes[m];
-    if (!mesh->HasNormals()) return true;
-    for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
-      const aiFace& face = mesh->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      ++faces;
-      const aiVector3D& a = mesh->mNormals[face.mIndices[0]];
-      if (a == mesh->mNormals[face.mIndices[1]] && a == mesh->mNormals[face.mIndices[2]]) ++flat;
-    }
-  }
-  return faces > 0 && flat >= faces * 95 / 100;
-}
 
 // Squared distance from p to the triangle abc: the closest point by the triangle's Voronoi
 // regions (vertices, edges, face), as in Ericson, Real-Time Collision Detection, 5.1.5.
@@ -310,113 +237,34 @@ void build_lods(Mesh& mesh) {
 }  // namespace detail
 
 MeshHandle load_mesh(const std::string& path, const Eigen::Vector3d& scale) {
-  check_mesh_file(path);  // before assimp: a regular file of bounded size, Collada indices sane
-  for (int i = 0; i < 3; ++i)
-    if (!std::isfinite(scale[i]) || scale[i] == 0)
-      throw Error(path + ": mesh scale " + format_number(scale[i]) + " is not a finite, non-zero number");
-  Assimp::Importer importer;
-  // ROS tools (RViz, MoveIt) take Collada vertices as they are; URDF meshes are authored for that.
-  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  importer.SetPropertyInteger(AI_CONFIG_PP_SBP_REMOVE, aiPrimitiveType_POINT | aiPrimitiveType_LINE);
-  importer.SetPropertyFloat(AI_CONFIG_PP_GSN_MAX_SMOOTHING_ANGLE, 35.0f);
-  // Texture coordinates, tangents, cameras and lights are not used; dropping them before the
-  // vertices are joined lets corners that differ only in them share one vertex.
-  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS, aiComponent_TEXCOORDS | aiComponent_TANGENTS_AND_BITANGENTS |
-                                                          aiComponent_CAMERAS | aiComponent_LIGHTS |
-                                                          aiComponent_ANIMATIONS | aiComponent_TEXTURES);
-  const aiScene* scene = importer.ReadFile(path, aiProcess_RemoveComponent | aiProcess_Triangulate |
-                                                     aiProcess_SortByPType | aiProcess_FindDegenerates);
-  if (!scene || !scene->mRootNode)
-    throw Error(path + ": cannot read the mesh (" + std::string(importer.GetErrorString()) + ")");
-  // Faceted normals (one per triangle, as every STL file and many CAD exports have) are replaced
-  // by normals smoothed up to a crease angle of 35 degrees: curved surfaces look curved, edges stay
-  // sharp, and corners can then be shared (about 0.6 vertices a triangle instead of 3).
-  unsigned flags = aiProcess_JoinIdenticalVertices | aiProcess_GenSmoothNormals;
-  if (faceted(scene)) flags |= aiProcess_ForceGenNormals;
-  scene = importer.ApplyPostProcessing(flags);
-  if (!scene || !scene->mRootNode)
-    throw Error(path + ": cannot read the mesh (" + std::string(importer.GetErrorString()) + ")");
-
-  std::vector<Collected> pieces;
-  collect(scene, scene->mRootNode, aiMatrix4x4(), pieces);
-  // One part per material: group the pieces by material, in the order materials first appear.
-  std::stable_sort(pieces.begin(), pieces.end(), [](const Collected& a, const Collected& b) {
-    return a.mesh->mMaterialIndex < b.mesh->mMaterialIndex;
-  });
-
+  // The one mesh loader (src/io/mesh_file.hpp): assimp's formats and the CAD scene graphs.
+  const io::MeshData data = io::read_mesh_file(path, scale);
   auto mesh = std::make_shared<Mesh>();
   mesh->path = path;
   mesh->scale = scale;
-  const Eigen::Vector3d s = scale;
-  int current_material = -1;
-  for (const Collected& piece : pieces) {
-    const aiMesh* am = piece.mesh;
-    if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE) || !am->HasPositions()) continue;
-    const aiMaterial* material =
-        am->mMaterialIndex < scene->mNumMaterials ? scene->mMaterials[am->mMaterialIndex] : nullptr;
-    const MaterialLook look = material_look(material);
-    const bool vertex_colors = am->HasVertexColors(0);
-    if (static_cast<int>(am->mMaterialIndex) != current_material || vertex_colors) {
-      Mesh::Part part;
-      part.first_index = static_cast<std::uint32_t>(mesh->indices.size());
-      part.has_color = look.own || vertex_colors;
-      part.vertex_colors = vertex_colors;
-      for (int k = 0; k < 4; ++k) part.color[k] = look.own ? static_cast<float>(look.diffuse[k]) : 1.0f;
-      part.specular = look.specular;
-      part.shininess = look.shininess;
-      part.transparent = look.diffuse[3] < 0.999;
-      mesh->parts.push_back(part);
-      current_material = vertex_colors ? -1 : static_cast<int>(am->mMaterialIndex);
+  mesh->vertices.resize(data.positions.size());
+  for (std::size_t i = 0; i < data.positions.size(); ++i) {
+    Vertex& v = mesh->vertices[i];
+    for (int k = 0; k < 3; ++k) {
+      v.position[k] = data.positions[i][k];
+      v.normal[k] = data.normals[i][k];
     }
-    // Node transform M, then the mesh scale S: p' = S M p; normals by (S M)^-T.
-    Eigen::Matrix4d M;
-    for (int r = 0; r < 4; ++r)
-      for (int c = 0; c < 4; ++c) M(r, c) = piece.transform[r][c];
-    const Eigen::Matrix3d SM = s.asDiagonal() * M.topLeftCorner<3, 3>();
-    const Eigen::Vector3d t = s.asDiagonal() * M.topRightCorner<3, 1>();
-    const Eigen::Matrix3d N = SM.inverse().transpose();
-    const bool flip = SM.determinant() < 0;
-    const auto base = static_cast<std::uint32_t>(mesh->vertices.size());
-    for (unsigned i = 0; i < am->mNumVertices; ++i) {
-      Vertex v{};
-      const aiVector3D& p = am->mVertices[i];
-      const Eigen::Vector3d pw = SM * Eigen::Vector3d(p.x, p.y, p.z) + t;
-      Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
-      if (am->HasNormals()) {
-        const aiVector3D& an = am->mNormals[i];
-        n = N * Eigen::Vector3d(an.x, an.y, an.z);
-        const double len = n.norm();
-        n = len > 1e-20 && std::isfinite(len) ? Eigen::Vector3d(n / len) : Eigen::Vector3d::UnitZ();
-      }
-      Eigen::Vector4d rgba = look.diffuse;
-      if (vertex_colors) {
-        const aiColor4D& vc = am->mColors[0][i];
-        rgba = rgba.cwiseProduct(Eigen::Vector4d(vc.r, vc.g, vc.b, vc.a));
-      }
-      if (!look.own && !vertex_colors) rgba = Eigen::Vector4d(1, 1, 1, 1);  // the item's colour applies
-      for (int k = 0; k < 3; ++k) {
-        v.position[k] = static_cast<float>(pw[k]);
-        v.normal[k] = static_cast<float>(n[k]);
-      }
-      const auto bytes = detail::to_bytes(rgba);
-      std::memcpy(v.rgba, bytes.data(), 4);
-      mesh->vertices.push_back(v);
-    }
-    for (unsigned f = 0; f < am->mNumFaces; ++f) {
-      const aiFace& face = am->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      // A mirroring transform turns counter-clockwise triangles clockwise: swap two corners.
-      mesh->indices.push_back(base + face.mIndices[0]);
-      mesh->indices.push_back(base + face.mIndices[flip ? 2 : 1]);
-      mesh->indices.push_back(base + face.mIndices[flip ? 1 : 2]);
-    }
-    mesh->parts.back().index_count = static_cast<std::uint32_t>(mesh->indices.size()) - mesh->parts.back().first_index;
+    const auto bytes = detail::to_bytes(data.colors[i].cast<double>());
+    std::memcpy(v.rgba, bytes.data(), 4);
   }
-  // Drop parts that ended up empty (pieces without triangles).
-  mesh->parts.erase(std::remove_if(mesh->parts.begin(), mesh->parts.end(),
-                                   [](const Mesh::Part& p) { return p.index_count == 0; }),
-                    mesh->parts.end());
-  if (mesh->indices.empty()) throw Error(path + ": the mesh has no triangles");
+  mesh->indices = data.indices;
+  for (const io::MeshData::Part& p : data.parts) {
+    Mesh::Part part;
+    part.first_index = p.first_index;
+    part.index_count = p.index_count;
+    part.has_color = p.has_color;
+    part.vertex_colors = p.vertex_colors;
+    for (int k = 0; k < 4; ++k) part.color[k] = p.color[k];
+    part.specular = p.specular;
+    part.shininess = p.shininess;
+    part.transparent = p.transparent;
+    mesh->parts.push_back(part);
+  }
   detail::finish_mesh(*mesh);
   detail::build_lods(*mesh);
   return mesh;

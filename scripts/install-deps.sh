@@ -18,6 +18,7 @@ PACKAGES=(
   libbullet-dev libbullet-extras-dev   # physics: btMultiBody (the float64 set, bullet-float64.pc)
   libosmesa6-dev                       # offscreen OpenGL (llvmpipe)
   libassimp-dev                        # meshes: STL, OBJ, DAE, glTF, PLY, X3D
+  libcoin-dev zlib1g-dev               # CAD scene graphs: VRML97, VRML 1.0, Open Inventor (Coin3D); gzip'd VRML
   libmeshoptimizer-dev                 # levels of detail for meshes (render)
   libpng-dev                           # PNG images
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev  # MP4 (H.264) and GIF

@@ -28,12 +28,19 @@ klimt_test(unit_tests
   unit/dynamics_test.cpp
   unit/checks_test.cpp
   unit/reader_errors_test.cpp
+  # CAD models (issue 12): small VRML files written by the tests
+  unit/cad_unit_test.cpp
 )
+target_link_libraries(unit_tests PRIVATE ZLIB::ZLIB)  # cad_unit_test writes a gzip'd VRML file
 # The Bullet simulation against closed-form answers (physical validation).
 klimt_test(sim_tests unit/sim_test.cpp unit/joint_dynamics_test.cpp)
 target_link_libraries(sim_tests PRIVATE klimt::sim)
 if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   klimt_test(conformance_tests conformance/robots_test.cpp conformance/library_conformance_test.cpp)
+  # The CAD models of ../shared/cad (issue 12), beside ../shared/robots; the loop simulates.
+  klimt_test(cad_tests conformance/cad_test.cpp)
+  target_link_libraries(cad_tests PRIVATE klimt::sim)
+  target_compile_definitions(cad_tests PRIVATE KLIMT_SHARED_CAD="${KLIMT_SHARED_ROBOTS}/../cad")
   # The dynamics against an independent peer, Orocos KDL (installed by scripts/install-deps.sh).
   if(NOT KLIMT_HAVE_KDL)
     message(FATAL_ERROR "The tests need Orocos KDL and kdl_parser: apt-get install liborocos-kdl-dev libkdl-parser-dev")

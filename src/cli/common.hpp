@@ -69,6 +69,7 @@ void add_info(CLI::App& app, Action& action);
 void add_check(CLI::App& app, Action& action);
 void add_fk(CLI::App& app, Action& action);
 void add_convert(CLI::App& app, Action& action);
+void add_import(CLI::App& app, Action& action);  // CAD parts into a chain (issue 12)
 void add_mount(CLI::App& app, Action& action);  // mount and separate
 void add_ik(CLI::App& app, Action& action);     // ik and ik-bench
 void add_plan(CLI::App& app, Action& action);

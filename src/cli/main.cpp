@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   klimt::cli::add_check(app, action);
   klimt::cli::add_fk(app, action);
   klimt::cli::add_convert(app, action);
+  klimt::cli::add_import(app, action);
   klimt::cli::add_mount(app, action);
   klimt::cli::add_ik(app, action);
   klimt::cli::add_plan(app, action);

@@ -8,6 +8,8 @@
 #include <system_error>
 
 #include "io/mesh_paths.hpp"
+#include "io/mesh_file.hpp"
+#include "klimt/cad.hpp"
 #include "klimt/error.hpp"
 #include "klimt/io.hpp"
 #include "klimt/library.hpp"
@@ -32,8 +34,14 @@ Chain load_robot(const std::string& path, const LoadOptions& options) {
   // "library:NAME" is a catalogue entry wherever a robot file is accepted.
   if (library::is_reference(path)) return load_robot(library::path_of(path), options);
   const std::string ext = extension(path);
+  // CAD robot files (issue 12): OpenHRP/Choreonoid VRML97 robots.
+  if (io::is_scene_graph_file(path)) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) throw Error(path + ": no such file");
+    return cad::read_openhrp(path, options);
+  }
   if (!is_urdf(ext) && !is_yaml(ext))
-    throw Error(path + ": unknown robot file type '" + ext + "' (expected .urdf, .xml, .yaml or .yml)");
+    throw Error(path + ": unknown robot file type '" + ext + "' (expected .urdf, .xml, .yaml, .yml, or an OpenHRP .wrl)");
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) throw Error(path + ": no such file");
   // A robot file is kilobytes; a huge one is refused before it is read (and parsed for minutes).
@@ -52,6 +60,12 @@ Chain load_robot(const std::string& path, const LoadOptions& options) {
   ss << in.rdbuf();
   const std::string text = ss.str();
   if (text.find('\0') != std::string::npos) throw Error(path + ": not a text file (binary data)");
+  if (ext == ".xml") {
+    // OpenRAVE and GraspIt robots are XML too: told apart by their elements.
+    const std::string format = cad::xml_robot_format(text);
+    if (format == "openrave") return cad::read_openrave(path, options);
+    if (format == "graspit") return cad::read_graspit(path, options);
+  }
   return is_urdf(ext) ? read_urdf(text, path, options) : read_yaml_robot(text, path, options);
 }
 

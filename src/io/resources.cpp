@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "io/mesh_file.hpp"
 #include "klimt/error.hpp"
 #include "klimt/io.hpp"
 
@@ -91,8 +92,11 @@ std::vector<fs::path> package_candidates(const std::string& pkg, const std::stri
 
 }  // namespace
 
-std::string resolve_resource(const std::string& uri, const std::string& source_file,
+std::string resolve_resource(const std::string& uri_in, const std::string& source_file,
                              const LoadOptions& options, const std::string& context) {
+  // FILE.wrl#NODE: one node of a CAD scene graph (io/mesh_file.hpp); the file is what is searched.
+  const auto [uri, node] = io::split_mesh_reference(uri_in);
+  if (!node.empty()) return resolve_resource(uri, source_file, options, context) + "#" + node;
   const fs::path base_folder = robot_folder(source_file);
   std::vector<fs::path> candidates;
   std::string problem;  // set when the reference itself is malformed

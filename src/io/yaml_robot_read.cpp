@@ -10,6 +10,7 @@
 #include <set>
 
 #include "io/yaml_util.hpp"
+#include "io/mesh_file.hpp"
 #include "klimt/error.hpp"
 #include "klimt/io.hpp"
 
@@ -207,7 +208,7 @@ class Reader {
   }
 
   Geometry geometry(const YAML::Node& n, const std::string& ctx) const {
-    keys(n, ctx + " geometry", {"box", "cylinder", "sphere", "capsule", "mesh", "origin", "color", "material", "name"});
+    keys(n, ctx + " geometry", {"box", "cylinder", "sphere", "capsule", "mesh", "cad", "node", "scale", "origin", "color", "material", "name"});
     Geometry g;
     int shapes = 0;
     if (n["box"]) {
@@ -255,7 +256,26 @@ class Reader {
         if (options_.check_meshes) fail(m, without_prefix(e.what(), source_ + ": "));
       }
     }
-    if (shapes != 1) fail(n, ctx + ": a geometry needs exactly one of box, cylinder, sphere, capsule, mesh");
+    // A node of a CAD scene graph (issue 12): {cad: parts.wrl, node: UPPER_ARM}, its geometry in
+    // the node's own frame, placed by `origin` (the mesh reference parts.wrl#UPPER_ARM).
+    if (n["cad"]) {
+      ++shapes;
+      g.kind = Geometry::Kind::Mesh;
+      const std::string file = str(n["cad"], ctx, "cad");
+      if (!io::is_scene_graph_file(file))
+        fail(n["cad"], ctx + ": cad '" + file + "' is not a VRML or Inventor file (.wrl, .wrz, .vrml, .iv)");
+      if (!n["node"]) fail(n, ctx + ": cad needs 'node' (the DEF name of the part)");
+      g.mesh_uri = file + "#" + str(n["node"], ctx, "node");
+      if (n["scale"]) g.scale = vec3(n["scale"], ctx, "scale");
+      try {
+        g.mesh_path = resolve_resource(g.mesh_uri, source_, options_, ctx);
+      } catch (const Error& e) {
+        if (options_.check_meshes) fail(n["cad"], without_prefix(e.what(), source_ + ": "));
+      }
+    } else if (n["node"] || n["scale"]) {
+      fail(n, ctx + ": 'node' and 'scale' belong to a cad geometry ({cad: FILE, node: NAME})");
+    }
+    if (shapes != 1) fail(n, ctx + ": a geometry needs exactly one of box, cylinder, sphere, capsule, mesh, cad");
     if (n["origin"]) g.origin = origin(n["origin"], ctx);
     if (n["color"]) {
       const YAML::Node& c = n["color"];

@@ -1,47 +1,25 @@
 #include "sim/shapes.hpp"
 
 #include <BulletCollision/CollisionShapes/btShapeHull.h>
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
-
-#include <assimp/Importer.hpp>
 
 #include "klimt/error.hpp"
 #include "klimt/check.hpp"
+#include "io/mesh_file.hpp"
 
 namespace klimt::sim {
-namespace {
-
-void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, const Eigen::Vector3d& scale,
-             std::vector<btVector3>& out) {
-  const aiMatrix4x4 X = parent * node->mTransformation;
-  for (unsigned m = 0; m < node->mNumMeshes; ++m) {
-    const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
-    for (unsigned v = 0; v < mesh->mNumVertices; ++v) {
-      const aiVector3D p = X * mesh->mVertices[v];
-      out.emplace_back(p.x * scale.x(), p.y * scale.y(), p.z * scale.z());
-    }
-  }
-  for (unsigned c = 0; c < node->mNumChildren; ++c) collect(scene, node->mChildren[c], X, scale, out);
-}
-
-}  // namespace
 
 std::vector<btVector3> read_mesh_vertices(const std::string& path, const Eigen::Vector3d& scale,
                                           const std::string& context) {
+  // The one mesh loader (src/io/mesh_file.hpp) that the renderer uses too.
+  io::MeshData mesh;
   try {
-    check_mesh_file(path);  // before assimp: a regular file of bounded size, Collada indices sane
+    mesh = io::read_mesh_file(path, scale);
   } catch (const Error& e) {
     throw Error(context + ": " + e.what());
   }
-  Assimp::Importer importer;
-  // URDF meshes are authored for tools that take a Collada file's vertices as they are.
-  importer.SetPropertyBool(AI_CONFIG_IMPORT_COLLADA_IGNORE_UP_DIRECTION, true);
-  const aiScene* scene = importer.ReadFile(path, aiProcess_JoinIdenticalVertices | aiProcess_Triangulate);
-  if (!scene || !scene->mRootNode)
-    throw Error(context + ": cannot read mesh '" + path + "': " + importer.GetErrorString());
   std::vector<btVector3> vertices;
-  collect(scene, scene->mRootNode, aiMatrix4x4(), scale, vertices);
+  vertices.reserve(mesh.positions.size());
+  for (const Eigen::Vector3f& p : mesh.positions) vertices.emplace_back(p.x(), p.y(), p.z());
   if (vertices.size() < 4) throw Error(context + ": mesh '" + path + "' has fewer than 4 vertices");
   return vertices;
 }

@@ -183,7 +183,7 @@ const std::vector<Row> kYamlReaderRows = {
     {visual("mesh: package://pkg"), "mesh 'package://pkg' not found (a package URI needs the form package://PACKAGE/PATH)",
      3},
     {visual("mesh: file://"), "mesh 'file://' not found (empty file URI)", 3},
-    {visual("origin: {xyz: [0, 0, 0]}"), "link 'a': a geometry needs exactly one of box, cylinder, sphere, capsule, mesh",
+    {visual("origin: {xyz: [0, 0, 0]}"), "link 'a': a geometry needs exactly one of box, cylinder, sphere, capsule, mesh, cad",
      3},
     {visual("box: [1, 1, 1], sphere: 1"), "a geometry needs exactly one of", 3},
     {visual("box: [1, 1, 1], origin: 1"), "link 'a' origin: expected a map", 3},
@@ -560,8 +560,8 @@ TEST_F(ReaderErrors, LoadRobotEveryMessage) {
     expect_message(message_of([&] { load_robot(path); }), path, {"", fragment, line});
   };
   expect(write("r.txt", "name: r\n"),
-         "unknown robot file type '.txt' (expected .urdf, .xml, .yaml or .yml)");
-  expect(write("r", "name: r\n"), "unknown robot file type '' (expected .urdf, .xml, .yaml or .yml)");
+         "unknown robot file type '.txt' (expected .urdf, .xml, .yaml, .yml, or an OpenHRP .wrl)");
+  expect(write("r", "name: r\n"), "unknown robot file type '' (expected .urdf, .xml, .yaml, .yml, or an OpenHRP .wrl)");
   expect((dir / "gone.yaml").string(), "no such file");
   std::filesystem::create_directory(dir / "folder.urdf");
   expect((dir / "folder.urdf").string(), "no such file");
