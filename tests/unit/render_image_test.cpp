@@ -112,6 +112,23 @@ TEST_F(RenderImage, ReferenceUr5WithOverlays) {
   expect_like_reference(r.render(s.frame, render::auto_frame(s.frame, 320.0 / 240)), "ur5");
 }
 
+// CAD models (issue 12) with their real geometry: the PA10's VRML97 parts (Inline files, some
+// without a header) and the Barrett WAM's Inventor V1.0 files (the fingers scaled by 0.001).
+TEST_F(RenderImage, ReferenceCadPa10) {
+  Scene s(std::string(KLIMT_SHARED_ROBOTS) + "/../cad/openhrp3_PA10/pa10.main.wrl", {0.5, 0.6, 0.0, 1.0, 0.3, 0.9, 0.0});
+  take_warnings();
+  render::Renderer r(320, 240);
+  expect_like_reference(r.render(s.frame, render::auto_frame(s.frame, 320.0 / 240)), "cad_pa10");
+}
+
+TEST_F(RenderImage, ReferenceCadBarrettWam) {
+  Scene s(std::string(KLIMT_SHARED_ROBOTS) + "/../cad/openrave_BarrettWAM/robots/barrettwam.robot.xml",
+          {0.6, 0.4, 0.0, 0.9, 0.0, 0.6, 0.0, 0.2, 0.8, 0.8, 0.8});
+  take_warnings();  // the file's finger inertias break the triangle inequality
+  render::Renderer r(320, 240);
+  expect_like_reference(r.render(s.frame, render::auto_frame(s.frame, 320.0 / 240)), "cad_barrett_wam");
+}
+
 TEST_F(RenderImage, ReferenceGeneratedGeometry) {
   Scene s(test::source_path("assets/robots/ur5_dh.yaml"), {0.3, -1.0, 1.2, -1.0, -1.5, 0.4});
   render::Renderer r(320, 240);
