@@ -39,6 +39,13 @@ target_link_libraries(bench_trajectory PRIVATE klimt::core benchmark::benchmark)
 target_compile_definitions(bench_trajectory PRIVATE KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
 
 # Offscreen rendering (OSMesa/llvmpipe) and video encoding.
+# Reading CAD geometry (issue 12): Coin3D's VRML/Inventor against assimp's STL of the same triangles.
+add_executable(bench_cad bench_cad.cpp)
+target_compile_options(bench_cad PRIVATE ${KLIMT_WARNINGS})
+target_include_directories(bench_cad PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(bench_cad PRIVATE klimt::core assimp::assimp benchmark::benchmark)
+target_compile_definitions(bench_cad PRIVATE KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
+
 add_executable(bench_render bench_render.cpp)
 target_compile_options(bench_render PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(bench_render PRIVATE klimt::render benchmark::benchmark)

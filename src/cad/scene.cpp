@@ -243,6 +243,10 @@ struct Collect {
   SoNode* found = nullptr;
   bool active = false, done = false;
   Eigen::Matrix4d node_inverse = Eigen::Matrix4d::Identity();
+  bool have_matrix = false;  // the last model matrix seen, and what it gives
+  SbMatrix last_model;
+  Eigen::Matrix4d M;
+  Eigen::Matrix3d N;
   // Triangles by colour: key rgba + own flag.
   std::map<std::array<float, 5>, std::size_t> group_of;
   struct Group {
@@ -250,6 +254,18 @@ struct Collect {
     std::vector<Eigen::Vector3f> p, n;
   };
   std::vector<Group> groups;
+};
+
+// A triangle corner (position, normal) as a key: corners equal in both are one vertex.
+using Corner = std::array<float, 6>;
+struct CornerHash {
+  std::size_t operator()(const Corner& c) const {
+    std::uint32_t bits[6];
+    std::memcpy(bits, c.data(), sizeof bits);
+    std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the six words
+    for (std::uint32_t b : bits) h = (h ^ b) * 1099511628211ull;
+    return static_cast<std::size_t>(h);
+  }
 };
 
 bool is_default_material(const SbColor& d) {
@@ -265,6 +281,7 @@ SoCallbackAction::Response pre_node(void* data, SoCallbackAction* action, const 
     c->active = true;
     const Eigen::Matrix4d M = to_eigen(action->getModelMatrix()) * local_matrix(n);
     c->node_inverse = M.inverse();
+    c->have_matrix = false;
     return SoCallbackAction::CONTINUE;
   }
   if (c->active && !c->target.empty() && proto_name(n) == "Joint") return SoCallbackAction::PRUNE;
@@ -284,8 +301,16 @@ void triangle(void* data, SoCallbackAction* action, const SoPrimitiveVertex* v1,
               const SoPrimitiveVertex* v3) {
   auto* c = static_cast<Collect*>(data);
   if (!c->active) return;
-  const Eigen::Matrix4d M = c->node_inverse * to_eigen(action->getModelMatrix());
-  const Eigen::Matrix3d N = M.topLeftCorner<3, 3>().inverse().transpose();
+  // The transforms change from shape to shape, not from triangle to triangle.
+  const SbMatrix& model = action->getModelMatrix();
+  if (!c->have_matrix || !(model == c->last_model)) {
+    c->last_model = model;
+    c->have_matrix = true;
+    c->M = c->node_inverse * to_eigen(model);
+    c->N = c->M.topLeftCorner<3, 3>().inverse().transpose();
+  }
+  const Eigen::Matrix4d& M = c->M;
+  const Eigen::Matrix3d& N = c->N;
   SbColor ambient, diffuse, specular, emission;
   float shininess = 0, transparency = 0;
   action->getMaterial(ambient, diffuse, specular, emission, shininess, transparency, v1->getMaterialIndex());
@@ -325,6 +350,11 @@ std::shared_ptr<const Document> read_document(const std::string& path) {
   return read_document_in(path, stack);
 }
 
+void clear_document_cache() {
+  std::lock_guard<std::recursive_mutex> lock(coin_mutex());
+  cache().clear();
+}
+
 io::MeshData read_triangles(const std::string& path, const std::string& node) {
   const std::shared_ptr<const Document> doc = read_document(path);
   std::lock_guard<std::recursive_mutex> lock(coin_mutex());
@@ -346,11 +376,11 @@ io::MeshData read_triangles(const std::string& path, const std::string& node) {
     part.transparent = g.key[3] < 0.999f;
     const Eigen::Vector4f rgba = part.has_color ? part.color : Eigen::Vector4f(1, 1, 1, 1);
     // Corners that agree in position and normal are one vertex.
-    std::unordered_map<std::string, std::uint32_t> weld;
+    std::unordered_map<Corner, std::uint32_t, CornerHash> weld;
+    weld.reserve(g.p.size());
     for (std::size_t i = 0; i < g.p.size(); ++i) {
-      float key[6] = {g.p[i].x() + 0.0f, g.p[i].y() + 0.0f, g.p[i].z() + 0.0f, g.n[i].x(), g.n[i].y(), g.n[i].z()};
-      const auto [it, added] = weld.emplace(std::string(reinterpret_cast<const char*>(key), sizeof key),
-                                            static_cast<std::uint32_t>(mesh.positions.size()));
+      const Corner key{g.p[i].x() + 0.0f, g.p[i].y() + 0.0f, g.p[i].z() + 0.0f, g.n[i].x(), g.n[i].y(), g.n[i].z()};
+      const auto [it, added] = weld.emplace(key, static_cast<std::uint32_t>(mesh.positions.size()));
       if (added) {
         mesh.positions.push_back(g.p[i]);
         mesh.normals.push_back(g.n[i]);

@@ -34,6 +34,8 @@ struct Document {
 
 /// Reads a scene graph file (cached by path and modification time). Throws klimt::Error.
 std::shared_ptr<const Document> read_document(const std::string& path);
+/// Forgets the cached documents (benchmarks time the reading itself).
+void clear_document_cache();
 
 /// The triangles of the whole file, or of the node DEF'd `node` in its own frame (the frame its
 /// children are given in), without OpenHRP Joint nodes below it; unscaled.
