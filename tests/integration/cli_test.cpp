@@ -626,3 +626,49 @@ TEST(Cli, PackagePathResolvesPackageUris) {
 }
 
 }  // namespace
+
+// CAD files (issue 12): an OpenHRP robot wherever a robot file is asked for, klimt import with and
+// without a map, a refused file in one located line.
+namespace {
+std::string shared_cad(const std::string& rel) { return std::string(KLIMT_SHARED_ROBOTS) + "/../cad/" + rel; }
+}  // namespace
+
+TEST(Cli, CadRobotsAndImport) {
+  const CliRun info = klimt_cli("info --json " + shared_cad("openhrp3_PA10/pa10.main.wrl"));
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_EQ(nlohmann::json::parse(info.out)["dof"], 9);
+  const CliRun fk = klimt_cli("fk --json --frame J1 " + shared_cad("openhrp3_PA10/pa10.main.wrl"));
+  ASSERT_EQ(fk.code, 0) << fk.err;
+  EXPECT_NEAR(nlohmann::json::parse(fk.out)["xyz"][2].get<double>(), 0.2, 1e-12) << fk.out;
+  const CliRun list = klimt_cli("import " + shared_cad("openhrp3_PA10/j2.wrl"));
+  ASSERT_EQ(list.code, 0) << list.err;
+  EXPECT_NE(list.out.find("J2 (VRMLTransform), 96 triangles"), std::string::npos) << list.out;
+
+  klimt::test::TempDir dir("klimt_cli_cad");
+  {
+    std::ofstream map(dir / "map.yaml");
+    map << "links:\n  - {name: base, nodes: [BASE]}\n  - name: link1\n    nodes: [J1]\n"
+           "    joint: {type: revolute, axis: [0, 0, 1], point: [0, 0, 0.2]}\n";
+  }
+  const std::string out = (dir / "pa10.yaml").string();
+  const CliRun imp = klimt_cli("import " + shared_cad("openhrp3_PA10/pa10.main.wrl") + " --map " + (dir / "map.yaml").string() +
+                               " -o " + out);
+  ASSERT_EQ(imp.code, 0) << imp.err;
+  EXPECT_TRUE(fs::exists(dir / "pa10_link1.stl"));
+  const CliRun back = klimt_cli("info --json " + out);
+  ASSERT_EQ(back.code, 0) << back.err;
+  EXPECT_EQ(nlohmann::json::parse(back.out)["dof"], 1);
+  // --map without -o is a usage error of the command: one line, exit 1.
+  expect_one_message(klimt_cli("import " + shared_cad("openhrp3_PA10/j2.wrl") + " --map " + (dir / "map.yaml").string()));
+  // A Joint under a Transform that is not the identity: one located line.
+  {
+    std::ofstream bad(dir / "bad.wrl");
+    bad << "#VRML V2.0 utf8\nPROTO Joint [ exposedField MFNode children [] exposedField SFString jointType \"\" ]\n"
+           "{ Transform { children IS children } }\nPROTO Humanoid [ exposedField MFNode humanoidBody [] ]\n"
+           "{ Group { children IS humanoidBody } }\nDEF R Humanoid { humanoidBody [ DEF A Joint { jointType \"fixed\"\n"
+           "children [ Transform { translation 0 0 1 children [ DEF B Joint { jointType \"rotate\" } ] } ] } ] }\n";
+  }
+  const CliRun refused = klimt_cli("info " + (dir / "bad.wrl").string());
+  expect_one_message(refused);
+  EXPECT_NE(refused.err.find("bad.wrl:7: Joint 'B' is not in a correct place"), std::string::npos) << refused.err;
+}
