@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <set>
 #include <sstream>
 #include <unordered_map>
@@ -164,6 +165,28 @@ std::string chain_text(const std::vector<std::string>& stack, const std::string&
 
 std::shared_ptr<const Document> read_document_in(const std::string& path, std::vector<std::string>& stack);
 
+// Inventor's File {} nodes are read by Coin itself, which follows a cycle until the stack runs out:
+// the files they name are walked first, and a cycle or a missing file is refused.
+void check_file_nodes(const std::string& path, const std::string& text, std::vector<std::string>& stack, int depth) {
+  if (text.find("File") == std::string::npos) return;
+  if (depth > 32) throw Error(path + ": File {} nodes nested more than 32 deep: " + chain_text(stack, path));
+  static const std::regex file_node(R"re(\bFile\s*\{[^}]*?\bname\s+"([^"]*)")re");
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), file_node); it != std::sregex_iterator(); ++it) {
+    const std::string name = (*it)[1];
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + it->position(), '\n'));
+    const fs::path target = fs::path(name).is_absolute() ? fs::path(name) : fs::path(path).parent_path() / name;
+    const std::string t = fs::absolute(target).lexically_normal().string();
+    const std::string where = path + ":" + std::to_string(line);
+    std::error_code ec;
+    if (!fs::is_regular_file(t, ec))
+      throw Error(where + ": File '" + name + "' not found (" + t + "); files: " + chain_text(stack, t));
+    if (std::find(stack.begin(), stack.end(), t) != stack.end()) throw Error(where + ": File cycle: " + chain_text(stack, t));
+    stack.push_back(t);
+    check_file_nodes(t, file_text(t), stack, depth + 1);
+    stack.pop_back();
+  }
+}
+
 // Reads every Inline of `root` (a file just read) and hangs it below its node.
 void resolve_inlines(SoNode* root, const std::string& path, std::vector<std::string>& stack) {
   SoSearchAction search;
@@ -210,6 +233,11 @@ std::shared_ptr<const Document> read_document_in(const std::string& path_in, std
     ctx.line_offset = 1;
   }
   ctx.text = &text;
+  {
+    std::vector<std::string> files = stack;
+    files.push_back(path);
+    check_file_nodes(path, text, files, 0);
+  }
   SoInput in;
   in.setBuffer(text.data(), text.size());
   ctx.input = &in;

@@ -157,6 +157,15 @@ TEST(CadReader, InlinesHeaderlessGzipAndCycles) {
   put(dir / "c2.wrl", "#VRML V2.0 utf8\nInline { url \"c1.wrl\" }\n");
   test::expect_error([&] { io::read_mesh_file((dir / "c1.wrl").string()); },
                      {"Inline cycle: ", "c1.wrl -> ", "c2.wrl -> ", "c1.wrl"});
+  // Inventor's File {} (read by Coin itself): Units apply; a cycle is refused before Coin follows it.
+  put(dir / "mm.iv", "#Inventor V2.1 ascii\nSeparator { Units { units MILLIMETERS } DEF C Cube { width 10 height 20 depth 30 } }\n");
+  put(dir / "inv.iv", "#Inventor V2.1 ascii\nSeparator { File { name \"mm.iv\" } }\n");
+  box.setEmpty();
+  for (const auto& p : io::read_mesh_file((dir / "inv.iv").string()).positions) box.extend(p);
+  EXPECT_LT((box.sizes() - Eigen::Vector3f(0.01f, 0.02f, 0.03f)).norm(), 1e-7);
+  put(dir / "f1.iv", "#Inventor V2.1 ascii\nSeparator { File { name \"f2.iv\" } }\n");
+  put(dir / "f2.iv", "#Inventor V2.1 ascii\nSeparator { File { name \"f1.iv\" } }\n");
+  test::expect_error([&] { io::read_mesh_file((dir / "f1.iv").string()); }, {"f2.iv:2: File cycle: ", "f1.iv -> ", "f2.iv -> "});
   // An unknown node name.
   test::expect_error([&] { io::read_mesh_file((dir / "main.wrl").string() + "#B"); }, {"no node named 'B'"});
 }
