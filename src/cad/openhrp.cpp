@@ -248,6 +248,14 @@ class Reader {
       g.mesh_uri = fs::path(path_).filename().string() + "#" + name;
       g.mesh_path = reference;
       link.ext.visual.push_back(g);
+      if (!surface_links_.count(index)) link.ext.collision.push_back(g);
+    }
+    // Choreonoid's Surface: the collision shapes kept apart from the visual ones.
+    if (surface_links_.count(index) && cad::read_triangles(path_, name + "@collision").triangles() > 0) {
+      Geometry g;
+      g.kind = Geometry::Kind::Mesh;
+      g.mesh_uri = fs::path(path_).filename().string() + "#" + name + "@collision";
+      g.mesh_path = reference + "@collision";
       link.ext.collision.push_back(g);
     }
   }
@@ -278,6 +286,7 @@ class Reader {
       for (SoNode* c2 : children(node)) visit(c2, link, X, segments);  // Joints do not belong here, but look
       return;
     }
+    if (proto == "Surface") surface_links_.insert(link);  // its visual shapes are in the graph below
     if (is_sensor(proto)) {
       const std::string name = def_name(node);
       if (!name.empty() && !chain_.find_end_effector(name) && !chain_.find_link(name)) {
@@ -369,6 +378,7 @@ class Reader {
   std::shared_ptr<const Document> doc_;
   Chain chain_;
   std::map<std::string, Eigen::Isometry3d> X_W_;  // link frames at zero, in the root's frame
+  std::set<int> surface_links_;                  // links with a Choreonoid Surface
 };
 
 }  // namespace

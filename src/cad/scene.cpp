@@ -14,6 +14,8 @@
 #include <Inventor/misc/SoProtoInstance.h>
 #include <Inventor/nodes/SoGroup.h>
 #include <Inventor/nodes/SoSeparator.h>
+#include <Inventor/nodes/SoMatrixTransform.h>
+#include <Inventor/fields/SoMFNode.h>
 #include <Inventor/lists/SoPathList.h>
 #include <Inventor/SoPath.h>
 #include <zlib.h>
@@ -275,6 +277,10 @@ struct Collect {
   SbMatrix last_model;
   Eigen::Matrix4d M;
   Eigen::Matrix3d N;
+  // Choreonoid's Surface: its body holds the visual shapes; with `collision` set, the shapes of
+  // its collision field are taken instead (each with its pose in the node's frame).
+  bool collision = false;
+  std::vector<std::pair<Eigen::Matrix4d, SoNode*>> surfaces;
   // Triangles by colour: key rgba + own flag.
   std::map<std::array<float, 5>, std::size_t> group_of;
   struct Group {
@@ -313,6 +319,10 @@ SoCallbackAction::Response pre_node(void* data, SoCallbackAction* action, const 
     return SoCallbackAction::CONTINUE;
   }
   if (c->active && !c->target.empty() && proto_name(n) == "Joint") return SoCallbackAction::PRUNE;
+  if (c->active && c->collision && proto_name(n) == "Surface") {
+    c->surfaces.emplace_back(c->node_inverse * to_eigen(action->getModelMatrix()) * local_matrix(n), n);
+    return SoCallbackAction::PRUNE;
+  }
   return SoCallbackAction::CONTINUE;
 }
 
@@ -388,13 +398,46 @@ io::MeshData read_triangles(const std::string& path, const std::string& node) {
   std::lock_guard<std::recursive_mutex> lock(coin_mutex());
   Collect c;
   c.target = node;
+  // NODE@collision: the collision shapes of the Surfaces under NODE (and its shapes outside them).
+  const std::string suffix = "@collision";
+  if (c.target.size() > suffix.size() && c.target.compare(c.target.size() - suffix.size(), suffix.size(), suffix) == 0) {
+    c.target.resize(c.target.size() - suffix.size());
+    c.collision = true;
+  }
   c.active = node.empty();
   SoCallbackAction action;
   action.addPreCallback(SoNode::getClassTypeId(), pre_node, &c);
   action.addPostCallback(SoNode::getClassTypeId(), post_node, &c);
   action.addTriangleCallback(SoNode::getClassTypeId(), triangle, &c);
   action.apply(doc->root);
-  if (!node.empty() && !c.found) throw Error(doc->path + ": no node named '" + node + "' (DEF " + node + ")");
+  if (!node.empty() && !c.found) throw Error(doc->path + ": no node named '" + c.target + "' (DEF " + c.target + ")");
+  for (const auto& [X, surface] : c.surfaces) {
+    SoProtoInstance* p = SoProtoInstance::findProtoInstance(surface);
+    SoField* f = p ? p->getField("collision") : nullptr;
+    if (!f || !f->isOfType(SoMFNode::getClassTypeId())) continue;
+    // The collision shapes below the Surface's pose, traversed on their own.
+    SoSeparator* sep = new SoSeparator;
+    sep->ref();
+    auto* m = new SoMatrixTransform;
+    SbMatrix sb;
+    for (int r = 0; r < 4; ++r)
+      for (int k = 0; k < 4; ++k) sb[k][r] = static_cast<float>(X(r, k));
+    m->matrix.setValue(sb);
+    sep->addChild(m);
+    auto* nodes = static_cast<SoMFNode*>(f);
+    for (int i = 0; i < nodes->getNum(); ++i)
+      if ((*nodes)[i]) sep->addChild((*nodes)[i]);
+    c.target.clear();
+    c.collision = false;
+    c.active = true;
+    c.done = false;
+    c.have_matrix = false;
+    c.node_inverse.setIdentity();
+    SoCallbackAction sub;
+    sub.addTriangleCallback(SoNode::getClassTypeId(), triangle, &c);
+    sub.apply(sep);
+    sep->unref();
+  }
   io::MeshData mesh;
   for (const Collect::Group& g : c.groups) {
     io::MeshData::Part part;

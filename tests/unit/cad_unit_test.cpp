@@ -222,6 +222,42 @@ TEST(CadOpenHrp, SegmentsSumWithTheParallelAxisTheorem) {
   EXPECT_NEAR(in.inertia[4], I(0, 2), 1e-7 * I(0, 0));
 }
 
+TEST(CadOpenHrp, ChoreonoidSurfaceSplitsVisualAndCollision) {
+  test::TempDir dir("klimt-cad");
+  // Choreonoid's Surface PROTO: the body holds the visual shapes, `collision` is a field apart.
+  const std::string surface = "PROTO Surface [ exposedField MFNode visual [] exposedField MFNode collision [] ]\n"
+                              "{ Group { children IS visual } }\n";
+  std::string text = openhrp(R"(DEF ROOT Joint { jointType "fixed" children [
+    DEF S Segment { mass 1 children [ Surface { visual [ )" + box_ifs(1, 1, 1, Eigen::Vector3d::Zero()) +
+                             R"( ] collision [ Transform { translation 0 0 1 children [ )" +
+                             box_ifs(2, 2, 2, Eigen::Vector3d::Zero()) + R"( ] } ] } ] } ] })");
+  text.insert(text.find("DEF R Humanoid"), surface);
+  put(dir / "s.wrl", text);
+  const Chain c = load_robot((dir / "s.wrl").string());
+  const Link& root = c.links.at(0);
+  ASSERT_EQ(root.ext.visual.size(), 1u);
+  ASSERT_EQ(root.ext.collision.size(), 1u);
+  auto box_of = [](const Geometry& g) {
+    Eigen::AlignedBox3f b;
+    for (const auto& p : io::read_mesh_file(g.mesh_path).positions) b.extend(p);
+    return b;
+  };
+  EXPECT_LT((box_of(root.ext.visual[0]).sizes() - Eigen::Vector3f(1, 1, 1)).norm(), 1e-6);
+  const Eigen::AlignedBox3f col = box_of(root.ext.collision[0]);
+  EXPECT_LT((col.sizes() - Eigen::Vector3f(2, 2, 2)).norm(), 1e-6);
+  EXPECT_LT((col.center() - Eigen::Vector3f(0, 0, 1)).norm(), 1e-6);
+}
+
+TEST(CadReader, ExternProtoFromALocalFile) {
+  test::TempDir dir("klimt-cad");
+  put(dir / "protos.wrl", "#VRML V2.0 utf8\nPROTO Box2 [ field SFVec3f size 1 1 1 ] { Shape { geometry Box { size IS size } } }\n");
+  put(dir / "use.wrl", "#VRML V2.0 utf8\nEXTERNPROTO Box2 [ field SFVec3f size ] \"protos.wrl#Box2\"\n"
+                       "DEF B Transform { children [ Box2 { size 2 4 6 } ] }\n");
+  Eigen::AlignedBox3f b;
+  for (const auto& p : io::read_mesh_file((dir / "use.wrl").string() + "#B").positions) b.extend(p);
+  EXPECT_LT((b.sizes() - Eigen::Vector3f(2, 4, 6)).norm(), 1e-6);
+}
+
 TEST(CadOpenHrp, LocatedErrors) {
   test::TempDir dir("klimt-cad");
   put(dir / "t.wrl", openhrp(R"(DEF ROOT Joint { jointType "fixed" children [
