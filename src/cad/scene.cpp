@@ -21,12 +21,12 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cctype>
 #include <array>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <unordered_map>
@@ -172,10 +172,27 @@ std::shared_ptr<const Document> read_document_in(const std::string& path, std::v
 void check_file_nodes(const std::string& path, const std::string& text, std::vector<std::string>& stack, int depth) {
   if (text.find("File") == std::string::npos) return;
   if (depth > 32) throw Error(path + ": File {} nodes nested more than 32 deep: " + chain_text(stack, path));
-  static const std::regex file_node(R"re(\bFile\s*\{[^}]*?\bname\s+"([^"]*)")re");
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), file_node); it != std::sregex_iterator(); ++it) {
-    const std::string name = (*it)[1];
-    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + it->position(), '\n'));
+  // (A plain scan, not std::regex: GCC 12 under -fsanitize warns inside <regex>, and -Werror.)
+  auto ident = [](char ch) { return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_'; };
+  auto skip_space = [&](std::size_t i) {
+    while (i < text.size() && std::isspace(static_cast<unsigned char>(text[i]))) ++i;
+    return i;
+  };
+  for (std::size_t at = text.find("File"); at != std::string::npos; at = text.find("File", at + 4)) {
+    if ((at > 0 && ident(text[at - 1])) || (at + 4 < text.size() && ident(text[at + 4]))) continue;
+    std::size_t i = skip_space(at + 4);
+    if (i >= text.size() || text[i] != '{') continue;
+    const std::size_t close = text.find('}', i);
+    std::size_t n = text.find("name", i);
+    if (n == std::string::npos || (close != std::string::npos && n > close) || ident(text[n - 1]) ||
+        (n + 4 < text.size() && ident(text[n + 4])))
+      continue;
+    i = skip_space(n + 4);
+    if (i >= text.size() || text[i] != '"') continue;
+    const std::size_t q = text.find('"', i + 1);
+    if (q == std::string::npos) continue;
+    const std::string name = text.substr(i + 1, q - i - 1);
+    const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
     const fs::path target = fs::path(name).is_absolute() ? fs::path(name) : fs::path(path).parent_path() / name;
     const std::string t = fs::absolute(target).lexically_normal().string();
     const std::string where = path + ":" + std::to_string(line);

@@ -6,11 +6,11 @@
 #include <Eigen/Dense>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <map>
 #include <optional>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -399,13 +399,21 @@ class RaveReader {
         l.ext.limits = j.limits;
         if (!j.mimic.empty()) {
           // mimic_pos="JF1/3+0.8727": the other joint's name becomes x.
-          const std::regex token("[A-Za-z_][A-Za-z0-9_]*");
           std::string fn, on;
           std::size_t last = 0;
           const std::string& m = j.mimic;
-          for (auto it = std::sregex_iterator(m.begin(), m.end(), token); it != std::sregex_iterator(); ++it) {
-            const std::string word = it->str();
-            fn += m.substr(last, static_cast<std::size_t>(it->position()) - last);
+          auto word_char = [](char ch) { return std::isalnum(static_cast<unsigned char>(ch)) || ch == '_'; };
+          for (std::size_t i = 0; i < m.size();) {
+            const bool starts = (std::isalpha(static_cast<unsigned char>(m[i])) || m[i] == '_') &&
+                                (i == 0 || !(word_char(m[i - 1]) || m[i - 1] == '.'));
+            if (!starts) {
+              ++i;
+              continue;
+            }
+            std::size_t e = i;
+            while (e < m.size() && word_char(m[e])) ++e;
+            const std::string word = m.substr(i, e - i);
+            fn += m.substr(last, i - last);
             if (link_of_joint.count(word)) {
               if (!on.empty() && on != link_of_joint[word])
                 throw Error(j.file + ":" + std::to_string(j.line) + ": joint '" + j.name + "': mimic_pos over several joints");
@@ -414,7 +422,7 @@ class RaveReader {
             } else {
               fn += word;
             }
-            last = static_cast<std::size_t>(it->position() + it->length());
+            last = i = e;
           }
           fn += m.substr(last);
           if (on.empty())
@@ -483,15 +491,37 @@ struct DhValue {
 };
 
 DhValue dh_value(const std::string& file, const TiXmlElement* e) {
-  const std::string s = std::regex_replace(text_of(e), std::regex("\\s+"), "");
+  std::string s;
+  for (char ch : text_of(e))
+    if (!std::isspace(static_cast<unsigned char>(ch))) s += ch;
   DhValue v;
-  std::smatch m;
-  static const std::regex var("^(-)?d([0-9]+)(\\*([-+0-9.eE]+))?([-+][0-9.eE]+)?$");
-  if (std::regex_match(s, m, var)) {
-    v.dof = std::stoi(m[2]);
-    v.factor = (m[1].matched ? -1 : 1) * (m[4].matched ? std::stod(m[4]) : 1.0);
-    v.offset = m[5].matched ? std::stod(m[5]) : 0;
-    return v;
+  // [-]dK[*factor][+-offset]
+  {
+    std::size_t i = 0;
+    bool negative = false;
+    if (i < s.size() && s[i] == '-' && i + 1 < s.size() && s[i + 1] == 'd') negative = true, ++i;
+    if (i < s.size() && s[i] == 'd' && i + 1 < s.size() && std::isdigit(static_cast<unsigned char>(s[i + 1]))) {
+      const char* p = s.c_str() + i + 1;
+      char* end = nullptr;
+      v.dof = static_cast<int>(std::strtol(p, &end, 10));
+      v.factor = negative ? -1 : 1;
+      bool ok = true;
+      if (*end == '*') {
+        char* e2 = nullptr;
+        const double f = std::strtod(end + 1, &e2);
+        ok = e2 != end + 1;
+        v.factor *= f;
+        end = e2;
+      }
+      if (ok && (*end == '+' || *end == '-')) {
+        char* e2 = nullptr;
+        v.offset = std::strtod(end, &e2);
+        ok = e2 != end;
+        end = e2;
+      }
+      if (ok && *end == '\0') return v;
+      v = DhValue{};
+    }
   }
   try {
     std::size_t used = 0;

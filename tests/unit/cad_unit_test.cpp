@@ -349,3 +349,39 @@ links:
 
 }  // namespace
 }  // namespace klimt
+
+namespace klimt {
+namespace {
+
+TEST(CadGraspIt, CoupledDofIsADependentJoint) {
+  test::TempDir dir("klimt-cad");
+  put(dir / "palm.xml", "<root><mass>1000</mass><cog>0 0 10</cog><inertia_matrix>100 0 0 0 100 0 0 0 100</inertia_matrix></root>");
+  put(dir / "l1.xml", "<root/>");
+  put(dir / "l2.xml", "<root/>");
+  put(dir / "Hand.xml", R"(<robot type="Hand"><palm>palm.xml</palm><dof type="r"/>
+<chain><transform><translation>0 0 100</translation></transform>
+<joint type="Revolute"><theta>d0</theta><d>0</d><a>50</a><alpha>0</alpha><minValue>0</minValue><maxValue>90</maxValue></joint>
+<joint type="Revolute"><theta>d0*0.5+10</theta><d>0</d><a>30</a><alpha>0</alpha><minValue>0</minValue><maxValue>90</maxValue></joint>
+<link dynamicJointType="Revolute">l1.xml</link><link dynamicJointType="Revolute">l2.xml</link></chain></robot>)");
+  const Chain c = load_robot((dir / "Hand.xml").string());
+  const Model m = compile(c);
+  ASSERT_EQ(m.nv, 1);
+  const Link* l2 = c.find_link("l2");
+  ASSERT_TRUE(l2);
+  EXPECT_EQ(l2->depends.on, std::vector<std::string>{"l1"});
+  EXPECT_DOUBLE_EQ(l2->depends.multiplier, 0.5);
+  // The palm: 1000 g at (0, 0, 10) mm, inertia 100 mm^2 per unit mass.
+  ASSERT_TRUE(c.links[0].ext.inertial);
+  EXPECT_DOUBLE_EQ(c.links[0].ext.inertial->mass, 1.0);
+  EXPECT_NEAR(c.links[0].ext.inertial->origin.xyz.z(), 0.01, 1e-15);
+  EXPECT_NEAR(c.links[0].ext.inertial->inertia[0], 1.0 * 100e-6, 1e-15);
+  // By hand: the tip at q = 0.6 rad lies at z 0.1, x 0.05 cos(0.6) + 0.03 cos(0.6 + 0.3 + 10 deg).
+  Data d(m);
+  fk(m, d, Eigen::VectorXd::Constant(1, 0.6));
+  const double a2 = 0.6 + 0.5 * 0.6 + 10 * M_PI / 180;
+  const Eigen::Vector3d tip(0.05 * std::cos(0.6) + 0.03 * std::cos(a2), 0.05 * std::sin(0.6) + 0.03 * std::sin(a2), 0.1);
+  EXPECT_LT((d.X_WF[0].translation() - tip).norm(), 1e-12);
+}
+
+}  // namespace
+}  // namespace klimt
