@@ -7,7 +7,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <fstream>
-#include <regex>
+#include <cctype>
 
 #include "io/mesh_file.hpp"
 #include "klimt/cad.hpp"
@@ -120,7 +120,14 @@ TEST(CadReader, SyntaxErrorNamesFileLineAndColumn) {
   try {
     io::read_mesh_file((dir / "bad.wrl").string());
   } catch (const Error& e) {
-    EXPECT_TRUE(std::regex_search(std::string(e.what()), std::regex(":4:[0-9]+: "))) << e.what();
+    // FILE:4:COLUMN: (no std::regex here: GCC 12 warns inside <regex> under the sanitizers)
+    const std::string msg = e.what();
+    const std::size_t at = msg.find(":4:");
+    ASSERT_NE(at, std::string::npos) << msg;
+    std::size_t i = at + 3;
+    while (i < msg.size() && std::isdigit(static_cast<unsigned char>(msg[i]))) ++i;
+    EXPECT_GT(i, at + 3) << msg;
+    EXPECT_EQ(msg.compare(i, 2, ": "), 0) << msg;
   }
 }
 
