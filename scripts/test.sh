@@ -20,10 +20,11 @@ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DKLIMT_SANITIZE=ON -
 # Only the test programs: none of them runs the CLI, so the sanitized build skips it (and the
 # scene runner it links), which saves minutes on two cores.
 ninja -C build-asan -j"$(nproc)" unit_tests sim_tests render_tests
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  build-asan/tests/unit_tests --gtest_brief=1
-ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  build-asan/tests/sim_tests --gtest_brief=1
+# Coin3D's (the CAD reader's) own leaks are suppressed (tests/lsan.supp).
+LSAN_OPTIONS=suppressions="$PWD/tests/lsan.supp" ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 build-asan/tests/unit_tests --gtest_brief=1
+LSAN_OPTIONS=suppressions="$PWD/tests/lsan.supp" ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 build-asan/tests/sim_tests --gtest_brief=1
 # The renderer (about 3 minutes under the sanitizers): OSMesa's own leaks are suppressed.
 LSAN_OPTIONS=suppressions="$PWD/tests/lsan.supp" ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 build-asan/tests/render_tests --gtest_brief=1
