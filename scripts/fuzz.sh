@@ -20,7 +20,7 @@ fi
 ROOT=$PWD
 SECONDS_EACH=${1:-30}
 shift || true
-ALL=(urdf yaml_robot scene program expression mesh sweep)
+ALL=(urdf yaml_robot scene program expression mesh sweep cad)
 TARGETS=("${@:-${ALL[@]}}")
 [ $# -eq 0 ] && TARGETS=("${ALL[@]}")
 export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"
@@ -54,6 +54,10 @@ make_seeds() {
   for f in assets/*/*.yaml tests/data/bad/*.yaml; do seed yaml_robot "$f"; done
   for f in scenes/*.yaml; do seed scene "$f"; done
   for f in scenes/sweeps/*.yaml tests/data/sweep/*.yaml; do seed sweep "$f"; done
+  # CAD files: the first byte picks the kind, as targets.cpp reads it (0 .wrl, 1 .iv, 2 .xml).
+  for f in $(find "$SHARED_ROOT/cad" -name '*.wrl' 2>/dev/null | sort); do seed cad "$f" 0; done
+  for f in $(find "$SHARED_ROOT/cad" -name '*.iv' 2>/dev/null | sort | head -20); do seed cad "$f" 1; done
+  for f in $(find "$SHARED_ROOT/cad" -name '*.xml' 2>/dev/null | sort); do seed cad "$f" 2; done
   for f in scenes/programs/*.yaml; do seed program "$f"; done
   # Programs and expressions cut from the shipped files: a scene's program list, every fn.
   for f in scenes/*.yaml; do
@@ -76,7 +80,7 @@ make_seeds() {
 make_seeds
 
 dict_of() {
-  case $1 in urdf) echo tests/fuzz/dict/xml.dict ;; mesh) echo tests/fuzz/dict/mesh.dict ;; *) echo tests/fuzz/dict/yaml.dict ;; esac
+  case $1 in urdf) echo tests/fuzz/dict/xml.dict ;; mesh) echo tests/fuzz/dict/mesh.dict ;; cad) echo tests/fuzz/dict/cad.dict ;; *) echo tests/fuzz/dict/yaml.dict ;; esac
 }
 
 # A fixed seed (FUZZ_SEED, default 1): from the same corpus a run makes the same inputs in the same

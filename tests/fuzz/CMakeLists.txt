@@ -20,7 +20,7 @@ target_compile_options(klimt_fuzz_readers PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(klimt_fuzz_readers PUBLIC klimt::core PRIVATE yaml-cpp assimp::assimp meshoptimizer::meshoptimizer
                       nlohmann_json::nlohmann_json)
 
-foreach(t urdf yaml_robot scene program expression mesh sweep)
+foreach(t urdf yaml_robot scene program expression mesh sweep cad)
   add_executable(fuzz_${t} fuzz_${t}.cpp)
   target_link_libraries(fuzz_${t} PRIVATE klimt_fuzz_readers)
   target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)

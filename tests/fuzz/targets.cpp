@@ -16,6 +16,7 @@
 #include "klimt/render.hpp"
 #include "klimt/scene.hpp"
 #include "klimt/sweep.hpp"
+#include "io/mesh_file.hpp"
 #include "model/coupling.hpp"
 
 namespace fs = std::filesystem;
@@ -160,10 +161,21 @@ void mesh(const std::string& input) {
 
 void sweep(const std::string& input) { sweep::read_sweep_text(input, sweep_dir() + "/sweep.yaml", no_meshes()); }
 
+void cad(const std::string& input) {
+  static const char* const kExt[] = {".wrl", ".iv", ".xml"};
+  if (input.empty()) return;
+  const int kind = static_cast<unsigned char>(input[0]) % 3;
+  const std::string path = scratch() + "/cad" + kExt[kind];
+  write(path, input.substr(1));
+  if (kind == 1) (void)io::read_mesh_file(path);
+  else compile_and_move(load_robot(path, no_meshes()));
+  fs::remove(path);
+}
+
 const std::vector<Target>& targets() {
   static const std::vector<Target> t = {{"urdf", urdf},         {"yaml_robot", yaml_robot}, {"scene", scene},
                                         {"program", program},   {"expression", expression}, {"mesh", mesh},
-                                        {"sweep", sweep}};
+                                        {"sweep", sweep},       {"cad", cad}};
   return t;
 }
 

@@ -29,6 +29,11 @@ void mesh(const std::string& input);
 /// Sweep YAML text over a small base scene (written once to a temporary folder): read_sweep_text,
 /// which reads the scene and builds and checks every variant.
 void sweep(const std::string& input);
+/// CAD bytes (issue 12's readers): the first byte picks the kind, the rest is the file. .wrl
+/// (OpenHRP/Choreonoid VRML97) and .xml (OpenRAVE or GraspIt robot XML) are loaded as robots
+/// (load_robot, meshes not opened) and compiled and moved; .iv (Inventor) goes through the
+/// scene-graph reader as a mesh file (io::read_mesh_file).
+void cad(const std::string& input);
 
 struct Target {
   const char* name;

@@ -86,6 +86,9 @@ TEST(FuzzReplay, EveryTargetAcceptsAValidInput) {
   const std::string stl = std::string(1, '\0') + "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
   EXPECT_NO_THROW(fuzz::mesh(stl));
   EXPECT_NO_THROW(fuzz::sweep("scene: scene.yaml\nvary:\n  - {path: simulation.omega, values: [40, 60]}\n"));
+  EXPECT_NO_THROW(fuzz::cad(std::string(1, '\1') +
+                            "#Inventor V2.1 ascii\nSeparator { Coordinate3 { point [0 0 0, 1 0 0, 0 1 0] }\n"
+                            "  IndexedFaceSet { coordIndex [0, 1, 2, -1] } }\n"));
   set_warning_handler({});
 }
 
