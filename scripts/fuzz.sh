@@ -20,11 +20,7 @@ fi
 ROOT=$PWD
 SECONDS_EACH=${1:-30}
 shift || true
-# `cad` is built and run when named (scripts/fuzz.sh 60 cad) but not by default, so not in CI's
-# smoke run: its first run found a SEGV inside Coin3D (SoFaceSet::generatePrimitives on a fuzzed
-# Inventor FaceSet), open in issue 17 until the CAD reader refuses such a face set before Coin
-# generates its triangles.
-ALL=(urdf yaml_robot scene program expression mesh sweep)
+ALL=(urdf yaml_robot scene program expression mesh sweep cad)
 TARGETS=("${@:-${ALL[@]}}")
 [ $# -eq 0 ] && TARGETS=("${ALL[@]}")
 export CCACHE_DIR="${CCACHE_DIR:-$HOME/.cache/ccache}"

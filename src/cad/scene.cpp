@@ -6,13 +6,19 @@
 #include <Inventor/SoDB.h>
 #include <Inventor/SoInput.h>
 #include <Inventor/SoPrimitiveVertex.h>
+#include <Inventor/VRMLnodes/SoVRMLColor.h>
+#include <Inventor/VRMLnodes/SoVRMLCoordinate.h>
+#include <Inventor/VRMLnodes/SoVRMLIndexedFaceSet.h>
 #include <Inventor/VRMLnodes/SoVRMLInline.h>
+#include <Inventor/VRMLnodes/SoVRMLNormal.h>
 #include <Inventor/VRMLnodes/SoVRMLTransform.h>
 #include <Inventor/actions/SoCallbackAction.h>
 #include <Inventor/actions/SoSearchAction.h>
 #include <Inventor/errors/SoReadError.h>
 #include <Inventor/misc/SoProtoInstance.h>
+#include <Inventor/nodes/SoFaceSet.h>
 #include <Inventor/nodes/SoGroup.h>
+#include <Inventor/nodes/SoIndexedFaceSet.h>
 #include <Inventor/nodes/SoSeparator.h>
 #include <Inventor/nodes/SoMatrixTransform.h>
 #include <Inventor/fields/SoMFNode.h>
@@ -305,7 +311,53 @@ struct Collect {
     std::vector<Eigen::Vector3f> p, n;
   };
   std::vector<Group> groups;
+  // A face set whose vertices are not there (Coin reads past its coordinates, SIGSEGV): what is
+  // wrong, and the traversal stops.
+  std::string bad;
 };
+
+// Whether the face set `node` stays inside the `coordinates` it has; the message if not.
+std::string face_set_error(const SoNode* node, int coordinates) {
+  if (node->isOfType(SoFaceSet::getClassTypeId())) {
+    const auto* f = static_cast<const SoFaceSet*>(node);
+    long used = f->startIndex.getValue();
+    for (int i = 0; i < f->numVertices.getNum(); ++i) {
+      const int k = f->numVertices[i];
+      if (k == -1) return used <= coordinates ? "" : "FaceSet: startIndex beyond its " + std::to_string(coordinates) + " coordinates";
+      if (k < 0) return "FaceSet: numVertices holds " + std::to_string(k);
+      used += k;
+    }
+    if (f->startIndex.getValue() < 0 || used > coordinates)
+      return "FaceSet: its faces use " + std::to_string(used) + " vertices, the coordinates hold " + std::to_string(coordinates);
+  } else if (node->isOfType(SoVRMLIndexedFaceSet::getClassTypeId())) {
+    // VRML97's own coordinates, colours and normals, each against its index list.
+    const auto* f = static_cast<const SoVRMLIndexedFaceSet*>(node);
+    auto check = [](const SoMFInt32& index, int count, const char* what) -> std::string {
+      for (int i = 0; i < index.getNum(); ++i)
+        if (index[i] < -1 || index[i] >= count)
+          return std::string("IndexedFaceSet: ") + what + " " + std::to_string(index[i]) + " outside its " + std::to_string(count) + " values";
+      return "";
+    };
+    const auto* coord = static_cast<const SoVRMLCoordinate*>(f->coord.getValue());
+    std::string e = check(f->coordIndex, coord ? coord->point.getNum() : 0, "coordIndex");
+    const auto* color = static_cast<const SoVRMLColor*>(f->color.getValue());
+    if (e.empty() && color)
+      e = f->colorIndex.getNum() > 0 ? check(f->colorIndex, color->color.getNum(), "colorIndex")
+                                     : check(f->coordIndex, f->colorPerVertex.getValue() ? color->color.getNum() : 1 << 30, "coordIndex (as colour index)");
+    const auto* normal = static_cast<const SoVRMLNormal*>(f->normal.getValue());
+    if (e.empty() && normal)
+      e = f->normalIndex.getNum() > 0 ? check(f->normalIndex, normal->vector.getNum(), "normalIndex")
+                                      : check(f->coordIndex, f->normalPerVertex.getValue() ? normal->vector.getNum() : 1 << 30, "coordIndex (as normal index)");
+    return e;
+  } else if (node->isOfType(SoIndexedFaceSet::getClassTypeId())) {
+    const auto* f = static_cast<const SoIndexedFaceSet*>(node);
+    for (int i = 0; i < f->coordIndex.getNum(); ++i)
+      if (f->coordIndex[i] < -1 || f->coordIndex[i] >= coordinates)
+        return "IndexedFaceSet: coordIndex " + std::to_string(f->coordIndex[i]) + " outside its " + std::to_string(coordinates) +
+               " coordinates";
+  }
+  return "";
+}
 
 // A triangle corner (position, normal) as a key: corners equal in both are one vertex.
 using Corner = std::array<float, 6>;
@@ -327,6 +379,18 @@ SoCallbackAction::Response pre_node(void* data, SoCallbackAction* action, const 
   auto* c = static_cast<Collect*>(data);
   if (c->done) return SoCallbackAction::PRUNE;
   SoNode* n = const_cast<SoNode*>(node);
+  // Inventor's face sets take the coordinates of the traversal state (a vertexProperty of their
+  // own is not checked here).
+  if (node->isOfType(SoVRMLIndexedFaceSet::getClassTypeId())) {
+    c->bad = face_set_error(node, 0);
+    if (!c->bad.empty()) return SoCallbackAction::ABORT;
+  } else if (node->isOfType(SoFaceSet::getClassTypeId()) || node->isOfType(SoIndexedFaceSet::getClassTypeId())) {
+    const auto* shape = static_cast<const SoVertexShape*>(node);
+    if (!shape->vertexProperty.getValue()) {
+      c->bad = face_set_error(node, action->getNumCoordinates());
+      if (!c->bad.empty()) return SoCallbackAction::ABORT;
+    }
+  }
   if (!c->found && !c->target.empty() && def_name(n) == c->target) {
     c->found = n;
     c->active = true;
@@ -427,6 +491,7 @@ io::MeshData read_triangles(const std::string& path, const std::string& node) {
   action.addPostCallback(SoNode::getClassTypeId(), post_node, &c);
   action.addTriangleCallback(SoNode::getClassTypeId(), triangle, &c);
   action.apply(doc->root);
+  if (!c.bad.empty()) throw Error(doc->path + ": " + c.bad);
   if (!node.empty() && !c.found) throw Error(doc->path + ": no node named '" + c.target + "' (DEF " + c.target + ")");
   for (const auto& [X, surface] : c.surfaces) {
     SoProtoInstance* p = SoProtoInstance::findProtoInstance(surface);
