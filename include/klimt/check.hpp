@@ -22,8 +22,9 @@ inline constexpr std::uintmax_t kMaxMeshFileBytes = std::uintmax_t{256} << 20;
 
 /// Checks a mesh file before it is imported: it exists, is a regular file (not a device or
 /// pipe) of at most kMaxMeshFileBytes, and a Collada file's index lists (<p>, <vcount>, <h>) hold
-/// only integers (assimp 5.2 loops without end on anything else). Throws klimt::Error naming the
-/// file (and the line). Every mesh reader of klimt calls it first. Target klimt::core.
+/// only integers separated by spaces, tabs and line ends (assimp 5.2 loops without end on anything
+/// else), and its primitives and data arrays declare no more entries than the file can hold
+/// (assimp reserves them before reading). Throws klimt::Error naming the file (and the line). Every mesh reader of klimt calls it first. Target klimt::core.
 void check_mesh_file(const std::string& path);
 
 /// What a check found. `errors` make a run fail (or a mesh unusable); `warnings` are physically

@@ -1,8 +1,14 @@
 // What a mesh file must be before it reaches the importer (assimp): a regular file of bounded
-// size, and for Collada, index lists that hold only indices. assimp 5.2's Collada parser loops
-// without end, growing its index array until memory runs out, on a <p> list with any other
-// character in it (found by tests/fuzz/fuzz_mesh: one stray quote in a real Panda mesh); the file
-// is refused here instead, with its line.
+// size, and for Collada, index lists that hold only indices and primitives whose declared sizes
+// the file can hold. assimp 5.2's Collada parser (ColladaParser::ReadPrimitives):
+// - loops without end, growing its index array until memory runs out, on a <p> list with any
+//   character its tokenizer does not skip: one stray quote in a real Panda mesh, or a form feed
+//   (both found by tests/fuzz/fuzz_mesh). It skips only space, tab, CR and LF, not every
+//   isspace() character;
+// - reserves count x vertices-per-primitive x (largest input offset + 1) indices before reading
+//   any: a 13 kB file with count="100000000" asks for gigabytes.
+// Such files are refused here instead, with their line.
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstring>
@@ -31,6 +37,16 @@ int line_at(const std::string& text, std::size_t pos) {
   return line;
 }
 
+// The characters assimp's index tokenizer steps over (SkipSpacesAndLineEnd).
+bool index_separator(unsigned char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+
+std::string printable(unsigned char c) {
+  if (std::isprint(c)) return std::string(1, static_cast<char>(c));
+  char b[5];
+  std::snprintf(b, sizeof b, "\\x%02x", c);
+  return b;
+}
+
 // The index lists of Collada primitives: <p>, <vcount> and polygon holes <h>. Attributes are
 // allowed on the opening tag (none are defined, but a tag must be recognised whatever follows).
 void check_collada_indices(const std::string& path, const std::string& text) {
@@ -54,16 +70,110 @@ void check_collada_indices(const std::string& path, const std::string& text) {
       const std::size_t stop = end == std::string::npos ? text.size() : end;
       for (std::size_t i = body + 1; i < stop; ++i) {
         const unsigned char c = static_cast<unsigned char>(text[i]);
-        if (std::isdigit(c) || std::isspace(c)) continue;
+        if (std::isdigit(c) || index_separator(c)) continue;
         throw Error(path + ":" + std::to_string(line_at(text, i)) + ": Collada <" + tag + "> index list holds '" +
-                    (std::isprint(c) ? std::string(1, static_cast<char>(c)) : "\\x" + [&] {
-                      char b[3];
-                      std::snprintf(b, sizeof b, "%02x", c);
-                      return std::string(b);
-                    }()) +
-                    "', where only non-negative integers may stand");
+                    printable(c) + "', where only non-negative integers separated by spaces, tabs or line ends may stand");
       }
       pos = stop;
+    }
+  }
+}
+
+// The value of attribute `name` in the opening tag text [begin, end), or -1 when absent; a value
+// that is not a plain non-negative integer (or is larger than any file) counts as huge.
+double attribute_number(const std::string& text, std::size_t begin, std::size_t end, const char* name) {
+  const std::string key = std::string(" ") + name + "=";
+  std::size_t pos = begin;
+  while ((pos = text.find(key, pos)) != std::string::npos && pos < end) {
+    std::size_t i = pos + key.size();
+    if (i < end && (text[i] == '"' || text[i] == '\'')) ++i;
+    double v = 0;
+    std::size_t digits = 0;
+    while (i < end && std::isdigit(static_cast<unsigned char>(text[i])) && digits < 20) v = v * 10 + (text[i++] - '0'), ++digits;
+    return digits == 0 ? 0 : v;  // anything else assimp reads as 0 or refuses itself
+  }
+  return -1;
+}
+
+// Primitive elements and the indices a vertex of each takes (<polylist> and <polygons> state
+// theirs in <vcount> or in their lists; assimp reserves nothing up front for those).
+struct PrimitiveKind {
+  const char* tag;
+  double vertices;
+};
+constexpr PrimitiveKind kPrimitives[] = {{"triangles", 3}, {"lines", 2}, {"polylist", 1}, {"polygons", 1},
+                                         {"tristrips", 1}, {"trifans", 1}, {"linestrips", 1}};
+
+// A primitive declares `count` primitives of `vertices` corners with inputs at offsets up to
+// `max_offset`: its index list then holds count x vertices x (max_offset + 1) numbers of at least
+// two bytes each (a digit and a separator). More than the file can hold is refused before assimp
+// reserves room for it.
+void check_collada_sizes(const std::string& path, const std::string& text) {
+  const double limit = static_cast<double>(text.size());
+  for (const PrimitiveKind& kind : kPrimitives) {
+    const std::string open = std::string("<") + kind.tag;
+    const std::string close = std::string("</") + kind.tag + ">";
+    std::size_t pos = 0;
+    while ((pos = text.find(open, pos)) != std::string::npos) {
+      const std::size_t after = pos + open.size();
+      if (after >= text.size() || (text[after] != '>' && !std::isspace(static_cast<unsigned char>(text[after])))) {
+        pos = after;
+        continue;
+      }
+      const std::size_t tag_end = text.find('>', after);
+      if (tag_end == std::string::npos) return;  // malformed XML: the importer refuses it
+      std::string attrs = text.substr(after, tag_end - after);
+      for (char& c : attrs) c = std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
+      attrs = " " + attrs;
+      const double count = std::max(0.0, attribute_number(attrs, 0, attrs.size(), "count"));
+      const std::size_t body_end = std::min(text.find(close, tag_end), text.size());
+      double max_offset = 0;
+      for (std::size_t in = text.find("<input", tag_end); in != std::string::npos && in < body_end;
+           in = text.find("<input", in + 6)) {
+        const std::size_t in_end = std::min(text.find('>', in), body_end);
+        std::string in_attrs = " " + text.substr(in + 6, in_end - in - 6);
+        for (char& c : in_attrs) c = std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
+        max_offset = std::max(max_offset, attribute_number(in_attrs, 0, in_attrs.size(), "offset"));
+      }
+      double corners = count * kind.vertices;
+      if (std::string(kind.tag) == "polylist") {  // assimp reserves the sum of <vcount>
+        const std::size_t vc = text.find("<vcount>", tag_end);
+        if (vc != std::string::npos && vc < body_end) {
+          corners = 0;
+          const std::size_t vc_end = std::min(text.find('<', vc + 8), body_end);
+          double v = 0;
+          for (std::size_t i = vc + 8; i <= vc_end; ++i) {
+            if (i < vc_end && std::isdigit(static_cast<unsigned char>(text[i]))) {
+              v = v * 10 + (text[i] - '0');
+            } else {
+              corners += v;
+              v = 0;
+            }
+          }
+        }
+      }
+      const double indices = corners * (max_offset + 1);
+      if (count > limit || max_offset > limit || 2 * indices > limit + 2)
+        throw Error(path + ":" + std::to_string(line_at(text, pos)) + ": Collada <" + kind.tag + "> declares " +
+                    std::to_string(static_cast<long long>(std::min(count, 1e18))) + " primitives with inputs up to offset " +
+                    std::to_string(static_cast<long long>(std::min(max_offset, 1e18))) + ", more indices than the file's " +
+                    std::to_string(text.size()) + " bytes can hold");
+      pos = tag_end;
+    }
+  }
+  // Data arrays: assimp reserves `count` values before reading them.
+  for (const char* tag : {"float_array", "int_array", "Name_array", "IDREF_array", "bool_array", "SIDREF_array"}) {
+    const std::string open = std::string("<") + tag;
+    for (std::size_t pos = text.find(open); pos != std::string::npos; pos = text.find(open, pos + open.size())) {
+      const std::size_t tag_end = text.find('>', pos);
+      if (tag_end == std::string::npos) return;
+      std::string attrs = " " + text.substr(pos + open.size(), tag_end - pos - open.size());
+      for (char& c : attrs) c = std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
+      const double count = attribute_number(attrs, 0, attrs.size(), "count");
+      if (2 * count > limit + 2)
+        throw Error(path + ":" + std::to_string(line_at(text, pos)) + ": Collada <" + tag + "> declares " +
+                    std::to_string(static_cast<long long>(std::min(count, 1e18))) + " values, more than the file's " +
+                    std::to_string(text.size()) + " bytes can hold");
     }
   }
 }
@@ -85,7 +195,9 @@ void check_mesh_file(const std::string& path) {
     if (!in) throw Error(path + ": cannot read the mesh file (" + std::strerror(errno) + ")");
     std::stringstream s;
     s << in.rdbuf();
-    check_collada_indices(path, s.str());
+    const std::string text = s.str();
+    check_collada_indices(path, text);
+    check_collada_sizes(path, text);
   }
 }
 

@@ -354,6 +354,22 @@ TEST(Reliability, CheckReadsEveryMeshAndRefusesGarbage) {
   const CliRun loop = klimt_cli("check " + robot_with("stray_dae", dae.string(), kInertial).string(), "", 20);
   EXPECT_EQ(loop.code, 1) << loop.err;
   EXPECT_NE(loop.err.find("stray.dae:17: Collada <p> index list holds '''"), std::string::npos) << loop.err;
+  // The long fuzz run's out-of-memory findings: a form feed in an index list (assimp skips only
+  // space, tab and line ends), and sizes declared past what the file holds (assimp reserves them).
+  const std::pair<const char*, const char*> refused[] = {
+      {"collada_form_feed_in_index_list", ":31: Collada <p> index list holds '\\x0c'"},
+      {"collada_triangle_count_past_the_file", ":9: Collada <triangles> declares 100000000 primitives"},
+      {"collada_input_offset_past_the_file", ":9: Collada <triangles> declares 1 primitives with inputs up to offset 100000000"},
+      {"collada_vcount_sum_past_the_file", ":9: Collada <polylist> declares 1 primitives"},
+      {"collada_float_array_count_past_the_file", ":4: Collada <float_array> declares 1000000000 values"}};
+  for (const auto& [name, message] : refused) {
+    const fs::path file = scratch() / (std::string(name) + ".dae");
+    std::ofstream(file) << slurp(klimt::test::source_path(std::string("tests/fuzz/regressions/mesh/") + name)).substr(1);
+    const CliRun r = klimt_cli("check " + robot_with(name, file.string(), kInertial).string(), "", 20);
+    EXPECT_EQ(r.code, 1) << name << ": " << r.err;
+    EXPECT_NE(r.err.find(file.filename().string() + message), std::string::npos) << name << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
 }
 
 TEST(Reliability, CheckJudgesMassPropertiesAndCouplingsOverTheLimits) {
