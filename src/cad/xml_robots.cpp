@@ -51,6 +51,9 @@ std::unique_ptr<TiXmlDocument> parse(const std::string& path) {
   auto doc = std::make_unique<TiXmlDocument>();
   if (!doc->LoadFile(path.c_str()))
     throw Error(path + (doc->ErrorRow() > 0 ? ":" + std::to_string(doc->ErrorRow()) : "") + ": " + doc->ErrorDesc());
+  // TinyXML accepts a file whose declaration swallows the rest (found by the cad fuzz target):
+  // every reader below needs a root element.
+  if (!doc->RootElement()) throw Error(path + ": no XML element in the file");
   return doc;
 }
 

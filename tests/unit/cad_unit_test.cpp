@@ -277,6 +277,11 @@ TEST(CadOpenHrp, LocatedErrors) {
                              "DEF L ExtraJoint { link1Name \"ARM\" link2Name \"ARN\" }\n"));
   test::expect_error([&] { load_robot((dir / "e.wrl").string()); },
                      {"e.wrl:17: ExtraJoint 'L': no link named 'ARN'", "ARM"});
+  // A declaration that swallows the rest of the file leaves TinyXML a document without a root
+  // element (the cad fuzz target's finding: a null element in the GraspIt reader).
+  put(dir / "hand.xml", "<?xml versiy>1.0</defaultVelocity>\n<dof type=\"r\"></dof>\n");
+  test::expect_error([&] { cad::read_graspit((dir / "hand.xml").string()); }, {"hand.xml: no XML element in the file"});
+  test::expect_error([&] { cad::read_openrave((dir / "hand.xml").string()); }, {"hand.xml: no XML element in the file"});
 }
 
 TEST(CadImport, PartsWithAMapGiveTheChain) {
