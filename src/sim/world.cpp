@@ -516,6 +516,13 @@ World::World(const Model& model, const WorldOptions& options) : impl_(std::make_
   s.world->setGravity(to_bt(options.gravity));
   btContactSolverInfo& info = s.world->getSolverInfo();
   info.m_numIterations = options.solver_iterations;
+  // Bullet stops iterating only when the squared velocity residual of the rows is at most this;
+  // at its default 0 every step ran all solver_iterations, even for rows solved after the first
+  // (a gear or a single limit row: a sweep solves it exactly), which was most of a step of the
+  // Panda with its hand (klimt-compare's sim_ptp). 1e-24 is a residual of 1e-12 rad/s: the
+  // Robotiq's five mimic rows keep its pads parallel to 1e-15 rad (sim_test), and below about
+  // 1e-30 rounding never lets the sweeps get there (every step runs all iterations again).
+  info.m_leastSquaresResidualThreshold = 1e-24;
   info.m_erp = options.constraint_erp;
   info.m_erp2 = options.constraint_erp;
   info.m_timeStep = options.dt;

@@ -146,7 +146,9 @@ TEST_F(JointDynamics, CoulombFrictionStopsAJointWhereTheClosedFormSays) {
     const double q_rest = w.q()[0];
     for (int k = 0; k < 500; ++k) w.step();
     EXPECT_EQ(w.q()[0], q_rest);
-    EXPECT_EQ(w.v()[0], 0.0);
+    // Stuck: the solver stops once its residual is below 1e-12 rad/s (world.cpp), which leaves
+    // the velocity at a denormal (4.9e-324 measured) rather than an exact zero.
+    EXPECT_LT(std::abs(w.v()[0]), 1e-300);
   }
   // With an armature J the same friction stops I + J: at (I + J) v0^2 / 2F.
   for (sim::Integrator integrator : kIntegrators) {
