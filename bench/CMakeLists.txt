@@ -5,6 +5,12 @@ target_link_libraries(bench_fk PRIVATE klimt::core benchmark::benchmark)
 target_compile_definitions(bench_fk PRIVATE KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
 
+add_executable(bench_dynamics bench_dynamics.cpp)
+target_compile_options(bench_dynamics PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(bench_dynamics PRIVATE klimt::core benchmark::benchmark)
+target_compile_definitions(bench_dynamics PRIVATE KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
+
 add_executable(bench_profiles bench_profiles.cpp)
 target_compile_options(bench_profiles PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(bench_profiles PRIVATE klimt::core benchmark::benchmark)

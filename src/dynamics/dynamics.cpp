@@ -97,26 +97,6 @@ void place_inertias(const Model& model, Data& d) {
   }
 }
 
-// The net force on body b for its acceleration a and velocity v: I a + v x* (I v), with the
-// inertia's world placement (centre of mass, rotation) computed once for both products.
-Vector6d body_force(const Body& b, const Eigen::Isometry3d& X, const Vector6d& a, const Vector6d& v) {
-  const Eigen::Matrix3d& R = X.linear();
-  const Eigen::Vector3d c = X * b.com;
-  const Eigen::Vector3d wa = a.head<3>(), wv = v.head<3>();
-  const Eigen::Vector3d pa = b.mass * (a.tail<3>() + wa.cross(c));
-  const Eigen::Vector3d pv = b.mass * (v.tail<3>() + wv.cross(c));
-  // Rotational inertia about the com, in world axes, applied to both angular parts at once.
-  Eigen::Matrix<double, 3, 2> w;
-  w.col(0) = wa;
-  w.col(1) = wv;
-  const Eigen::Matrix<double, 3, 2> Iw = R * (b.inertia * (R.transpose() * w));
-  const Eigen::Vector3d hv = Iw.col(1) + c.cross(pv);  // angular part of I v
-  Vector6d f;
-  f.head<3>() = Iw.col(0) + c.cross(pa) + wv.cross(hv) + v.tail<3>().cross(pv);
-  f.tail<3>() = pa + wv.cross(pv);
-  return f;
-}
-
 // v_all = G v (G = d q_all / d q); G is the identity without couplings.
 void to_all(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::VectorXd& out) {
   if (model.couplings.empty()) {
@@ -130,43 +110,140 @@ void to_all(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>
 
 namespace {
 
+// 3-vectors as plain doubles for the RNEA's hot loop: the compiler keeps them in registers.
+// Eigen's fixed-size temporaries there went through the stack, mixing scalar stores and packet
+// loads of the same values (store-forwarding stalls: a quarter of the pass).
+struct V3 {
+  double x, y, z;
+};
+inline V3 operator+(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline V3 operator*(double s, V3 a) { return {s * a.x, s * a.y, s * a.z}; }
+inline V3 cross(V3 a, V3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+inline double dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline V3 load3(const double* p) { return {p[0], p[1], p[2]}; }
+inline void store3(double* p, V3 a) {
+  p[0] = a.x;
+  p[1] = a.y;
+  p[2] = a.z;
+}
+// A pose's rotation columns and translation (Isometry3d: column-major 4 x 4).
+struct Pose {
+  V3 c0, c1, c2, p;
+  explicit Pose(const Eigen::Isometry3d& X) {
+    const double* m = X.matrix().data();
+    c0 = load3(m);
+    c1 = load3(m + 4);
+    c2 = load3(m + 8);
+    p = load3(m + 12);
+  }
+  V3 rotate(V3 a) const { return a.x * c0 + a.y * c1 + a.z * c2; }
+  V3 rotate_back(V3 a) const { return {dot(c0, a), dot(c1, a), dot(c2, a)}; }
+};
+inline V3 mul(const Eigen::Matrix3d& M, V3 a) {
+  const double* m = M.data();
+  return {m[0] * a.x + m[3] * a.y + m[6] * a.z, m[1] * a.x + m[4] * a.y + m[7] * a.z,
+          m[2] * a.x + m[5] * a.y + m[8] * a.z};
+}
+
 // The tree pass of the RNEA at the placed bodies (after fk), with d.v_all and d.a_all set: every
-// body's spatial velocity, acceleration and force, and d.tau_all.
+// body's spatial velocity, acceleration and force, and d.tau_all. Written out on 3-vectors for
+// the common joints (one coordinate): this is the hot path of computed-torque control.
+// Compiled twice (AVX2+FMA and baseline x86-64), picked once at load time by the CPU, as fk is.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
 void rnea_pass(const Model& model, Data& d, const Eigen::Vector3d& gravity) {
-  // Gravity as an acceleration of the base: a_0 = -g (Featherstone's trick).
-  Vector6d a0 = Vector6d::Zero();
-  a0.tail<3>() = -gravity;
   const int n = static_cast<int>(model.bodies.size());
   for (int i = 0; i < n; ++i) {
     const Body& b = model.bodies[i];
-    const Vector6d vp = b.parent < 0 ? Vector6d::Zero() : d.sv[b.parent];
-    const Vector6d ap = b.parent < 0 ? a0 : d.sa[b.parent];
-    if (b.joint >= 0 && model.joints[b.joint].type == JointType::Floating) {
-      const JointInfo& j = model.joints[b.joint];
-      const Matrix6d S = floating_axes(d.X_WB[i]);
-      const Vector6d vj = S * d.v_all.segment<6>(j.iv_all);
-      d.sv[i] = vp + vj;
-      d.sa[i] = ap + S * d.a_all.segment<6>(j.iv_all) + cross_motion(d.sv[i], vj);
-    } else if (b.joint >= 0) {
-      const JointInfo& j = model.joints[b.joint];
-      place_axis(model, d, i);  // here rather than in a pass of its own: the body is in cache
-      const Vector6d vj = d.S[i] * d.v_all[j.iv_all];
-      d.sv[i] = vp + vj;
-      d.sa[i] = ap + d.S[i] * d.a_all[j.iv_all] + cross_motion(d.sv[i], vj);
-    } else {
-      d.sv[i] = vp;
-      d.sa[i] = ap;
+    // The parent's velocity [vw; vu] and acceleration [aw; au]; gravity as an acceleration of the
+    // base, a_0 = -g (Featherstone's trick).
+    V3 vw{0, 0, 0}, vu{0, 0, 0}, aw{0, 0, 0}, au{-gravity.x(), -gravity.y(), -gravity.z()};
+    if (b.parent >= 0) {
+      const double* pv = d.sv[b.parent].data();
+      const double* pa = d.sa[b.parent].data();
+      vw = load3(pv);
+      vu = load3(pv + 3);
+      aw = load3(pa);
+      au = load3(pa + 3);
     }
-    d.sf[i] = body_force(b, d.X_WB[i], d.sa[i], d.sv[i]);
-  }
-  for (int i = n - 1; i >= 0; --i) {
-    const Body& b = model.bodies[i];
+    const Pose X(d.X_WB[i]);
     if (b.joint >= 0) {
       const JointInfo& j = model.joints[b.joint];
-      if (j.type == JointType::Floating) d.tau_all.segment<6>(j.iv_all) = floating_axes(d.X_WB[i]).transpose() * d.sf[i];
-      else d.tau_all[j.iv_all] = d.S[i].dot(d.sf[i]);
+      if (j.type == JointType::Floating) {
+        const Matrix6d S = floating_axes(d.X_WB[i]);
+        Vector6d v, a;
+        v << vw.x, vw.y, vw.z, vu.x, vu.y, vu.z;
+        a << aw.x, aw.y, aw.z, au.x, au.y, au.z;
+        const Vector6d vj = S * d.v_all.segment<6>(j.iv_all);
+        v += vj;
+        a += S * d.a_all.segment<6>(j.iv_all) + cross_motion(v, vj);
+        vw = load3(v.data());
+        vu = load3(v.data() + 3);
+        aw = load3(a.data());
+        au = load3(a.data() + 3);
+      } else {
+        const V3 axis{j.axis.x(), j.axis.y(), j.axis.z()};
+        const V3 w = X.rotate(axis);
+        // The joint's world axis S = [Sw; Su]: a rotation about w through the body origin, or a
+        // translation along w.
+        V3 Sw = w, Su = cross(X.p, w);
+        if (j.type == JointType::Prismatic) {
+          Su = w;
+          Sw = {0, 0, 0};
+        }
+        double* S = d.S[i].data();
+        store3(S, Sw);
+        store3(S + 3, Su);
+        const double qd = d.v_all[j.iv_all], qdd = d.a_all[j.iv_all];
+        // a = a_p + S qdd + v_p x (S qd), v = v_p + S qd (v_p x S = [vw x Sw; vw x Su + vu x Sw]).
+        aw = aw + qdd * Sw + qd * cross(vw, Sw);
+        au = au + qdd * Su + qd * (cross(vw, Su) + cross(vu, Sw));
+        vw = vw + qd * Sw;
+        vu = vu + qd * Su;
+      }
     }
-    if (b.parent >= 0) d.sf[b.parent] += d.sf[i];
+    double* sv = d.sv[i].data();
+    double* sa = d.sa[i].data();
+    double* f = d.sf[i].data();
+    store3(sv, vw);
+    store3(sv + 3, vu);
+    store3(sa, aw);
+    store3(sa + 3, au);
+    // The body's net force I a + v x* (I v). Massless frames (URDF's base_link, tool0, ...)
+    // carry none.
+    if (b.mass == 0 && b.inertia.isZero(0)) {
+      store3(f, {0, 0, 0});
+      store3(f + 3, {0, 0, 0});
+      continue;
+    }
+    const V3 c = X.rotate(load3(b.com.data())) + X.p;  // the centre of mass, world
+    const double m = b.mass;
+    const V3 pa = m * (au + cross(aw, c)), pv = m * (vu + cross(vw, c));
+    // Rotational inertia about the com applied in body axes: R I R' w.
+    const V3 Ia = X.rotate(mul(b.inertia, X.rotate_back(aw))), Iv = X.rotate(mul(b.inertia, X.rotate_back(vw)));
+    const V3 hv = Iv + cross(c, pv);  // angular part of I v
+    store3(f, Ia + cross(c, pa) + cross(vw, hv) + cross(vu, pv));
+    store3(f + 3, pa + cross(vw, pv));
+  }
+  // Back to the root: each body's force is its own plus its children's (scalar, as the values
+  // were stored).
+  for (int i = n - 1; i >= 0; --i) {
+    const Body& b = model.bodies[i];
+    const double* f = d.sf[i].data();
+    if (b.joint >= 0) {
+      const JointInfo& j = model.joints[b.joint];
+      if (j.type == JointType::Floating) {
+        d.tau_all.segment<6>(j.iv_all) = floating_axes(d.X_WB[i]).transpose() * d.sf[i];
+      } else {
+        const double* S = d.S[i].data();
+        d.tau_all[j.iv_all] = S[0] * f[0] + S[1] * f[1] + S[2] * f[2] + S[3] * f[3] + S[4] * f[4] + S[5] * f[5];
+      }
+    }
+    if (b.parent >= 0) {
+      double* fp = d.sf[b.parent].data();
+      for (int k = 0; k < 6; ++k) fp[k] += f[k];
+    }
   }
 }
 
