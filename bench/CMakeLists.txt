@@ -33,6 +33,14 @@ if(KLIMT_HAVE_KDL)
   endif()
   target_compile_definitions(klimt-compare PRIVATE KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
+  # Not a timing: the output of a short run must parse as JSON (peers' messages kept off stdout)
+  # and hold every row with its validated peer (the program stops where a peer check fails).
+  find_program(KLIMT_PYTHON3 python3)
+  if(KLIMT_BUILD_TESTS AND KLIMT_PYTHON3)
+    add_test(NAME bench_compare_json
+             COMMAND sh -c "$<TARGET_FILE:klimt-compare> --json --robot panda --samples 5 | ${KLIMT_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_compare_json.py")
+    set_tests_properties(bench_compare_json PROPERTIES TIMEOUT 300)
+  endif()
 else()
   message(STATUS "klimt-compare not built: needs Orocos KDL (pkg-config orocos-kdl: ${OROCOS_KDL_FOUND}) and "
     "kdl_parser (header: ${KDL_PARSER_INCLUDE_DIR}, library: ${KDL_PARSER_LIBRARY}, tinyxml2.h: "

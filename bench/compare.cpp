@@ -14,8 +14,16 @@
 //   fk_all_frames  the same klimt::fk vs JntToCart(q, std::vector<Frame>&) (every segment of the chain)
 //   jacobian       klimt::fk + klimt::jacobian(tip, World) vs KDL::ChainJntToJacSolver::JntToJac
 //                  (which runs its own FK internally, hence klimt's fk is timed with its Jacobian)
+//   rnea           klimt::rnea vs KDL::ChainIdSolver_RNE::CartToJnt (no external wrenches)
+//   mass_matrix    klimt::crba vs KDL::ChainDynParam::JntToMass
+//   forward_dynamics klimt::forward_dynamics (crba + Cholesky) vs KDL::ChainFdSolver_RNE
 //   ik             klimt::IkSolver (ik-bench protocol) vs KDL ChainIkSolverPos_LMA and
 //                  ChainIkSolverPos_NR_JL on the same targets and seeds
+//   step, sim_ptp  the Panda in klimt's simulation vs bare Bullet and MuJoCo (compare_sim.cpp)
+//
+// Every peer is checked before it is timed (the dynamics rows agree to 1e-9 relative on 200
+// configurations, the simulation rows as compare_sim.cpp says); stdout holds only the table or,
+// with --json, only the JSON (the peers' own messages go to stderr).
 //
 // Timing: std::chrono::steady_clock; fk and jacobian are the median over 7 batches of N calls
 // (N sized so that one batch takes about 20 ms), klimt and KDL batches interleaved (their order
@@ -23,6 +31,7 @@
 // the three solvers rotating from sample to sample.
 #include <kdl/chain.hpp>
 #include <kdl/chaindynparam.hpp>
+#include <kdl/chainfdsolver_recursive_newton_euler.hpp>
 #include <kdl/chainidsolver_recursive_newton_euler.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainiksolverpos_lma.hpp>
@@ -144,6 +153,9 @@ Robot load(const RobotSpec& spec) {
     klimt::Chain arm = klimt::simple_open_chain(chain, spec.tip);
     if (chain.find_link(spec.root)) arm = klimt::junction(arm, klimt::simple_open_chain(chain, spec.root));
     R.model = klimt::compile(arm);
+    // KDL's chains are rigid bodies only: the URDF's joint damping (the Panda's) would be work
+    // the peer does not do.
+    for (klimt::JointInfo& j : R.model.joints) j.damping = j.friction = j.armature = 0;
     R.urdf = spec.yaml ? klimt::write_urdf(chain) : read_text(spec.path);
   } catch (const std::exception& e) {
     fail(spec.name + ": " + e.what());
@@ -271,6 +283,51 @@ void verify(const Robot& R, const std::vector<Eigen::VectorXd>& qs, const std::v
     char buf[256];
     std::snprintf(buf, sizeof buf, "%s: klimt and KDL disagree (tip pose %.3g, Jacobian %.3g > 1e-9): not the same chain",
                   R.spec.name.c_str(), worst_pose, worst_jac);
+    fail(buf);
+  }
+}
+
+// klimt's inverse dynamics, mass matrix and forward dynamics against KDL's, on `qs` (their
+// neighbours as velocities and accelerations, as the timed loops use them): abort on a relative
+// difference above 1e-9.
+void verify_dynamics(const Robot& R, const std::vector<Eigen::VectorXd>& qs, const std::vector<KDL::JntArray>& qks) {
+  const klimt::Model& m = R.model;
+  klimt::Data d(m);
+  const KDL::Vector g(klimt::kGravity.x(), klimt::kGravity.y(), klimt::kGravity.z());
+  KDL::ChainIdSolver_RNE id(R.chain, g);
+  KDL::ChainDynParam dyn(R.chain, g);
+  KDL::ChainFdSolver_RNE fd(R.chain, g);
+  const unsigned n = R.chain.getNrOfJoints();
+  const KDL::Wrenches no_wrenches(R.chain.getNrOfSegments(), KDL::Wrench::Zero());
+  KDL::JntArray ktau(n), kacc(n);
+  KDL::JntSpaceInertiaMatrix kM(n);
+  Eigen::VectorXd tau(m.nv), acc(m.nv);
+  Eigen::MatrixXd M(m.nv, m.nv);
+  double worst_tau = 0, worst_M = 0, worst_acc = 0;
+  const size_t count = qs.size();
+  for (size_t s = 0; s < count; ++s) {
+    const Eigen::VectorXd &q = qs[s], &v = qs[(s + 1) % count], &a = qs[(s + 2) % count];
+    klimt::rnea(m, d, q, v, a, tau);
+    if (id.CartToJnt(qks[s], qks[(s + 1) % count], qks[(s + 2) % count], no_wrenches, ktau) < 0)
+      fail(R.spec.name + ": KDL ChainIdSolver_RNE failed");
+    klimt::crba(m, d, q, M);
+    if (dyn.JntToMass(qks[s], kM) < 0) fail(R.spec.name + ": KDL JntToMass failed");
+    klimt::forward_dynamics(m, d, q, v, a, acc);  // a as the torques
+    if (fd.CartToJnt(qks[s], qks[(s + 1) % count], qks[(s + 2) % count], no_wrenches, kacc) < 0)
+      fail(R.spec.name + ": KDL ChainFdSolver_RNE failed");
+    const double scale_tau = std::max(1.0, tau.cwiseAbs().maxCoeff()), scale_M = M.cwiseAbs().maxCoeff(),
+                 scale_acc = std::max(1.0, acc.cwiseAbs().maxCoeff());
+    for (unsigned r = 0; r < n; ++r) {
+      const int ir = R.joints[r].iv;
+      worst_tau = std::max(worst_tau, std::abs(tau[ir] - ktau(r)) / scale_tau);
+      worst_acc = std::max(worst_acc, std::abs(acc[ir] - kacc(r)) / scale_acc);
+      for (unsigned c = 0; c < n; ++c) worst_M = std::max(worst_M, std::abs(M(ir, R.joints[c].iv) - kM(r, c)) / scale_M);
+    }
+  }
+  if (worst_tau > 1e-9 || worst_M > 1e-9 || worst_acc > 1e-9) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "%s: klimt and KDL dynamics disagree (rnea %.3g, mass matrix %.3g, forward dynamics %.3g > 1e-9)",
+                  R.spec.name.c_str(), worst_tau, worst_M, worst_acc);
     fail(buf);
   }
 }
@@ -533,12 +590,16 @@ std::vector<IkStats> run_ik(const Robot& R, int samples, unsigned seed) {
 // ---------------------------------------------------------------------------------------------
 
 struct Row {
+  Row() = default;
+  Row(std::string metric_, std::string robot_, std::string peer_, double klimt, double peer)
+      : metric(std::move(metric_)), robot(std::move(robot_)), peer(std::move(peer_)), klimt_ns(klimt), peer_ns(peer) {}
   std::string metric, robot, peer;
   double klimt_ns = 0, peer_ns = 0;
   // ik only
   bool ik = false;
   double klimt_rate = 0, peer_rate = 0, klimt_median_ns = 0, peer_median_ns = 0;
   int peer_maxiter = 0;
+  std::vector<std::pair<std::string, double>> figures;  // the simulation rows' checks
 };
 
 std::string fmt_ns(double ns) {
@@ -627,6 +688,9 @@ int main(int argc, char** argv) {
       for (int s = 0; s < 1000; ++s) random_configuration(R, vrng, vq[s], vqk[s]);
       verify(R, qs, qks);
       verify(R, vq, vqk);
+      verify_dynamics(R, qs, qks);
+      verify_dynamics(R, std::vector<Eigen::VectorXd>(vq.begin(), vq.begin() + 200),
+                      std::vector<KDL::JntArray>(vqk.begin(), vqk.begin() + 200));
     }
     {
       char buf[512];
@@ -710,6 +774,21 @@ int main(int argc, char** argv) {
     const Pair mm = interleaved(klimt_crba, kdl_mass);
     rows.push_back({"mass_matrix", spec.name, "KDL::ChainDynParam::JntToMass", mm.klimt_ns, mm.peer_ns});
 
+    // Forward dynamics at the same states, the third neighbour's values as torques.
+    KDL::ChainFdSolver_RNE kfd(R.chain, KDL::Vector(klimt::kGravity.x(), klimt::kGravity.y(), klimt::kGravity.z()));
+    KDL::JntArray kacc(R.chain.getNrOfJoints());
+    Eigen::VectorXd acc(m.nv);
+    auto klimt_fd = [&](long i) {
+      klimt::forward_dynamics(m, d, qs[i & (kConfigs - 1)], qs[(i + 1) & (kConfigs - 1)], qs[(i + 2) & (kConfigs - 1)], acc);
+      escape(acc[0]);
+    };
+    auto kdl_fd = [&](long i) {
+      kfd.CartToJnt(qks[i & (kConfigs - 1)], qks[(i + 1) & (kConfigs - 1)], qks[(i + 2) & (kConfigs - 1)], no_wrenches, kacc);
+      escape(kacc(0));
+    };
+    const Pair fdp = interleaved(klimt_fd, kdl_fd);
+    rows.push_back({"forward_dynamics", spec.name, "KDL::ChainFdSolver_RNE", fdp.klimt_ns, fdp.peer_ns});
+
     const std::vector<IkStats> ik = run_ik(R, samples, 42);
     for (int p = 1; p <= 2; ++p) {
       Row r;
@@ -741,12 +820,23 @@ int main(int argc, char** argv) {
   }
   // The simulation: the Panda with its hand (9 joints, the second finger a mimic held by a gear).
   if (only.empty() || only == "panda") {
-    for (const klimt::bench::SimRow& r : klimt::bench::compare_simulation("panda", specs[1].path)) {
-      rows.push_back({r.metric, r.robot, r.peer, r.klimt_ns, r.peer_ns});
-      char buf[300];
-      std::snprintf(buf, sizeof buf, "%s %s: %s; %.0f steps/s", r.metric.c_str(), r.robot.c_str(), r.note.c_str(),
-                    1e9 / r.klimt_ns);
-      notes.push_back(buf);
+    std::vector<klimt::bench::SimRow> sim_rows;
+    try {
+      sim_rows = klimt::bench::compare_simulation("panda", specs[1].path);
+    } catch (const std::exception& e) {
+      fail(std::string("panda simulation: ") + e.what());
+    }
+    for (const klimt::bench::SimRow& r : sim_rows) {
+      Row row{r.metric, r.robot, r.peer, r.klimt_ns, r.peer_ns};
+      row.figures = r.figures;
+      rows.push_back(row);
+      std::string note = r.metric + " " + r.robot + ": " + r.note + "; checked:";
+      for (const auto& [name, value] : r.figures) {
+        char buf[80];
+        std::snprintf(buf, sizeof buf, " %s %.4g", name.c_str(), value);
+        note += buf;
+      }
+      notes.push_back(note);
     }
   }
 
@@ -762,6 +852,7 @@ int main(int argc, char** argv) {
             ", \"klimt_solve_rate\": %.4f, \"peer_solve_rate\": %.4f, \"klimt_median_ns\": %.1f, \"peer_median_ns\": "
             "%.1f, \"peer_maxiter\": %d, \"samples\": %d",
             r.klimt_rate, r.peer_rate, r.klimt_median_ns, r.peer_median_ns, r.peer_maxiter, samples);
+      for (const auto& [name, value] : r.figures) std::printf(", %s: %.6g", json_string(name).c_str(), value);
       std::printf("}%s\n", i + 1 < rows.size() ? "," : "");
     }
     std::printf("]\n");
