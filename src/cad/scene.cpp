@@ -20,6 +20,7 @@
 #include <Inventor/nodes/SoGroup.h>
 #include <Inventor/nodes/SoIndexedFaceSet.h>
 #include <Inventor/nodes/SoSeparator.h>
+#include <Inventor/nodes/SoWWWInline.h>
 #include <Inventor/nodes/SoMatrixTransform.h>
 #include <Inventor/fields/SoMFNode.h>
 #include <Inventor/lists/SoPathList.h>
@@ -133,8 +134,10 @@ void on_read_error(const SoError* error, void*) {
   current_read->errors.push_back(where + ": " + s);
 }
 
-// Inline nodes are read by klimt (relative paths, own DEF scope, cycles): Coin must not fetch them.
+// Inline nodes (VRML97 Inline, VRML 1.0 WWWInline) are read by klimt (relative paths, own DEF
+// scope, cycles): Coin must not fetch them.
 void no_fetch(const SbString&, void*, SoVRMLInline*) {}
+void no_fetch_www(const SbString&, void*, SoWWWInline*) {}
 
 void init_coin() {
   static bool done = false;
@@ -143,6 +146,8 @@ void init_coin() {
   SoReadError::setHandlerCallback(on_read_error, nullptr);
   SoVRMLInline::setReadAsSoFile(FALSE);
   SoVRMLInline::setFetchURLCallBack(no_fetch, nullptr);
+  SoWWWInline::setReadAsSoFile(FALSE);
+  SoWWWInline::setFetchURLCallBack(no_fetch_www, nullptr);
   done = true;
 }
 
@@ -212,32 +217,46 @@ void check_file_nodes(const std::string& path, const std::string& text, std::vec
   }
 }
 
-// Reads every Inline of `root` (a file just read) and hangs it below its node.
+// The file an Inline names, read and hung below its node (a missing file or a cycle refused).
+template <class InlineNode>
+void resolve_one(InlineNode* inl, const std::string& url_in, const std::string& path, std::vector<std::string>& stack) {
+  std::string url = url_in;
+  if (url.rfind("file://", 0) == 0) url.erase(0, 7);
+  const fs::path target = fs::path(url).is_absolute() ? fs::path(url) : fs::path(path).parent_path() / url;
+  const std::string t = fs::absolute(target).lexically_normal().string();
+  const int line = line_of(path, "\"" + url_in + "\"");
+  const std::string where = path + (line > 0 ? ":" + std::to_string(line) : "");
+  std::error_code ec;
+  if (!fs::is_regular_file(t, ec)) throw Error(where + ": Inline '" + url + "' not found (" + t + "); files: " + chain_text(stack, t));
+  if (std::find(stack.begin(), stack.end(), t) != stack.end()) throw Error(where + ": Inline cycle: " + chain_text(stack, t));
+  const std::shared_ptr<const Document> child = read_document_in(t, stack);
+  // The child document stays alive through the node's reference to its root.
+  inl->setChildData(child->root);
+}
+
+// Reads every Inline (VRML97) and WWWInline (VRML 1.0) of `root` (a file just read) and hangs it
+// below its node.
 void resolve_inlines(SoNode* root, const std::string& path, std::vector<std::string>& stack) {
-  SoSearchAction search;
-  search.setType(SoVRMLInline::getClassTypeId());
-  search.setInterest(SoSearchAction::ALL);
-  search.setSearchingAll(TRUE);
-  search.apply(root);
-  const SoPathList& paths = search.getPaths();
-  std::set<SoNode*> seen;
-  for (int i = 0; i < paths.getLength(); ++i) {
-    auto* inl = static_cast<SoVRMLInline*>(paths[i]->getTail());
-    if (!seen.insert(inl).second || inl->url.getNum() == 0) continue;
-    std::string url = inl->url[0].getString();
-    if (url.rfind("file://", 0) == 0) url.erase(0, 7);
-    const fs::path target = fs::path(url).is_absolute() ? fs::path(url) : fs::path(path).parent_path() / url;
-    const std::string t = fs::absolute(target).lexically_normal().string();
-    const int line = line_of(path, std::string("\"") + inl->url[0].getString() + "\"");
-    const std::string where = path + (line > 0 ? ":" + std::to_string(line) : "");
-    std::error_code ec;
-    if (!fs::is_regular_file(t, ec))
-      throw Error(where + ": Inline '" + url + "' not found (" + t + "); files: " + chain_text(stack, t));
-    if (std::find(stack.begin(), stack.end(), t) != stack.end())
-      throw Error(where + ": Inline cycle: " + chain_text(stack, t));
-    const std::shared_ptr<const Document> child = read_document_in(t, stack);
-    // The child document stays alive through the node's reference to its root.
-    inl->setChildData(child->root);
+  for (const SoType type : {SoVRMLInline::getClassTypeId(), SoWWWInline::getClassTypeId()}) {
+    SoSearchAction search;
+    search.setType(type);
+    search.setInterest(SoSearchAction::ALL);
+    search.setSearchingAll(TRUE);
+    search.apply(root);
+    const SoPathList& paths = search.getPaths();
+    std::set<SoNode*> seen;
+    for (int i = 0; i < paths.getLength(); ++i) {
+      SoNode* node = paths[i]->getTail();
+      if (!seen.insert(node).second) continue;
+      if (type == SoVRMLInline::getClassTypeId()) {
+        auto* inl = static_cast<SoVRMLInline*>(node);
+        if (inl->url.getNum() > 0) resolve_one(inl, inl->url[0].getString(), path, stack);
+      } else {
+        auto* inl = static_cast<SoWWWInline*>(node);
+        const std::string name = inl->name.getValue().getString();
+        if (!name.empty() && name != "<Undefined file>") resolve_one(inl, name, path, stack);
+      }
+    }
   }
 }
 
@@ -638,6 +657,10 @@ std::vector<SoNode*> children(SoNode* node) {
   if (!node) return out;
   if (node->isOfType(SoVRMLInline::getClassTypeId())) {
     if (SoNode* c = static_cast<SoVRMLInline*>(node)->getChildData()) out.push_back(c);
+    return out;
+  }
+  if (node->isOfType(SoWWWInline::getClassTypeId())) {
+    if (SoNode* c = static_cast<SoWWWInline*>(node)->getChildData()) out.push_back(c);
     return out;
   }
   if (node->isOfType(SoGroup::getClassTypeId())) {

@@ -164,6 +164,22 @@ TEST(CadReader, InlinesHeaderlessGzipAndCycles) {
   put(dir / "c2.wrl", "#VRML V2.0 utf8\nInline { url \"c1.wrl\" }\n");
   test::expect_error([&] { io::read_mesh_file((dir / "c1.wrl").string()); },
                      {"Inline cycle: ", "c1.wrl -> ", "c2.wrl -> ", "c1.wrl"});
+  // VRML 1.0's WWWInline: read as Inline is (relative to the including file, missing files and
+  // cycles named with the chain of files).
+  put(dir / "parts" / "cube1.wrl", "#VRML V1.0 ascii\nSeparator { Cube { width 2 height 2 depth 2 } }\n");
+  put(dir / "v1.wrl", "#VRML V1.0 ascii\nSeparator { Translation { translation 0 3 0 }\n  WWWInline { name \"parts/cube1.wrl\" } }\n");
+  const io::MeshData v1 = io::read_mesh_file((dir / "v1.wrl").string());
+  EXPECT_EQ(v1.triangles(), 12u);
+  box.setEmpty();
+  for (const auto& p : v1.positions) box.extend(p);
+  EXPECT_LT((box.center() - Eigen::Vector3f(0, 3, 0)).norm(), 1e-6);
+  EXPECT_LT((box.sizes() - Eigen::Vector3f(2, 2, 2)).norm(), 1e-6);
+  put(dir / "v1missing.wrl", "#VRML V1.0 ascii\nSeparator {\n WWWInline { name \"gone.wrl\" } }\n");
+  test::expect_error([&] { io::read_mesh_file((dir / "v1missing.wrl").string()); },
+                     {"v1missing.wrl:3: Inline 'gone.wrl' not found", "v1missing.wrl -> "});
+  put(dir / "w1.wrl", "#VRML V1.0 ascii\nSeparator { WWWInline { name \"w2.wrl\" } }\n");
+  put(dir / "w2.wrl", "#VRML V1.0 ascii\nSeparator { WWWInline { name \"w1.wrl\" } }\n");
+  test::expect_error([&] { io::read_mesh_file((dir / "w1.wrl").string()); }, {"Inline cycle: ", "w1.wrl -> ", "w2.wrl -> "});
   // Inventor's File {} (read by Coin itself): Units apply; a cycle is refused before Coin follows it.
   put(dir / "mm.iv", "#Inventor V2.1 ascii\nSeparator { Units { units MILLIMETERS } DEF C Cube { width 10 height 20 depth 30 } }\n");
   put(dir / "inv.iv", "#Inventor V2.1 ascii\nSeparator { File { name \"mm.iv\" } }\n");
