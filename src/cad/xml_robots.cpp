@@ -294,12 +294,16 @@ class RaveReader {
     std::vector<std::string> links;
     std::vector<double> limits;
     bool degrees = false;
+    std::optional<Eigen::Vector3d> axis2, axis3;
     for (const TiXmlElement* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) {
       if (is(c, "body")) links.push_back(text_of(c));
       else if (is(c, "offsetfrom")) j.offsetfrom = text_of(c);
       else if (is(c, "axis") || is(c, "axis1")) {
         const auto v = numbers(file, c, 3);
         j.axis = Eigen::Vector3d(v[0], v[1], v[2]);
+      } else if (is(c, "axis2") || is(c, "axis3")) {
+        const auto v = numbers(file, c, 3);
+        (is(c, "axis2") ? axis2 : axis3) = Eigen::Vector3d(v[0], v[1], v[2]);
       } else if (is(c, "anchor")) {
         const auto v = numbers(file, c, 3);
         j.anchor = Eigen::Vector3d(v[0], v[1], v[2]);
@@ -311,17 +315,60 @@ class RaveReader {
     if (links.size() != 2)
       throw Error(where(file, e) + ": joint '" + j.name + "': " + std::to_string(links.size()) +
                   " <Body> elements (expected two: parent and child)");
-    if (j.type != "hinge" && j.type != "slider")
-      throw Error(where(file, e) + ": joint '" + j.name + "': type '" + j.type +
-                  "' is not supported (klimt reads hinge and slider joints)");
-    if (limits.size() >= 2 && limits[0] < limits[1]) {
-      const double k = degrees && j.type == "hinge" ? M_PI / 180 : 1;
-      j.limits.lower = limits[0] * k;
-      j.limits.upper = limits[1] * k;
-    }
     j.parent = links[0];
     j.child = links[1];
-    joints_.push_back(j);
+    // Joints of several degrees of freedom become hinges in a row through the anchor, with a
+    // massless body between each two: universal and hinge2 turn about axis1 (fixed in the
+    // parent) then about axis2 (carried by the first turn), spherical about the offsetfrom
+    // body's x, y and z axes in turn (a ball joint as three hinges: singular where the second
+    // turns the first and third axes onto each other). Their limits are pairs, one per degree
+    // of freedom, in this order; the hinges are named NAME_1, NAME_2 (, NAME_3).
+    std::vector<Eigen::Vector3d> axes;
+    if (j.type == "hinge" || j.type == "slider") {
+      axes = {j.axis};
+    } else if (j.type == "universal" || j.type == "hinge2") {
+      if (!axis2) throw Error(where(file, e) + ": joint '" + j.name + "': a " + j.type + " joint needs <axis2>");
+      axes = {j.axis, *axis2};
+    } else if (j.type == "spherical") {
+      axes = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()};
+    } else {
+      throw Error(where(file, e) + ": joint '" + j.name + "': type '" + j.type +
+                  "' is not supported (klimt reads hinge, slider, universal, hinge2 and spherical joints)");
+    }
+    if (!j.mimic.empty() && axes.size() > 1)
+      throw Error(where(file, e) + ": joint '" + j.name + "': mimic_pos on a joint of several degrees of freedom");
+    const bool several = axes.size() > 1;
+    const std::string name = j.name, child = j.child;
+    for (std::size_t k = 0; k < axes.size(); ++k) {
+      RaveJoint h = j;
+      h.type = j.type == "slider" ? "slider" : "hinge";
+      h.axis = axes[k];
+      if (several) {
+        h.name = name + "_" + std::to_string(k + 1);
+        if (k > 0) h.parent = joints_.back().child;
+        if (k + 1 < axes.size()) {
+          // The massless body between two hinges: at the anchor, oriented as the offsetfrom body
+          // (or the parent), so that the next axis reads in the same frame at zero.
+          RaveBody between;
+          between.name = name + "_link" + std::to_string(k + 1);
+          if (index_.count(between.name)) throw Error(where(file, e) + ": joint '" + name + "': a body is named '" + between.name + "'");
+          between.offsetfrom = j.offsetfrom.empty() ? j.parent : j.offsetfrom;
+          between.t = j.anchor;
+          between.line = j.line;
+          index_[between.name] = bodies_.size();
+          bodies_.push_back(between);
+          h.child = between.name;
+        } else {
+          h.child = child;
+        }
+      }
+      if (limits.size() >= 2 * k + 2 && limits[2 * k] < limits[2 * k + 1]) {
+        const double f = degrees && h.type == "hinge" ? M_PI / 180 : 1;
+        h.limits.lower = limits[2 * k] * f;
+        h.limits.upper = limits[2 * k + 1] * f;
+      }
+      joints_.push_back(h);
+    }
   }
 
   void manipulator(const TiXmlElement* e, const std::string& file) {
@@ -350,12 +397,17 @@ class RaveReader {
     if (bodies_.empty()) throw Error(chain_.source + ": no <Body>");
     std::map<std::string, const RaveJoint*> joint_of_child;
     std::map<std::string, std::string> link_of_joint;
+    std::vector<const RaveJoint*> closing;  // joints to a body that already has its parent joint
     for (const RaveJoint& j : joints_) {
       for (const std::string& b : {j.parent, j.child})
         if (!index_.count(b)) throw Error(j.file + ":" + std::to_string(j.line) + ": joint '" + j.name + "': unknown body '" + b + "'");
-      if (joint_of_child.count(j.child))
-        throw Error(j.file + ":" + std::to_string(j.line) + ": joint '" + j.name + "': body '" + j.child +
-                    "' already has a parent joint (closed chains are not read from OpenRAVE files)");
+      if (joint_of_child.count(j.child)) {
+        if (j.type != "hinge" || !j.mimic.empty())
+          throw Error(j.file + ":" + std::to_string(j.line) + ": joint '" + j.name + "': body '" + j.child +
+                      "' already has a parent joint, and a closed chain is read only through a hinge without mimic_pos");
+        closing.push_back(&j);
+        continue;
+      }
       joint_of_child[j.child] = &j;
       link_of_joint[j.name] = j.child;
     }
@@ -459,6 +511,28 @@ class RaveReader {
       s.name = b.name;
       s.attribute = Attribute::from_origin(Origin::from_transform(X_WL[jt->second->parent].inverse() * L));
       chain_.find_link(jt->second->parent)->successors.push_back(s);
+    }
+    // A hinge that closes a loop holds its anchor as one point of both bodies (klimt's point
+    // closure, as OpenHRP's ExtraJoint): a massless link at the anchor, fixed to the child and
+    // attached a second time to the parent there. The hinge's axis is not held (two rows fewer):
+    // enough for a planar loop, whose other joints keep the axes parallel.
+    for (const RaveJoint* j : closing) {
+      const Eigen::Vector3d a_W = world(j->offsetfrom.empty() ? j->parent : j->offsetfrom) * j->anchor;
+      std::string aux = j->name.empty() ? "closure" : j->name;
+      while (chain_.find_link(aux) || chain_.find_end_effector(aux)) aux += "_";
+      warn(j->file + ":" + std::to_string(j->line) + ": joint '" + j->name + "' closes a loop: its anchor is held as a point (its axis is not)");
+      Link a;
+      a.name = aux;
+      chain_.links.push_back(a);
+      Origin in_child, in_parent;
+      in_child.xyz = X_WL[j->child].inverse() * a_W;
+      in_parent.xyz = X_WL[j->parent].inverse() * a_W;
+      in_parent.rpy = Origin::from_transform(X_WL[j->parent].inverse() * X_WL[j->child]).rpy;
+      in_child.rpy = Eigen::Vector3d::Zero();
+      Successor tree{aux, Attribute::from_origin(in_child)}, loop{aux, Attribute::from_origin(in_parent)};
+      loop.closure = "point";
+      chain_.find_link(j->child)->successors.push_back(tree);
+      chain_.find_link(j->parent)->successors.push_back(loop);
     }
     for (const auto& [name, effector, X_ET] : manipulators_) {
       if (!index_.count(effector)) continue;

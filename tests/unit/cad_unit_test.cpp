@@ -300,6 +300,88 @@ TEST(CadOpenHrp, LocatedErrors) {
   test::expect_error([&] { cad::read_openrave((dir / "hand.xml").string()); }, {"hand.xml: no XML element in the file"});
 }
 
+// OpenRAVE joints of several degrees of freedom and a closed loop, on kinbodies written here;
+// the expected poses are worked by hand in the comments.
+TEST(CadOpenRave, UniversalSphericalAndAClosedLoop) {
+  test::TempDir dir("klimt-cad");
+  const std::string mass = "<Mass type=\"custom\"><total>1</total><inertia>0.01 0 0 0 0.01 0 0 0 0.01</inertia></Mass>";
+  // A universal joint at (0 0 1): axis1 z (in the base), axis2 y (carried by the first turn).
+  // The arm's origin is 1 m along x from the anchor.
+  put(dir / "u.xml", "<KinBody name=\"u\"><Body name=\"base\"/>"
+                     "<Body name=\"arm\"><offsetfrom>base</offsetfrom><Translation>1 0 1</Translation>" + mass + "</Body>"
+                     "<Joint name=\"U\" type=\"universal\"><Body>base</Body><Body>arm</Body><offsetfrom>base</offsetfrom>"
+                     "<anchor>0 0 1</anchor><axis1>0 0 1</axis1><axis2>0 1 0</axis2><limitsdeg>-90 90 -45 45</limitsdeg></Joint>"
+                     "</KinBody>");
+  const Model u = compile(cad::read_openrave((dir / "u.xml").string()));
+  ASSERT_EQ(u.nv, 2);
+  const JointInfo& u1 = u.joints[u.joint_index("U_1")];
+  const JointInfo& u2 = u.joints[u.joint_index("U_2")];
+  EXPECT_NEAR(u1.upper, M_PI / 2, 1e-12);
+  EXPECT_NEAR(u2.lower, -M_PI / 4, 1e-12);
+  Data d(u);
+  auto arm_at = [&](double a, double b) {
+    Eigen::VectorXd q(2);
+    q << a, b;
+    fk(u, d, q);
+    // The link's frame sits on the joint's anchor with the body's orientation (as for every
+    // OpenRAVE hinge): the body's own origin is 1 m along the link's x.
+    return Eigen::Vector3d(d.X_WB[u.body_index("arm")] * Eigen::Vector3d(1, 0, 0));
+  };
+  EXPECT_LT((arm_at(0, 0) - Eigen::Vector3d(1, 0, 1)).norm(), 1e-12);
+  // A quarter turn about z: the arm points along y.
+  EXPECT_LT((arm_at(M_PI / 2, 0) - Eigen::Vector3d(0, 1, 1)).norm(), 1e-12);
+  // A quarter turn about y: x goes to -z, so the arm hangs below the anchor.
+  EXPECT_LT((arm_at(0, M_PI / 2) - Eigen::Vector3d(0, 0, 0)).norm(), 1e-12);
+  // Both: the second axis is carried by the first turn (y -> -x); the arm's direction is
+  // R_z(90) R_y(90) x = R_z(90) (0 0 -1) = (0 0 -1): below the anchor again.
+  EXPECT_LT((arm_at(M_PI / 2, M_PI / 2) - Eigen::Vector3d(0, 0, 0)).norm(), 1e-12);
+  // A spherical joint: three hinges about the offsetfrom body's x, y, z.
+  put(dir / "s.xml", "<KinBody name=\"s\"><Body name=\"base\"/>"
+                     "<Body name=\"arm\"><offsetfrom>base</offsetfrom><Translation>0 0 1</Translation>" + mass + "</Body>"
+                     "<Joint name=\"S\" type=\"spherical\"><Body>base</Body><Body>arm</Body><offsetfrom>base</offsetfrom>"
+                     "<anchor>0 0 0</anchor></Joint></KinBody>");
+  const Model sph = compile(cad::read_openrave((dir / "s.xml").string()));
+  ASSERT_EQ(sph.nv, 3);
+  Data ds(sph);
+  Eigen::VectorXd q(3);
+  q << M_PI / 2, 0, 0;  // about x: z goes to -y
+  fk(sph, ds, q);
+  EXPECT_LT((ds.X_WB[sph.body_index("arm")] * Eigen::Vector3d(0, 0, 1) - Eigen::Vector3d(0, -1, 0)).norm(), 1e-12);
+  q << 0, M_PI / 2, 0;  // about y: z goes to x
+  fk(sph, ds, q);
+  EXPECT_LT((ds.X_WB[sph.body_index("arm")] * Eigen::Vector3d(0, 0, 1) - Eigen::Vector3d(1, 0, 0)).norm(), 1e-12);
+  // A parallelogram: two cranks on the base at x = 0 and x = 1, a coupler hinged to the first at
+  // z = 1 and closed by a hinge to the second there.
+  auto body = [&](const std::string& name, const std::string& t) {
+    return "<Body name=\"" + name + "\"><offsetfrom>base</offsetfrom><Translation>" + t + "</Translation>" + mass + "</Body>";
+  };
+  auto hinge = [](const std::string& name, const std::string& a, const std::string& b, const std::string& anchor) {
+    return "<Joint name=\"" + name + "\" type=\"hinge\"><Body>" + a + "</Body><Body>" + b +
+           "</Body><offsetfrom>base</offsetfrom><anchor>" + anchor + "</anchor><axis>0 1 0</axis></Joint>";
+  };
+  put(dir / "p.xml", "<KinBody name=\"p\"><Body name=\"base\"/>" + body("crank1", "0 0 0.5") + body("crank2", "1 0 0.5") +
+                         body("coupler", "0.5 0 1") + hinge("J1", "base", "crank1", "0 0 0") +
+                         hinge("J2", "base", "crank2", "1 0 0") + hinge("J3", "crank1", "coupler", "0 0 1") +
+                         hinge("J4", "crank2", "coupler", "1 0 1") + "</KinBody>");
+  std::vector<std::string> warnings;
+  const WarningHandler old = set_warning_handler([&](const std::string& w) { warnings.push_back(w); });
+  const Model pm = compile(cad::read_openrave((dir / "p.xml").string()));
+  set_warning_handler(old);
+  ASSERT_EQ(pm.closures.size(), 1u);
+  EXPECT_EQ(pm.nv, 3);
+  Data dp(pm);
+  fk(pm, dp, Eigen::VectorXd::Zero(pm.nq));
+  EXPECT_LT(loop_closure_residual(pm, dp, 0), 1e-12);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("joint 'J4' closes a loop"), std::string::npos) << warnings[0];
+  // A slider cannot close a loop: one located message.
+  put(dir / "bad.xml", "<KinBody name=\"b\"><Body name=\"base\"/>" + body("a", "0 0 1") +
+                           hinge("J1", "base", "a", "0 0 0") +
+                           "<Joint name=\"J2\" type=\"slider\"><Body>base</Body><Body>a</Body></Joint></KinBody>");
+  test::expect_error([&] { cad::read_openrave((dir / "bad.xml").string()); },
+                     {"bad.xml:1: joint 'J2': body 'a' already has a parent joint"});
+}
+
 TEST(CadImport, PartsWithAMapGiveTheChain) {
   test::TempDir dir("klimt-cad");
   // Two parts and a marker: the arm turns about the marker's x axis at (0, 0, 0.25).
