@@ -635,6 +635,9 @@ void graspit_link(const std::string& file, Link& l) {
     }
   }
   if (in.mass > 0) {
+    // GraspIt's <inertia_matrix> is per unit mass, in the geometry's mm^2, about the cog: its
+    // DynamicBody::loadFromXml takes it as it is, and computeDefaultInertiaMatrix, which makes
+    // the same quantity from the mesh, "assumes unity mass" (graspit src/body.cpp).
     I *= in.mass * 1e-6;  // mm^2 per unit mass -> kg m^2
     in.inertia = {I(0, 0), I(1, 1), I(2, 2), I(0, 1), I(0, 2), I(1, 2)};
     l.ext.inertial = in;

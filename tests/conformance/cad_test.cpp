@@ -256,6 +256,14 @@ TEST(CadPuma560, DhRowsInMillimetresAndDegrees) {
     }
     EXPECT_LT((d.X_WF[0].matrix() - X.matrix()).norm(), 1e-12);
   }
+  // Mass properties as GraspIt reads them (src/body.cpp, DynamicBody::loadFromXml and
+  // computeDefaultInertiaMatrix, which "assumes unity mass"): <mass> in grams, <cog> in mm,
+  // <inertia_matrix> per unit mass in mm^2 about the cog. puma1.xml: 13000 g, 35000 mm^2 on the
+  // diagonal, so 13 kg and 13 * 0.035 = 0.455 kg m^2 (a radius of gyration of 187 mm).
+  const Body& link1 = m.bodies[m.body_index("puma1")];
+  EXPECT_NEAR(link1.mass, 13.0, 1e-12);
+  EXPECT_NEAR(link1.inertia(0, 0), 0.455, 1e-12);
+  EXPECT_NEAR(link1.inertia(2, 2), 0.455, 1e-12);
 }
 
 // klimt convert to URDF and back: the same FK to 1e-9.
