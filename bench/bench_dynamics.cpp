@@ -1,6 +1,6 @@
-// Inverse dynamics (RNEA), the mass matrix (CRBA) and forward dynamics of the UR5 and the Panda
-// arm (the URDF's chain to panda_link8, as klimt-compare times it), at configurations cycled
-// from a fixed set; for profiling (klimt-compare holds the peer comparison).
+// Inverse dynamics (RNEA), the mass matrix (CRBA) and forward dynamics of the UR5, the PUMA 560
+// and the Panda with its hand (a coupled finger), at configurations cycled from a fixed set; for
+// profiling (klimt-compare holds the peer comparisons).
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -26,6 +26,9 @@ struct Fixture {
 
 const std::string kUr5 = std::string(KLIMT_SHARED_ROBOTS) + "/ur5/ur_description/urdf/ur5.urdf";
 const std::string kPuma = std::string(KLIMT_SOURCE_DIR) + "/assets/robots/puma560.yaml";
+// The Panda with its hand: the second finger a coupling (dependent joint).
+const std::string kPanda =
+    std::string(KLIMT_SHARED_ROBOTS) + "/franka_panda/example-robot-data/robots/panda_description/urdf/panda.urdf";
 
 void rnea(benchmark::State& state, const std::string& path) {
   const Fixture f(path);
@@ -65,8 +68,11 @@ void forward_dynamics(benchmark::State& state, const std::string& path) {
 
 BENCHMARK_CAPTURE(rnea, ur5, kUr5);
 BENCHMARK_CAPTURE(rnea, puma560, kPuma);
+BENCHMARK_CAPTURE(rnea, panda_hand, kPanda);
 BENCHMARK_CAPTURE(crba, ur5, kUr5);
+BENCHMARK_CAPTURE(crba, panda_hand, kPanda);
 BENCHMARK_CAPTURE(forward_dynamics, ur5, kUr5);
+BENCHMARK_CAPTURE(forward_dynamics, panda_hand, kPanda);
 
 }  // namespace
 

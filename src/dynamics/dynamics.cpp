@@ -385,8 +385,10 @@ void crba(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
   if (model.couplings.empty()) {
     M = d.M_all;
   } else {
-    d.GtM.noalias() = d.dqall_dq.transpose() * d.M_all;
-    M.noalias() = d.GtM * d.dqall_dq;
+    // Coefficient-wise products: for these few coordinates Eigen's blocked GEMM (packing the
+    // operands first) cost more than the whole CRBA (the Panda with its hand: 1.1 us a call).
+    d.GtM.noalias() = d.dqall_dq.transpose().lazyProduct(d.M_all);
+    M.noalias() = d.GtM.lazyProduct(d.dqall_dq);
   }
 }
 

@@ -919,7 +919,7 @@ void World::Impl::add_loss_torques() {
     } else {
       const Eigen::MatrixXd& G = loss_data.dqall_dq;
       loss_BG.noalias() = armature_all.asDiagonal() * G;
-      loss_Mr.noalias() -= G.transpose() * loss_BG;
+      loss_Mr.noalias() -= G.transpose().lazyProduct(loss_BG);
     }
   }
   loss_a_all.setZero();
@@ -933,7 +933,7 @@ void World::Impl::add_loss_torques() {
     const Eigen::MatrixXd& G = loss_data.dqall_dq;
     loss_rhs.noalias() = G.transpose() * loss_rhs_all;
     loss_BG.noalias() = damping_all.asDiagonal() * G;
-    loss_M.noalias() += dt * G.transpose() * loss_BG;
+    loss_M.noalias() += dt * G.transpose().lazyProduct(loss_BG);  // coefficient-wise: few coordinates
   }
   loss_llt.compute(loss_M);
   if (loss_llt.info() != Eigen::Success) {
