@@ -127,6 +127,7 @@ add_library(klimt_sim
   src/sim/shapes.cpp
   src/sim/constraints.cpp
   src/sim/world.cpp
+  src/sim/world_step.cpp
   src/sim/controller.cpp
   src/sim/simulation.cpp
 )

@@ -1,0 +1,181 @@
+// The inside of sim::World (world.cpp: building the world; world_step.cpp: state, stepping and
+// what is read back): shared by the two files, not part of the public API.
+//
+// Bullet places each link at its centre of mass with principal axes (frame C); klimt's body
+// frame B sits on the joint axis. X_BC (per body) converts between them.
+#pragma once
+
+#include <BulletDynamics/Featherstone/btMultiBody.h>
+#include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
+#include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
+#include <BulletDynamics/Featherstone/btMultiBodyFixedConstraint.h>
+#include <BulletDynamics/Featherstone/btMultiBodyJointMotor.h>
+#include <BulletDynamics/Featherstone/btMultiBodyLinkCollider.h>
+#include <btBulletDynamicsCommon.h>
+
+#include <Eigen/Cholesky>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "klimt/sim.hpp"
+#include "model/checks.hpp"
+#include "sim/shapes.hpp"
+
+namespace klimt::sim::world_detail {
+
+// Collision groups: the robot's links, free objects, the ground.
+constexpr int kRobotGroup = 1 << 6, kObjectGroup = 1 << 7, kGroundGroup = 1 << 8;
+// Each tree of bodies under the world (a robot on the ground with what is mounted on it) gets a
+// group bit of its own, so that the robots of a work cell collide with each other while a robot's
+// own links do not (unless self_collision); trees beyond the last bit share it.
+constexpr int kFirstTreeBit = 9, kTreeBits = 20;
+// User index 2 of a collision object tells what it is; user index 1 which one.
+constexpr int kKindLink = 1, kKindObject = 2, kKindGround = 3;
+// A constraint's impulse cap: effectively unbounded, the constraints are meant to hold.
+constexpr double kMaxImpulse = 1e6;
+
+inline btVector3 to_bt(const Eigen::Vector3d& v) { return btVector3(v.x(), v.y(), v.z()); }
+inline Eigen::Vector3d to_eigen(const btVector3& v) { return Eigen::Vector3d(v.x(), v.y(), v.z()); }
+inline btQuaternion to_bt_quat(const Eigen::Matrix3d& R) {
+  const Eigen::Quaterniond q(R);
+  return btQuaternion(q.x(), q.y(), q.z(), q.w());
+}
+inline btMatrix3x3 to_bt(const Eigen::Matrix3d& R) {
+  return btMatrix3x3(R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2), R(2, 0), R(2, 1), R(2, 2));
+}
+inline btTransform to_bt(const Eigen::Isometry3d& X) {
+  return btTransform(to_bt_quat(X.linear()), to_bt(Eigen::Vector3d(X.translation())));
+}
+inline Eigen::Isometry3d to_eigen(const btTransform& X) {
+  const btQuaternion q = X.getRotation();
+  Eigen::Isometry3d out = Eigen::Isometry3d::Identity();
+  out.linear() = Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()).normalized().toRotationMatrix();
+  out.translation() = to_eigen(X.getOrigin());
+  return out;
+}
+
+// The independent coordinates from all of them (a floating joint's seven at once). No allocation.
+inline void gather_q(const Model& m, const Eigen::VectorXd& q_all, Eigen::Ref<Eigen::VectorXd> q) {
+  for (int ji : m.independent) {
+    const JointInfo& j = m.joints[ji];
+    q.segment(j.iq, j.nq) = q_all.segment(j.iq_all, j.nq);
+  }
+}
+
+}  // namespace klimt::sim::world_detail
+
+namespace klimt::sim {
+
+// Only world.cpp and world_step.cpp include this header: its helpers are theirs.
+using namespace world_detail;
+
+struct World::Impl {
+  Impl(const Model& m, const WorldOptions& o)
+      : model(m), options(o), data(m), ff_data(m), ff_q(m.nq), ff_a_all(m.nv_all), loss_data(m) {}
+
+  const Model& model;
+  WorldOptions options;
+  Data data;  // kinematics at Bullet's state: residuals
+
+  // RK4 and constraint rows (see rk4_step_with_constraint_forces): the probe step's workspace.
+  Data ff_data;
+  Eigen::VectorXd ff_q, ff_a_all;
+
+  // Joint losses (see add_loss_torques): per coordinate of all, the damping as simulated (the
+  // model's, or options.joint_damping in its place) and the armature; the workspace.
+  Eigen::VectorXd damping_all, armature_all;
+  bool has_losses = false;
+  Data loss_data;
+  Eigen::VectorXd loss_q, loss_rhs_all, loss_rhs, loss_a, loss_a_all, tau_all_applied;
+  Eigen::MatrixXd loss_M, loss_BG, loss_Mr;
+  Eigen::LLT<Eigen::MatrixXd> loss_llt, loss_llt_r;
+  Eigen::VectorXd loss_e, loss_x;
+  // Coulomb friction rows and the joints they act on (see add_loss_torques).
+  std::vector<std::pair<btMultiBodyJointMotor*, int>> friction_rows;
+
+  btDefaultCollisionConfiguration config;
+  btCollisionDispatcher dispatcher{&config};
+  btDbvtBroadphase broadphase;
+  btMultiBodyConstraintSolver solver;
+  std::unique_ptr<btMultiBodyDynamicsWorld> world;
+  ShapeStore shapes;
+
+  std::unique_ptr<btMultiBody> mb;
+  // A floating root (body 0) is the multibody's moving base: the other bodies are Bullet links
+  // one index down (offset 1), and the motors of elastic joints follow them.
+  int offset = 0;
+  int link(int body) const { return body - offset; }
+  int motor_link(int k) const { return static_cast<int>(model.bodies.size()) - offset + k; }
+  btTransform link_transform(int body) const {
+    return link(body) < 0 ? mb->getBaseWorldTransform() : mb->getLink(link(body)).m_cachedWorldTransform;
+  }
+  std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
+  std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
+  std::vector<Eigen::Isometry3d> X_BC;  // inertia frame in the body frame
+  std::vector<double> mass;             // as simulated
+  std::vector<Eigen::Vector3d> inertia;  // principal moments, as simulated
+
+  struct Object {
+    ObjectSpec spec;
+    std::unique_ptr<btDefaultMotionState> motion;
+    std::unique_ptr<btRigidBody> body;
+    std::unique_ptr<btMultiBodyFixedConstraint> attachment;
+    Eigen::Vector3d inertia = Eigen::Vector3d::Zero();
+  };
+  std::vector<std::unique_ptr<Object>> objects;
+  std::unique_ptr<btStaticPlaneShape> ground_shape;
+  std::unique_ptr<btRigidBody> ground;
+
+  struct PointClosure {
+    int body_a, body_b;
+    Eigen::Vector3d p_A, p_B;
+  };
+  std::vector<PointClosure> point_closures;  // added after compile (add_point_closure)
+
+  Eigen::VectorXd q_all, v_all, tau, tau_link;  // tau, tau_link: independent
+  // Elastic joints: motor k is Bullet link (bodies + k); its state and inertia.
+  Eigen::VectorXd motor_q, motor_v, motor_inertia;
+  double time = 0;
+  long steps = 0;
+  std::vector<Contact> contacts;
+  Stats stats;
+  btAlignedObjectArray<btQuaternion> scratch_q;
+  btAlignedObjectArray<btVector3> scratch_m;
+  std::vector<btVector3> scratch_omega, scratch_vel;
+
+  // Caps the impulse, finalises and adds a constraint of the robot, and keeps it.
+  void add_constraint(std::unique_ptr<btMultiBodyConstraint> c) {
+    c->setMaxAppliedImpulse(kMaxImpulse);
+    c->finalizeMultiDof();
+    world->addMultiBodyConstraint(c.get());
+    constraints.push_back(std::move(c));
+  }
+
+  // The object at a caller's index; klimt::Error naming `function` when there is none.
+  Object& object(const char* function, int index) const {
+    detail::check_index(function, "object", "objects", index, static_cast<long>(objects.size()), nullptr);
+    return *objects[index];
+  }
+
+  void build_multibody();
+  void add_motors(int first_link);
+  void check_springs() const;
+  void add_colliders();
+  void add_constraints();
+  void add_ground();
+  void read_state();
+  void set_base_state(const JointInfo& j, const double* q, const double* v);
+  void read_base_state(const JointInfo& j);
+  Eigen::Vector3d unmovable_offset(int body_a, const Eigen::Vector3d& pa_W, int body_b, const Eigen::Vector3d& pb_W);
+  void apply_torques();
+  void set_up_losses();
+  void add_loss_torques();
+  bool feeds_forward() const;
+  void rk4_step_with_constraint_forces();
+  void check_divergence();
+  void collect_contacts();
+  std::string collider_name(const btCollisionObject* object) const;
+};
+
+}  // namespace klimt::sim
