@@ -17,6 +17,8 @@ namespace {
 struct Pair {
   std::string entry, entry_frame, urdf, urdf_frame;
 };
+// How ctest names the cases (gtest would print the struct's bytes).
+void PrintTo(const Pair& p, std::ostream* os) { *os << p.entry << " vs " << p.urdf; }
 
 // The rigid transform X (rotation R, translation t) that minimises sum |R a_i + t - b_i|^2
 // (Kabsch/Horn: the SVD of the cross-covariance of the centred point sets).
