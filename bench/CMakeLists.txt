@@ -11,6 +11,11 @@ target_link_libraries(bench_dynamics PRIVATE klimt::core benchmark::benchmark)
 target_compile_definitions(bench_dynamics PRIVATE KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
 
+add_executable(bench_sim bench_sim.cpp)
+target_compile_options(bench_sim PRIVATE ${KLIMT_WARNINGS})
+target_link_libraries(bench_sim PRIVATE klimt::core klimt::sim benchmark::benchmark)
+target_compile_definitions(bench_sim PRIVATE KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
+
 add_executable(bench_profiles bench_profiles.cpp)
 target_compile_options(bench_profiles PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(bench_profiles PRIVATE klimt::core benchmark::benchmark)

@@ -359,7 +359,7 @@ World::World(const Model& model, const WorldOptions& options) : impl_(std::make_
   if (!(options.dt > 0) || !std::isfinite(options.dt))
     throw Error("simulation: dt must be positive, got " + format_number(options.dt));
   if (!options.gravity.allFinite()) throw Error("simulation: gravity must be finite");
-  s.world = std::make_unique<btMultiBodyDynamicsWorld>(&s.dispatcher, &s.broadphase, &s.solver, &s.config);
+  s.world = std::make_unique<DynamicsWorld>(&s.dispatcher, &s.broadphase, &s.solver, &s.config);
   s.world->setGravity(to_bt(options.gravity));
   btContactSolverInfo& info = s.world->getSolverInfo();
   info.m_numIterations = options.solver_iterations;
@@ -379,6 +379,11 @@ World::World(const Model& model, const WorldOptions& options) : impl_(std::make_
   s.add_constraints();
   s.set_up_losses();
   s.add_ground();
+  // Collision detection only where something can touch: the robots of a work cell each other, a
+  // robot itself, the ground where it touches the robot, objects (add_object turns it on).
+  int roots = 0;
+  for (const Body& b : model.bodies) roots += b.parent < 0;
+  s.world->detect_collisions = roots > 1 || options.self_collision || (options.ground && options.ground_touches_robot);
   s.q_all = Eigen::VectorXd::Zero(model.nq_all);
   s.v_all = Eigen::VectorXd::Zero(model.nv_all);
   s.tau = Eigen::VectorXd::Zero(model.nv);
@@ -414,6 +419,7 @@ int World::add_object(const ObjectSpec& spec) {
   if (!(spec.friction >= 0) || !std::isfinite(spec.friction))
     throw Error(context + ": friction must not be negative, got " + format_number(spec.friction));
   if (!spec.pose.matrix().allFinite()) throw Error(context + ": the pose is not finite");
+  s.world->detect_collisions = true;
   auto o = std::make_unique<Impl::Object>();
   o->spec = spec;
   btCollisionShape* shape = s.shapes.make(spec.geometry, context);

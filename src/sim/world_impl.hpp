@@ -55,6 +55,19 @@ inline Eigen::Isometry3d to_eigen(const btTransform& X) {
   return out;
 }
 
+// Bullet's multibody world that can leave out collision detection: where nothing can touch
+// anything (one robot, no objects, no self-collision, the ground apart from the robot) it finds
+// no pair, yet updating the colliders' bounding boxes and the broadphase cost a third of a step
+// (the Panda with its hand: 7.8 -> 5.3 us). The colliders stay (constraints take their islands).
+class DynamicsWorld : public btMultiBodyDynamicsWorld {
+ public:
+  using btMultiBodyDynamicsWorld::btMultiBodyDynamicsWorld;
+  bool detect_collisions = true;
+  void performDiscreteCollisionDetection() override {
+    if (detect_collisions) btMultiBodyDynamicsWorld::performDiscreteCollisionDetection();
+  }
+};
+
 // The independent coordinates from all of them (a floating joint's seven at once). No allocation.
 inline void gather_q(const Model& m, const Eigen::VectorXd& q_all, Eigen::Ref<Eigen::VectorXd> q) {
   for (int ji : m.independent) {
@@ -98,7 +111,7 @@ struct World::Impl {
   btCollisionDispatcher dispatcher{&config};
   btDbvtBroadphase broadphase;
   btMultiBodyConstraintSolver solver;
-  std::unique_ptr<btMultiBodyDynamicsWorld> world;
+  std::unique_ptr<DynamicsWorld> world;
   ShapeStore shapes;
 
   std::unique_ptr<btMultiBody> mb;
