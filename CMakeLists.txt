@@ -290,6 +290,10 @@ target_link_libraries(klimt_all INTERFACE klimt::core klimt::sim klimt::render k
 # cmake --install: libraries, public headers, the CLI, scenes and assets, CMake package, klimt.pc
 include(cmake/install.cmake)
 
+# The gRPC server `klimt serve` and the C++ client (issue 16): src/server/CMakeLists.txt; optional,
+# KLIMT_HAVE_SERVER says whether gRPC was found.
+add_subdirectory(src/server)
+
 # The Python module (pybind11, numpy): python/CMakeLists.txt, tests in tests/python.
 option(KLIMT_BUILD_PYTHON "Build the Python module klimt (needs python3-dev, pybind11-dev, python3-numpy)" ON)
 if(KLIMT_BUILD_PYTHON)

@@ -27,6 +27,8 @@ PACKAGES=(
   python3-dev pybind11-dev python3-numpy        # the Python module (python/)
   python3-pytest python3-matplotlib             # its tests (tests/python) and the README's plots
   libopenmpi-dev openmpi-bin                    # klimt sweep over MPI ranks (optional at build time)
+  libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc  # klimt serve and its C++ client (gRPC; optional at build time)
+  python3-grpcio python3-protobuf              # the Python client klimt.client and its test
   chromium                                      # the browser test of report.html (headless)
   clang libclang-rt-14-dev                      # the libFuzzer targets of tests/fuzz (scripts/fuzz.sh): compiler and fuzzer runtime
 )

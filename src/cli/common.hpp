@@ -83,5 +83,6 @@ void add_render(CLI::App& app, Action& action);
 void add_sweep(CLI::App& app, Action& action);  // sweep and compare
 void add_response(CLI::App& app, Action& action);
 void add_library(CLI::App& app, Action& action);  // library list, show, sheet
+void add_serve(CLI::App& app, Action& action);    // the gRPC server (only when built with gRPC)
 
 }  // namespace klimt::cli

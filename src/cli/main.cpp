@@ -24,6 +24,9 @@ int klimt::cli::run_command_line(int argc, char** argv) {
   klimt::cli::add_sweep(app, action);
   klimt::cli::add_response(app, action);
   klimt::cli::add_library(app, action);
+#ifdef KLIMT_HAVE_SERVER
+  klimt::cli::add_serve(app, action);
+#endif
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
