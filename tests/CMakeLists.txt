@@ -138,3 +138,8 @@ target_link_libraries(fuzz_replay_tests PRIVATE klimt::run klimt::render klimt_s
 # mounted, else the writer's hook), read-only output, twenty short runs under a watchdog.
 klimt_test(reliability_tests integration/reliability_test.cpp)
 set_tests_properties(${reliability_tests_TESTS} PROPERTIES TIMEOUT 600)
+
+# The gRPC server `klimt serve` and its C++ and Python clients (issue 16): tests/server/.
+if(KLIMT_HAVE_SERVER)
+  add_subdirectory(server)
+endif()
