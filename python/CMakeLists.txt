@@ -58,3 +58,31 @@ install(TARGETS klimt_python LIBRARY DESTINATION ${KLIMT_PYTHON_INSTALL_DIR}/kli
 foreach(f ${KLIMT_PYTHON_FILES})
   install(FILES klimt/${f} DESTINATION ${KLIMT_PYTHON_INSTALL_DIR}/klimt COMPONENT python)
 endforeach()
+
+# The gRPC client klimt.client (issue 16): client.py beside the extension, and the messages and
+# stubs of proto/klimt/v1/klimt.proto generated into build/python/klimt/v1/ (Debian
+# python3-grpcio, python3-protobuf; grpc_python_plugin from protobuf-compiler-grpc).
+find_program(KLIMT_GRPC_PYTHON_PLUGIN grpc_python_plugin)
+if(KLIMT_HAVE_SERVER AND KLIMT_GRPC_PYTHON_PLUGIN)
+  set(_py_gen ${CMAKE_BINARY_DIR}/python/klimt/v1)
+  add_custom_command(OUTPUT ${_py_gen}/klimt_pb2.py ${_py_gen}/klimt_pb2_grpc.py ${_py_gen}/__init__.py
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${_py_gen}
+    COMMAND ${KLIMT_PROTOC} -I ${CMAKE_SOURCE_DIR}/proto --python_out=${CMAKE_BINARY_DIR}/python
+            --grpc_out=${CMAKE_BINARY_DIR}/python --plugin=protoc-gen-grpc=${KLIMT_GRPC_PYTHON_PLUGIN}
+            ${CMAKE_SOURCE_DIR}/proto/klimt/v1/klimt.proto
+    COMMAND ${CMAKE_COMMAND} -E touch ${_py_gen}/__init__.py
+    DEPENDS ${CMAKE_SOURCE_DIR}/proto/klimt/v1/klimt.proto
+    COMMENT "protoc: klimt/v1/klimt.proto (Python)")
+  add_custom_command(OUTPUT ${KLIMT_PYTHON_PACKAGE_DIR}/client.py
+    COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/klimt/client.py ${KLIMT_PYTHON_PACKAGE_DIR}/client.py
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/klimt/client.py)
+  add_custom_target(klimt_python_client ALL
+    DEPENDS ${_py_gen}/klimt_pb2.py ${_py_gen}/klimt_pb2_grpc.py ${KLIMT_PYTHON_PACKAGE_DIR}/client.py)
+  add_dependencies(klimt_python klimt_python_client)
+  install(FILES klimt/client.py DESTINATION ${KLIMT_PYTHON_INSTALL_DIR}/klimt COMPONENT python)
+  install(FILES ${_py_gen}/__init__.py ${_py_gen}/klimt_pb2.py ${_py_gen}/klimt_pb2_grpc.py
+          DESTINATION ${KLIMT_PYTHON_INSTALL_DIR}/klimt/v1 COMPONENT python)
+  set(KLIMT_HAVE_PYTHON_CLIENT ON CACHE INTERNAL "")
+else()
+  set(KLIMT_HAVE_PYTHON_CLIENT OFF CACHE INTERNAL "")
+endif()
