@@ -28,6 +28,8 @@ struct Options {
   /// The folders whose files (robots, scenes, meshes) requests may name; none: every path is
   /// refused (models then come as bytes).
   std::vector<std::string> data_dirs;
+  /// Folders searched for package:// mesh URIs (the files found must still lie in data_dirs).
+  std::vector<std::string> package_path;
   int max_worlds = 64;
   int max_models = 64;
   /// Largest message either way, MiB; rendered images go in chunks below it.

@@ -30,6 +30,7 @@ std::string read_token(const std::string& path) {
 
 int run_serve(const ServeArgs& a) {
   server::Options o = a.options;
+  o.package_path = a.globals.package_path;
   if (!a.token_file.empty()) o.token = read_token(a.token_file);
   // SIGINT and SIGTERM wait for sigwait below: blocked before any server thread starts, so that
   // every thread inherits the mask and none is interrupted in a call.

@@ -110,6 +110,7 @@ class Service final : public pb::Klimt::Service {
       : options_(options), reg_(registry), compute_(compute), renderer_(renderer), stopping_(stopping) {
     for (const std::string& d : options.data_dirs) data_dirs_.push_back(fs::weakly_canonical(fs::absolute(d)));
     work_dir_ = options.work_dir;
+    load_.package_path = options.package_path;
   }
 
   // ---- Sessions ----
@@ -165,7 +166,7 @@ class Service final : public pb::Klimt::Service {
       check_model_room("LoadModel");
       Chain chain;
       if (req->has_path()) {
-        chain = load_robot(confine(req->path(), "LoadModel: path"));
+        chain = load_robot(confine(req->path(), "LoadModel: path"), load_);
       } else if (req->has_content()) {
         const std::string& text = req->content();
         std::string format = req->format();
@@ -175,7 +176,7 @@ class Service final : public pb::Klimt::Service {
         if (name.empty()) name = "content." + format;
         // Relative meshes resolve in the first data folder, the only place they may come from.
         const std::string source = data_dirs_.empty() ? name : (data_dirs_[0] / name).string();
-        chain = format == "urdf" ? read_urdf(text, source) : read_yaml_robot(text, source);
+        chain = format == "urdf" ? read_urdf(text, source, load_) : read_yaml_robot(text, source, load_);
       } else {
         invalid("LoadModel: give path or content");
       }
@@ -400,7 +401,7 @@ class Service final : public pb::Klimt::Service {
         bundle->scene = read_scene(path);
         check_scene_paths(bundle->scene, "CreateWorld");
         Compute::Slot slot(compute_);
-        bundle->assembly = assemble(bundle->scene);
+        bundle->assembly = assemble(bundle->scene, load_);
         check_meshes(bundle->assembly.model, "CreateWorld");
         bundle->plan = plan_scene(bundle->scene, bundle->assembly);
         bundle->setup = run::build_simulation(bundle->scene, bundle->assembly, bundle->plan,
@@ -650,8 +651,9 @@ class Service final : public pb::Klimt::Service {
       const std::string path = confine(req->scene_path(), "RunScene: scene_path");
       const Scene scene = read_scene(path);
       check_scene_paths(scene, "RunScene");
-      check_meshes(assemble(scene).model, "RunScene");
+      check_meshes(assemble(scene, load_).model, "RunScene");
       RunOptions ro;
+      ro.load = load_;
       ro.output_dir = (fs::path(work_dir_) / "runs" / (scene.name + "-" + reg_.new_id("r"))).string();
       if (req->has_video()) ro.video = req->video();
       if (req->has_plots()) ro.plots = req->plots();
@@ -1058,6 +1060,7 @@ class Service final : public pb::Klimt::Service {
   std::atomic<bool>& stopping_;
   std::vector<fs::path> data_dirs_;
   std::string work_dir_;
+  LoadOptions load_;
 };
 
 }  // namespace
