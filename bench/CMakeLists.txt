@@ -57,3 +57,8 @@ target_compile_options(bench_response PRIVATE ${KLIMT_WARNINGS})
 target_link_libraries(bench_response PRIVATE klimt::run benchmark::benchmark)
 target_compile_definitions(bench_response PRIVATE KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
+
+# klimt serve over the wire (issue 16): bench/server/, built with the server.
+if(KLIMT_HAVE_SERVER)
+  add_subdirectory(server)
+endif()
