@@ -182,7 +182,9 @@ class Client:
         self.timeout = timeout
         self._channel = grpc.insecure_channel(address, options=[
             ("grpc.max_send_message_length", max_message_mb << 20),
-            ("grpc.max_receive_message_length", max_message_mb << 20)])
+            ("grpc.max_receive_message_length", max_message_mb << 20),
+            # a receive window for a whole picture (see client.cpp)
+            ("grpc.http2.lookahead_bytes", 8 << 20)])
         try:
             grpc.channel_ready_future(self._channel).result(timeout=connect_timeout)
         except grpc.FutureTimeoutError:

@@ -181,6 +181,9 @@ Client::Client(const std::string& address, const Options& options, double connec
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(options.max_message_mb << 20);
   args.SetMaxSendMessageSize(options.max_message_mb << 20);
+  // A receive window large enough for a picture in one go: with HTTP/2's default a 640x480 frame
+  // waits for a dozen window updates (twice the time per frame on a loaded machine).
+  args.SetInt(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 8 << 20);
   c.channel = grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
   if (!c.channel->WaitForConnected(std::chrono::system_clock::now() +
                                    std::chrono::milliseconds(static_cast<long>(connect_timeout * 1000))))
