@@ -725,7 +725,16 @@ class Service final : public pb::Klimt::Service {
     if (data_dirs_.empty())
       fail(StatusCode::PERMISSION_DENIED, what + ": '" + path + "': the server was started without --data, it reads no paths");
     fs::path p(path);
-    if (p.is_relative()) p = data_dirs_[0] / p;
+    if (p.is_relative()) {
+      // Relative to the first --data folder that has it.
+      const fs::path rel = p;
+      p = data_dirs_[0] / rel;
+      for (const fs::path& d : data_dirs_)
+        if (fs::exists(d / rel)) {
+          p = d / rel;
+          break;
+        }
+    }
     std::error_code ec;
     const fs::path c = fs::weakly_canonical(p, ec);
     if (!ec)
