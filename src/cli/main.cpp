@@ -26,6 +26,17 @@ int klimt::cli::run_command_line(int argc, char** argv) {
   klimt::cli::add_library(app, action);
 #ifdef KLIMT_HAVE_SERVER
   klimt::cli::add_serve(app, action);
+#else
+  // Built without gRPC: say so instead of "unknown subcommand".
+  app.add_subcommand("serve", "The gRPC server (not in this build: configured without gRPC)")
+      ->allow_extras()
+      ->callback([&action] {
+        action = [] {
+          std::cerr << "error: klimt serve: this klimt was built without gRPC (apt-get install libgrpc++-dev "
+                       "protobuf-compiler-grpc, then configure again)\n";
+          return 1;
+        };
+      });
 #endif
   try {
     app.parse(argc, argv);

@@ -1,6 +1,12 @@
 # The gRPC server (issue 16): `klimt serve`, the C++ client klimt::Client (include/klimt/client.hpp)
 # and the generated code of proto/klimt/v1/klimt.proto. Optional: without gRPC (Debian
 # libgrpc++-dev, protobuf-compiler-grpc) klimt builds without them and says so.
+option(KLIMT_WITH_SERVER "Build klimt serve and its clients when gRPC is found" ON)
+if(NOT KLIMT_WITH_SERVER)
+  message(STATUS "klimt serve: off (KLIMT_WITH_SERVER=OFF)")
+  set(KLIMT_HAVE_SERVER OFF PARENT_SCOPE)
+  return()
+endif()
 pkg_check_modules(KLIMT_GRPC IMPORTED_TARGET grpc++>=1.30 protobuf)
 find_program(KLIMT_PROTOC protoc)
 find_program(KLIMT_GRPC_CPP_PLUGIN grpc_cpp_plugin)

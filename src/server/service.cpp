@@ -209,7 +209,9 @@ class Service final : public pb::Klimt::Service {
   Status CloseModel(ServerContext* ctx, const pb::ModelRef* req, pb::Empty*) override {
     return guarded([&] {
       authenticate(ctx);
-      find_model(req->model_id(), "CloseModel");
+      const auto m = find_model(req->model_id(), "CloseModel");
+      if (m->owner != session(ctx))
+        fail(StatusCode::PERMISSION_DENIED, "CloseModel: model '" + m->id + "' belongs to another client");
       std::lock_guard lock(reg_.mutex);
       reg_.models.erase(req->model_id());
     });

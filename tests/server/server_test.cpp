@@ -329,6 +329,8 @@ TEST_F(Server, BadRequestsNameTheFieldOrIdAndTheServerGoesOn) {
   EXPECT_EQ(other.get_state(ws).steps, 0);
   EXPECT_EQ(code_of([&] { other.step(ws, 1, Eigen::VectorXd::Zero(r.nv)); }), kPermissionDenied);
   EXPECT_EQ(code_of([&] { other.join_world(ws.id, true); }), kFailedPrecondition);
+  EXPECT_EQ(code_of([&] { other.close_model(r); }), kPermissionDenied);
+  EXPECT_EQ(code_of([&] { other.close_world(ws); }), kPermissionDenied);
   EXPECT_EQ(client.step(w, 3, Eigen::VectorXd::Zero(r.nv)).steps, 3);
   client.close_world(w);
   client.close_world(ws);
