@@ -515,9 +515,11 @@ TEST_F(Server, AClientKilledMidCallDisturbsNoOne) {
   EXPECT_EQ(code_of([&] { me.get_state(theirs); }), kNotFound);
 }
 
-// 1,000 create/step/close cycles: the server's resident memory stays flat (after 100 cycles of
-// warm-up, within 8 MiB: a world leaked per cycle would be 20 MiB and more; malloc may open one more
-// arena for a new gRPC thread now and then, a step of up to 7 MiB seen once).
+// 1,000 create/step/close cycles leave the server's resident memory flat. Measured after 100
+// cycles of warm-up, after 550 and after 1,100: a leak grows both halves alike, while malloc opening
+// one more arena for a new gRPC thread (seen under load: one step of 7-10 MiB, once) grows one. So
+// the smaller half must stay under 1 MiB (a leak of 2 kB a cycle fails it; a world is far more)
+// and the whole under 16 MiB.
 TEST_F(Server, ThousandWorldCyclesLeaveMemoryFlat) {
   Client client(server_->address());
   const RemoteModel r = client.load_model(kArm);
@@ -529,14 +531,15 @@ TEST_F(Server, ThousandWorldCyclesLeaveMemoryFlat) {
   };
   for (int i = 0; i < 100; ++i) cycle();
   const long before = server_->rss_kb();
-  for (int i = 0; i < 1000; ++i) {
-    cycle();
-    if (getenv("KLIMT_RSS_TRACE") && i % 100 == 99) std::printf("  %d: %ld kB\n", i + 1, server_->rss_kb());
-  }
+  for (int i = 0; i < 450; ++i) cycle();
+  const long middle = server_->rss_kb();
+  for (int i = 0; i < 550; ++i) cycle();
   const long after = server_->rss_kb();
   ASSERT_GT(before, 0);
-  std::printf("server RSS: %ld kB after 100 cycles, %ld kB after 1,100 (%+ld kB)\n", before, after, after - before);
-  EXPECT_LT(after - before, 8192) << "kB";
+  std::printf("server RSS: %ld kB after 100 cycles, %ld after 550, %ld after 1,100 (%+ld, %+ld kB)\n", before, middle,
+              after, middle - before, after - middle);
+  EXPECT_LT(std::min(middle - before, after - middle), 1024) << "kB";
+  EXPECT_LT(after - before, 16384) << "kB";
 }
 
 // A server with a token, a 1 MiB message limit and room for 2 worlds.
