@@ -76,6 +76,9 @@ Server::Server(const Options& options) : impl_(std::make_unique<Impl>()) {
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5000);
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS, 1000);
   builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PING_STRIKES, 0);
+  // gRPC shares ports by default (SO_REUSEPORT): a second server on the same port would start and
+  // take half the connections. One server per port; a port in use is an error.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.AddListeningPort(s.options.listen, grpc::InsecureServerCredentials(), &s.port);
   builder.RegisterService(s.service.get());
   s.server = builder.BuildAndStart();

@@ -24,12 +24,13 @@ namespace klimt::test {
 
 class ServerProcess {
  public:
-  explicit ServerProcess(std::vector<std::string> extra) {
+  /// `listen`: empty for a free loopback port, else e.g. "unix:PATH".
+  explicit ServerProcess(std::vector<std::string> extra, const std::string& listen = "") : listen_(listen) {
     dir_ = std::filesystem::temp_directory_path() /
            ("klimt-server-test-" + std::to_string(getpid()) + "-" + std::to_string(counter()++));
     std::filesystem::create_directories(dir_);
     const std::string port_file = (dir_ / "port").string();
-    std::vector<std::string> args = {KLIMT_CLI, "serve", "--listen", "127.0.0.1:0", "--port-file", port_file,
+    std::vector<std::string> args = {KLIMT_CLI, "serve", "--listen", listen.empty() ? "127.0.0.1:0" : listen, "--port-file", port_file,
                                      "--work-dir", (dir_ / "work").string()};
     args.insert(args.end(), extra.begin(), extra.end());
     std::vector<char*> argv;
@@ -47,7 +48,7 @@ class ServerProcess {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (std::chrono::steady_clock::now() < deadline) {
       std::ifstream in(port_file);
-      if (in >> port_) break;
+      if (in >> port_) break;  // 0 for a Unix socket
       int status = 0;
       if (waitpid(pid_, &status, WNOHANG) == pid_) {
         pid_ = -1;
@@ -55,7 +56,8 @@ class ServerProcess {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    if (port_ <= 0) throw std::runtime_error("klimt serve did not write its port within 60 s");
+    if (port_ < 0 || (port_ == 0 && listen.empty()))
+      throw std::runtime_error("klimt serve did not write its port within 60 s");
   }
 
   ~ServerProcess() {
@@ -74,7 +76,7 @@ class ServerProcess {
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   }
 
-  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+  std::string address() const { return listen_.empty() ? "127.0.0.1:" + std::to_string(port_) : listen_; }
   int port() const { return port_; }
   pid_t pid() const { return pid_; }
   const std::filesystem::path& dir() const { return dir_; }
@@ -100,8 +102,9 @@ class ServerProcess {
     return n;
   }
   std::filesystem::path dir_;
+  std::string listen_;
   pid_t pid_ = -1;
-  int port_ = 0;
+  int port_ = -1;
 };
 
 }  // namespace klimt::test

@@ -627,5 +627,25 @@ TEST(ServerShutdown, SigtermDuringAStepExitsZero) {
   EXPECT_NE(code.load(), 0);
 }
 
+// One server per port: a second on a port in use refuses to start (gRPC would share it, taking
+// half the connections, without GRPC_ARG_ALLOW_REUSEPORT off).
+TEST(ServerListen, APortInUseIsRefusedAndUnixSocketsWork) {
+  ServerProcess first(data_args());
+  const std::string second = std::string("timeout 30 ") + KLIMT_CLI + " serve --listen " + first.address() +
+                             " > /dev/null 2>&1";
+  const int status = std::system(second.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1) << "124: the second server ran until the timeout";
+  Client client(first.address());
+  EXPECT_EQ(client.load_model(kUr5).nq, 6);
+
+  const std::string socket = (first.dir() / "klimt.sock").string();
+  ServerProcess local(data_args(), "unix:" + socket);
+  EXPECT_EQ(local.port(), 0);
+  Client over_socket(local.address());
+  const RemoteModel r = over_socket.load_model(kUr5);
+  EXPECT_EQ(over_socket.fk(r, r.q_initial, {"tool0"}).size(), 1u);
+}
+
 }  // namespace
 }  // namespace klimt
