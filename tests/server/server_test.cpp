@@ -473,6 +473,24 @@ TEST_F(Server, LockstepWaitsForBothControllers) {
   a.close_world(w);
 }
 
+// A lockstep controller that goes away: once its session's grace period is over (300 ms) the
+// world no longer waits for it, and the round of the one left runs.
+TEST_F(Server, LockstepGoesOnWhenAControllerLeaves) {
+  Client a(server_->address());
+  const RemoteModel r = a.load_model(kArm);
+  WorldSettings ls;
+  ls.shared = true;
+  ls.lockstep_controllers = 2;
+  const RemoteWorld w = a.create_world(r, ls);
+  {
+    Client b(server_->address());
+    b.join_world(w.id, true);
+  }  // b's session ends here
+  const RemoteState s = a.step(w, 10, Eigen::VectorXd::Zero(r.nv));
+  EXPECT_EQ(s.steps, 10);
+  a.close_world(w);
+}
+
 TEST_F(Server, AClientKilledMidCallDisturbsNoOne) {
   Client me(server_->address());
   const int worlds_before = me.server_status().worlds;
