@@ -62,6 +62,33 @@ void write_png(const Image& image, const std::string& path, bool fast) {
 
 void write_png(const Image& image, const std::string& path) { detail::write_png(image, path, false); }
 
+std::string encode_png(const Image& image) {
+  if (image.width < 1 || image.height < 1 || (image.channels != 3 && image.channels != 4) ||
+      image.pixels.size() != static_cast<std::size_t>(image.width) * image.height * image.channels)
+    throw Error("encode_png: an empty or inconsistent image");
+  png_image png;
+  std::memset(&png, 0, sizeof png);
+  png.version = PNG_IMAGE_VERSION;
+  png.width = static_cast<png_uint_32>(image.width);
+  png.height = static_cast<png_uint_32>(image.height);
+  png.format = image.channels == 4 ? PNG_FORMAT_RGBA : PNG_FORMAT_RGB;
+  png.flags |= PNG_IMAGE_FLAG_FAST;
+  // First the size, then the bytes (libpng's simplified API writes to memory in two calls).
+  png_alloc_size_t size = 0;
+  if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.pixels.data(), 0, nullptr)) {
+    const std::string message = png.message;
+    png_image_free(&png);
+    throw Error("encode_png: " + message);
+  }
+  std::string out(size, '\0');
+  const int ok = png_image_write_to_memory(&png, out.data(), &size, 0, image.pixels.data(), 0, nullptr);
+  const std::string message = png.message;
+  png_image_free(&png);
+  if (!ok) throw Error("encode_png: " + message);
+  out.resize(size);
+  return out;
+}
+
 Image read_png(const std::string& path) {
   png_image png;
   std::memset(&png, 0, sizeof png);

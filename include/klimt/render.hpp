@@ -322,6 +322,9 @@ struct Image {
 
 /// Writes a PNG atomically (a temporary file, then rename). Throws klimt::Error naming the path.
 void write_png(const Image& image, const std::string& path);
+/// The PNG file's bytes in memory, compressed for speed over size (pictures sent over a socket:
+/// the server's Render). Throws klimt::Error for an empty or inconsistent image.
+std::string encode_png(const Image& image);
 /// Reads a PNG (8-bit gray, RGB or RGBA, with or without alpha; palettes expanded) as RGB or RGBA.
 Image read_png(const std::string& path);
 

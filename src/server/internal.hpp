@@ -57,9 +57,6 @@ Eigen::Vector3d to_vector3(const google::protobuf::RepeatedField<double>& values
                            const Eigen::Vector3d& fallback);
 void describe(const Model& model, pb::ModelDescription* out);
 
-/// PNG bytes of an RGB image (png.cpp).
-std::string encode_png(const render::Image& image);
-
 // ---- What the server holds ----
 
 struct ModelEntry {

@@ -628,7 +628,7 @@ class Service final : public pb::Klimt::Service {
       }
       const render::Image image = renderer_.render(frame, camera, width, height);
       const std::string bytes = req->encoding() == pb::RenderRequest::PNG
-                                    ? encode_png(image)
+                                    ? render::encode_png(image)
                                     : std::string(reinterpret_cast<const char*>(image.pixels.data()), image.pixels.size());
       // Chunks well inside the message limit (the fields around the data need a little room).
       const std::size_t limit = static_cast<std::size_t>(options_.max_message_mb) << 20;

@@ -157,6 +157,24 @@ TEST_F(RenderImage, SameInputSamePixels) {
   EXPECT_LT(d.mean_abs, 3.0);
 }
 
+// PNG bytes in memory (the server's pictures) read back as the same pixels as the picture.
+TEST_F(RenderImage, EncodedPngReadsBackAsThePicture) {
+  Scene s(test::robot_path(kUr5), {0.4, -1.2, 1.3, -1.6, -1.5, 0.3});
+  render::Renderer r(160, 120);
+  const render::Image picture = r.render(s.frame, render::auto_frame(s.frame, 4.0 / 3));
+  const std::string bytes = render::encode_png(picture);
+  ASSERT_GT(bytes.size(), 8u);
+  EXPECT_EQ(bytes.substr(1, 3), "PNG");
+  const Scratch scratch("encode");
+  const fs::path file = scratch.path / "p.png";
+  std::ofstream(file, std::ios::binary) << bytes;
+  const render::Image back = render::read_png(file.string());
+  EXPECT_EQ(back.width, picture.width);
+  EXPECT_EQ(back.channels, picture.channels);
+  EXPECT_EQ(back.pixels, picture.pixels);
+  EXPECT_THROW(render::encode_png(render::Image{}), Error);
+}
+
 TEST_F(RenderImage, LevelsOfDetailLookLikeTheFullMeshes) {
   Scene s(test::robot_path(kPanda), {0.3, -0.5, 0.2, -2.0, 0.1, 1.6, 0.8, 0.03});
   const render::Camera camera = render::auto_frame(s.frame, 640.0 / 480);
