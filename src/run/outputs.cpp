@@ -1,4 +1,5 @@
-// The last stage of a run: trajectory.csv, the plots and report.json in the output folder.
+// The last stages of a run: trajectory.csv and the plots (while the pictures' last frames are
+// still rendered), then report.json and report.html in the output folder.
 #include <fstream>
 #include <sstream>
 
@@ -8,8 +9,7 @@
 
 namespace klimt::run {
 
-std::string write_outputs(RunData& data, const Settings& settings, const std::filesystem::path& dir,
-                          Clock::time_point wall0) {
+void write_data_files(RunData& data, const Settings& settings, const std::filesystem::path& dir) {
   if (settings.video) data.files.push_back("video.mp4");
   if (settings.gif) data.files.push_back("video.gif");
   if (settings.frames) data.files.push_back("frames/");
@@ -18,6 +18,9 @@ std::string write_outputs(RunData& data, const Settings& settings, const std::fi
   data.files.push_back("trajectory.csv");
   if (settings.plots)
     for (const std::string& f : write_plots(data, dir.string(), 1200, 800)) data.files.push_back(f);
+}
+
+std::string write_report(RunData& data, const std::filesystem::path& dir, Clock::time_point wall0) {
   data.files.push_back("report.json");
   data.files.push_back("report.html");
   data.wall_time = seconds_since(wall0);

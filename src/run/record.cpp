@@ -168,12 +168,6 @@ RunData step_and_record(const Scene& scene, const Assembly& assembly, const Scen
   }
   rec.remaining_snapshots(nframes);
   if (track) rec.last_pose(data);
-  if (pictures) {
-    const Clock::time_point t0 = Clock::now();
-    data.frames = pictures->finish();
-    data.settle_wall += seconds_since(t0);  // the encoder's tail
-  }
-  if (progress) progress({world.time(), data.duration, seconds_since(wall0), rec.frames()});
 
   data.recording = simulation.recording();
   data.summary = simulation.summary();
@@ -184,6 +178,16 @@ RunData step_and_record(const Scene& scene, const Assembly& assembly, const Scen
   data.height = settings.height;
   data.fps = settings.fps;
   return data;
+}
+
+void finish_pictures(FramePipeline* pictures, RunData& data, const std::function<void(const RunProgress&)>& progress,
+                     Clock::time_point wall0) {
+  if (pictures) {
+    const Clock::time_point t0 = Clock::now();
+    data.frames = pictures->finish();
+    data.settle_wall += seconds_since(t0);  // the renderers' and the encoder's tail
+  }
+  if (progress) progress({data.duration, data.duration, seconds_since(wall0), data.frames});
 }
 
 }  // namespace klimt::run

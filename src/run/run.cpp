@@ -38,8 +38,13 @@ RunResult run_scene(const Scene& scene, const RunOptions& options) {
     for (const std::string& f : run::write_keyframes(scene, assembly, plan, object_poses, data, out.path())) data.files.push_back(f);
   if (settings.replay && run::write_replay(scene, assembly, plan, object_poses, data, out.path()) > 0) data.files.push_back("replay.glb");
   check_stop(scene, options, "before writing the outputs");
+  // The key frames, the replay, the CSV and the plots are made while the video's renderers and
+  // encoder still work through their queue (they need the recording, not the frames): on two
+  // cores the tail of the video and these outputs overlap.
+  run::write_data_files(data, settings, out.path());
+  run::finish_pictures(pictures.get(), data, options.progress, wall0);
   RunResult result;
-  result.report_json = run::write_outputs(data, settings, out.path(), wall0);
+  result.report_json = run::write_report(data, out.path(), wall0);
   out.commit();
 
   result.output_dir = settings.output_dir.string();

@@ -9,7 +9,9 @@
 //   step_and_record    record.cpp       the loop: events, steps, snapshots for the pictures
 //   write_keyframes    pictures.cpp     keyframes/NN.png from the pose samples
 //   write_replay       replay.cpp       replay.glb (animated glTF) from the pose samples
-//   write_outputs      outputs.cpp      trajectory.csv, plots, report.json
+//   write_data_files   outputs.cpp      trajectory.csv, plots (while the pictures drain)
+//   finish_pictures    record.cpp       the video's last frames rendered and encoded
+//   write_report       outputs.cpp      report.json, report.html
 //
 // Everything that can fail on the input fails before the output folder exists.
 #pragma once
@@ -72,12 +74,18 @@ std::unique_ptr<FramePipeline> start_pictures(const Scene& scene, const Assembly
 /// Steps the simulation over the program and the settling time: attach/detach events at their
 /// instants, a snapshot for `pictures` (may be null) every 1/fps, object positions at every
 /// recorded sample, wall time per program entry, progress reports. A divergence becomes a
-/// klimt::Error naming the entry, the time, the step and the body. Finishes the pictures and
-/// returns everything the outputs need.
+/// klimt::Error naming the entry, the time, the step and the body. Returns everything the outputs
+/// need; the pictures go on rendering what is queued (finish_pictures waits for them).
 RunData step_and_record(const Scene& scene, const Assembly& assembly, const ScenePlan& plan, SimulationSetup& sim,
                         FramePipeline* pictures, const Settings& settings,
                         const std::function<void(const RunProgress&)>& progress, Clock::time_point wall0,
                         const std::function<std::string()>& stop = {});
+
+/// Waits for the pictures queued by step_and_record (the video's last frames rendered and
+/// encoded): data.frames, the wait added to the settling's wall time, a last progress report.
+/// The outputs that need no frame count are written before it, while the renderers drain.
+void finish_pictures(FramePipeline* pictures, RunData& data, const std::function<void(const RunProgress&)>& progress,
+                     Clock::time_point wall0);
 
 /// Key frames: keyframes/NN.png, kKeyframeWidth x kKeyframeHeight, rendered through a
 /// FramePipeline from data.poses at the start, at each attach/detach event and at the end (4 to
@@ -93,9 +101,11 @@ std::size_t write_replay(const Scene& scene, const Assembly& assembly, const Sce
                          const std::vector<Eigen::Isometry3d>& object_poses, const RunData& data,
                          const std::filesystem::path& dir);
 
-/// Writes trajectory.csv, the plots (when asked for) and report.json into `dir`; fills
-/// data.files and data.wall_time; returns the report's text.
-std::string write_outputs(RunData& data, const Settings& settings, const std::filesystem::path& dir,
-                          Clock::time_point wall0);
+/// Writes trajectory.csv and the plots (when asked for) into `dir` and lists them (with the
+/// video files) in data.files: what needs the recording only, not the frame count.
+void write_data_files(RunData& data, const Settings& settings, const std::filesystem::path& dir);
+/// Writes report.json and report.html into `dir` (after finish_pictures); fills data.wall_time;
+/// returns the report's text.
+std::string write_report(RunData& data, const std::filesystem::path& dir, Clock::time_point wall0);
 
 }  // namespace klimt::run
