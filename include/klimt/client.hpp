@@ -97,6 +97,7 @@ struct RenderSettings {
 
 /// The outcome of run_scene.
 struct RemoteRun {
+  std::string run_id;  ///< for run_file
   std::string report_json, output_dir;
   std::vector<std::string> files;
   double duration = 0, wall_time = 0;
@@ -172,6 +173,8 @@ class Client {
   /// Runs a scene file (inside the server's --data); `progress` gets (simulated s, total s).
   RemoteRun run_scene(const std::string& scene_path, const RunSceneSettings& settings = {},
                       const std::function<void(double, double)>& progress = {});
+  /// The bytes of a file a run wrote (one of RemoteRun::files: "trajectory.csv", "video.mp4", ...).
+  std::string run_file(const std::string& run_id, const std::string& name);
 
   /// Counters of the server: worlds, models, sessions.
   struct Status {

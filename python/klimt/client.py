@@ -456,7 +456,14 @@ class Client:
         result = _json.loads(report.report_json)
         result.setdefault("output_dir", report.output_dir)
         result.setdefault("files", list(report.files))
+        result.setdefault("run_id", report.run_id)
         return result
+
+    def run_file(self, run_id, name):
+        """The bytes of a file a scene run wrote: run_id from run_scene's result ("run_id"), name
+        one of its "files" (e.g. "trajectory.csv")."""
+        req = pb.RunFileRequest(run_id=run_id, name=name)
+        return b"".join(c.data for c in self._stream(self._call(self._stub.GetRunFile, req, stream=True)))
 
 
 def _id(x):

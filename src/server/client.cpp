@@ -526,6 +526,7 @@ RemoteRun Client::run_scene(const std::string& scene_path, const RunSceneSetting
   while (reader->Read(&e)) {
     if (e.has_progress() && progress) progress(e.progress().sim_time(), e.progress().total_time());
     if (e.has_report()) {
+      run.run_id = e.report().run_id();
       run.report_json = e.report().report_json();
       run.output_dir = e.report().output_dir();
       run.files.assign(e.report().files().begin(), e.report().files().end());
@@ -535,6 +536,23 @@ RemoteRun Client::run_scene(const std::string& scene_path, const RunSceneSetting
   }
   check(reader->Finish());
   return run;
+}
+
+std::string Client::run_file(const std::string& run_id, const std::string& name) {
+  grpc::ClientContext ctx;
+  impl_->prepare(ctx);
+  pb::RunFileRequest req;
+  req.set_run_id(run_id);
+  req.set_name(name);
+  auto reader = impl_->stub->GetRunFile(&ctx, req);
+  pb::FileChunk chunk;
+  std::string out;
+  while (reader->Read(&chunk)) {
+    if (out.empty()) out.reserve(static_cast<std::size_t>(chunk.total_bytes()));
+    out += chunk.data();
+  }
+  check(reader->Finish());
+  return out;
 }
 
 Client::Status Client::server_status() {

@@ -656,7 +656,8 @@ class Service final : public pb::Klimt::Service {
       check_meshes(assemble(scene, load_).model, "RunScene");
       RunOptions ro;
       ro.load = load_;
-      ro.output_dir = (fs::path(work_dir_) / "runs" / (scene.name + "-" + reg_.new_id("r"))).string();
+      const std::string run_id = scene.name + "-" + reg_.new_id("r");
+      ro.output_dir = (fs::path(work_dir_) / "runs" / run_id).string();
       if (req->has_video()) ro.video = req->video();
       if (req->has_plots()) ro.plots = req->plots();
       if (req->has_keyframes()) ro.keyframes = req->keyframes();
@@ -695,7 +696,49 @@ class Service final : public pb::Klimt::Service {
       r->set_duration(result.duration);
       r->set_wall_time(result.wall_time);
       r->set_video_frames(result.video_frames);
+      r->set_run_id(run_id);
       writer->Write(e);
+    });
+  }
+
+  Status GetRunFile(ServerContext* ctx, const pb::RunFileRequest* req, grpc::ServerWriter<pb::FileChunk>* writer) override {
+    return guarded([&] {
+      authenticate(ctx);
+      const std::string& id = req->run_id();
+      // A run's folder is one name under runs/; a file one of its files (no way out of it).
+      if (id.empty() || id.find('/') != std::string::npos || id == "." || id == "..")
+        invalid("GetRunFile: run_id '" + id + "' is not a run's id");
+      const fs::path dir = fs::path(work_dir_) / "runs" / id;
+      std::error_code ec;
+      if (!fs::is_directory(dir, ec)) fail(StatusCode::NOT_FOUND, "GetRunFile: no run '" + id + "'");
+      const fs::path name(req->name());
+      if (req->name().empty() || name.is_absolute()) invalid("GetRunFile: name '" + req->name() + "' is not a file of the run");
+      for (const fs::path& part : name)
+        if (part == "..") invalid("GetRunFile: name '" + req->name() + "' leaves the run's folder");
+      const fs::path file = dir / name;
+      const fs::path real = fs::weakly_canonical(file, ec);
+      const fs::path real_dir = fs::weakly_canonical(dir, ec);
+      const std::string rd = real_dir.string() + "/";
+      if (real.string().compare(0, rd.size(), rd) != 0) invalid("GetRunFile: name '" + req->name() + "' leaves the run's folder");
+      if (!fs::is_regular_file(real, ec)) fail(StatusCode::NOT_FOUND, "GetRunFile: run '" + id + "' has no file '" + req->name() + "'");
+      std::ifstream in(real, std::ios::binary);
+      if (!in) fail(StatusCode::NOT_FOUND, "GetRunFile: cannot read '" + req->name() + "'");
+      const std::int64_t total = static_cast<std::int64_t>(fs::file_size(real, ec));
+      // Chunks well inside the message limit, as Render's.
+      const std::size_t limit = static_cast<std::size_t>(options_.max_message_mb) << 20;
+      const std::size_t chunk = std::min<std::size_t>(1 << 20, limit - std::min<std::size_t>(limit / 2, 4096));
+      std::string buffer(chunk, '\0');
+      std::int64_t offset = 0;
+      do {
+        in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+        const std::streamsize got = in.gcount();
+        pb::FileChunk c;
+        c.set_total_bytes(total);
+        c.set_offset(offset);
+        c.set_data(buffer.data(), static_cast<std::size_t>(got));
+        if (!writer->Write(c)) break;  // the client went away
+        offset += got;
+      } while (in && offset < total);
     });
   }
 

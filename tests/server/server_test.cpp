@@ -293,6 +293,22 @@ TEST_F(Server, SceneWorldAndSceneRun) {
   sb << b_csv.rdbuf();
   EXPECT_GT(sa.str().size(), 100u);
   EXPECT_EQ(sa.str(), sb.str());
+  // The run's files over the wire: the same bytes as on the server's disk; names that leave the
+  // run's folder, unknown runs and unknown files refused.
+  EXPECT_FALSE(run.run_id.empty());
+  EXPECT_EQ(client.run_file(run.run_id, "trajectory.csv"), sa.str());
+  std::ifstream report(run.output_dir + "/report.json");
+  std::stringstream sr;
+  sr << report.rdbuf();
+  EXPECT_EQ(client.run_file(run.run_id, "report.json"), sr.str());
+  std::string msg;
+  EXPECT_EQ(code_of([&] { client.run_file(run.run_id, "../" + run.run_id + "/trajectory.csv"); }, &msg), kInvalidArgument);
+  EXPECT_NE(msg.find("leaves the run's folder"), std::string::npos) << msg;
+  EXPECT_EQ(code_of([&] { client.run_file(run.run_id, "/etc/passwd"); }, &msg), kInvalidArgument);
+  EXPECT_EQ(code_of([&] { client.run_file("../runs", "trajectory.csv"); }, &msg), kInvalidArgument);
+  EXPECT_EQ(code_of([&] { client.run_file("no-such-run", "trajectory.csv"); }, &msg), kNotFound);
+  EXPECT_NE(msg.find("no run 'no-such-run'"), std::string::npos) << msg;
+  EXPECT_EQ(code_of([&] { client.run_file(run.run_id, "video.mp4"); }, &msg), kNotFound);  // no video asked for
 }
 
 TEST_F(Server, BadRequestsNameTheFieldOrIdAndTheServerGoesOn) {

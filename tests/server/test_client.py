@@ -148,6 +148,12 @@ def test_scene_world_and_run(client):
     report = client.run_scene(scene, video=False, plots=False, progress=lambda t, total: progress.append(t))
     assert pathlib.Path(report["output_dir"], "trajectory.csv").exists()
     assert "trajectory.csv" in report["files"]
+    # The run's files over the wire: the bytes on the server's disk.
+    data = client.run_file(report["run_id"], "trajectory.csv")
+    assert data == pathlib.Path(report["output_dir"], "trajectory.csv").read_bytes()
+    with pytest.raises(ClientError) as e:
+        client.run_file(report["run_id"], "../../x")
+    assert e.value.code == grpc.StatusCode.INVALID_ARGUMENT
 
 
 def test_refusals_name_the_field_and_the_server_goes_on(client):
