@@ -1,8 +1,11 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# klimt_test(NAME [TIMEOUT SECONDS] SOURCES...): a GoogleTest program whose tests ctest discovers,
+# each with the given timeout (the default is ctest's own).
 function(klimt_test name)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(KT "" "TIMEOUT" "" ${ARGN})
+  add_executable(${name} ${KT_UNPARSED_ARGUMENTS})
   target_compile_options(${name} PRIVATE ${KLIMT_WARNINGS})
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE klimt::core nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
@@ -10,7 +13,11 @@ function(klimt_test name)
     KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}"
     KLIMT_CLI="$<TARGET_FILE:klimt>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(KT_TIMEOUT)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${KT_TIMEOUT})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 klimt_test(unit_tests
@@ -136,8 +143,8 @@ target_link_libraries(fuzz_replay_tests PRIVATE klimt::run klimt::render klimt_s
 # And end to end (tests/integration/reliability_test.cpp): reproducible runs with any number of
 # rendering threads, interrupts, --timeout and --max-memory, a full disk (tmpfs where it can be
 # mounted, else the writer's hook), read-only output, twenty short runs under a watchdog.
-klimt_test(reliability_tests integration/reliability_test.cpp)
-set_tests_properties(${reliability_tests_TESTS} PROPERTIES TIMEOUT 600)
+# (gtest_discover_tests fills no variable with the names, so the timeout goes with the discovery.)
+klimt_test(reliability_tests TIMEOUT 600 integration/reliability_test.cpp)
 
 # The gRPC server `klimt serve` and its C++ and Python clients (issue 16): tests/server/.
 if(KLIMT_HAVE_SERVER)
