@@ -7,6 +7,7 @@
 #include "klimt/error.hpp"
 #include "klimt/kinematics.hpp"
 #include "run/internal.hpp"
+#include "sim/recording_csv.hpp"
 
 namespace klimt::run {
 
@@ -56,8 +57,7 @@ std::string trajectory_csv(const RunData& data) {
   for (int j : joint)
     if (m.joints[j].iv >= 0) out << ",tau_plan:" << r.joints[j];
   for (int j : joint) out << ",tau:" << r.joints[j];
-  if (!r.base.empty())
-    out << ",base.x,base.y,base.z,base.qw,base.qx,base.qy,base.qz,com.x,com.y,com.z,p.x,p.y,p.z,L.x,L.y,L.z";
+  sim::base_columns_header(out, r);
   out << '\n';
   for (size_t k = 0; k < r.t.size(); ++k) {
     out << r.t[k];
@@ -66,11 +66,7 @@ std::string trajectory_csv(const RunData& data) {
     for (int j : joint)
       if (m.joints[j].iv >= 0) out << ',' << data.tau_plan[k][m.joints[j].iv];
     for (int j : joint) out << ',' << r.tau[k][j];
-    if (!r.base.empty()) {
-      for (int i = 0; i < 7; ++i) out << ',' << r.base[k][i];
-      for (const std::vector<Eigen::Vector3d>* c : {&r.com, &r.p, &r.L})
-        for (int i = 0; i < 3; ++i) out << ',' << (*c)[k][i];
-    }
+    sim::base_columns_row(out, r, k);
     out << '\n';
   }
   return out.str();

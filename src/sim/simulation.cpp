@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "klimt/sim.hpp"
+#include "sim/recording_csv.hpp"
 #include "model/checks.hpp"
 
 namespace klimt::sim {
@@ -341,8 +342,7 @@ std::string Recording::csv() const {
       if (static_cast<int>(i) != floating) out << ',' << prefix << joints[i];
   out << ",energy";
   for (const std::string& name : motors) out << ",qm." << name;
-  if (!base.empty())
-    out << ",base.x,base.y,base.z,base.qw,base.qx,base.qy,base.qz,com.x,com.y,com.z,p.x,p.y,p.z,L.x,L.y,L.z";
+  base_columns_header(out, *this);
   out << '\n';
   for (size_t k = 0; k < t.size(); ++k) {
     out << t[k];
@@ -352,11 +352,7 @@ std::string Recording::csv() const {
     out << ',' << energy[k];
     if (!motors.empty())
       for (Eigen::Index i = 0; i < q_motor[k].size(); ++i) out << ',' << q_motor[k][i];
-    if (!base.empty()) {
-      for (int i = 0; i < 7; ++i) out << ',' << base[k][i];
-      for (const std::vector<Eigen::Vector3d>* column : {&com, &p, &L})
-        for (int i = 0; i < 3; ++i) out << ',' << (*column)[k][i];
-    }
+    base_columns_row(out, *this, k);
     out << '\n';
   }
   return out.str();
