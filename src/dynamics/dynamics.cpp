@@ -9,6 +9,7 @@
 #include "klimt/error.hpp"
 #include "klimt/kinematics.hpp"
 #include "model/checks.hpp"
+#include "kinematics/skew.hpp"
 
 namespace klimt {
 namespace {
@@ -16,11 +17,7 @@ namespace {
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d S;
-  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return S;
-}
+using detail::skew;
 
 // Motion cross product m1 x m2 for [w; u] vectors.
 Vector6d cross_motion(const Vector6d& m1, const Vector6d& m2) {

@@ -6,15 +6,12 @@
 #include <cmath>
 
 #include "model/checks.hpp"
+#include "kinematics/skew.hpp"
 
 namespace klimt {
 namespace {
 
-Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d S;
-  S << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return S;
-}
+using detail::skew;
 
 // V(phi) = I + (1 - cos t)/t^2 [phi] + (t - sin t)/t^3 [phi]^2, t = |phi|: the body-frame
 // displacement of a screw motion is V(phi) v for the unit-time twist (v, phi).

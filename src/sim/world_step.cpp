@@ -10,6 +10,7 @@
 #include <cmath>
 
 #include "dynamics/all_coordinates.hpp"
+#include "kinematics/skew.hpp"
 #include "sim/constraints.hpp"
 #include "sim/world_impl.hpp"
 
@@ -211,8 +212,7 @@ Eigen::Vector3d World::Impl::unmovable_offset(int a, const Eigen::Vector3d& pa_W
   jacobian(model, data, FrameId{a, -1}, Expressed::World, Ja);
   jacobian(model, data, FrameId{b, -1}, Expressed::World, Jb);
   auto point_rows = [](const Eigen::Matrix<double, 6, Eigen::Dynamic>& J, const Eigen::Vector3d& r) {
-    Eigen::Matrix3d rx;
-    rx << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
+    const Eigen::Matrix3d rx = detail::skew(r);
     return Eigen::Matrix3Xd(J.topRows<3>() - rx * J.bottomRows<3>());
   };
   const Eigen::Matrix3Xd J = point_rows(Ja, pa_W - data.X_WB[a].translation()) - point_rows(Jb, pb_W - data.X_WB[b].translation());
