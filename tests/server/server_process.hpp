@@ -40,7 +40,16 @@ class ServerProcess {
     posix_spawn_file_actions_init(&actions);
     // Its "listening on" line would clutter the test log.
     posix_spawn_file_actions_addopen(&actions, 1, (dir_ / "stdout").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ) != 0)
+    // Two malloc arenas at most: on a loaded machine gRPC's threads otherwise open arenas one by
+    // one (8 MiB steps of RSS), which the memory test cannot tell from a leak.
+    std::vector<std::string> env_strings;
+    for (char** e = environ; *e; ++e)
+      if (std::string(*e).rfind("MALLOC_ARENA_MAX=", 0) != 0) env_strings.push_back(*e);
+    env_strings.push_back("MALLOC_ARENA_MAX=2");
+    std::vector<char*> env;
+    for (auto& e : env_strings) env.push_back(e.data());
+    env.push_back(nullptr);
+    if (posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), env.data()) != 0)
       throw std::runtime_error("cannot start " + args[0]);
     posix_spawn_file_actions_destroy(&actions);
     // Ready when the port file is there (written atomically once the server listens); a
