@@ -38,7 +38,7 @@ target_link_libraries(klimt_proto PUBLIC PkgConfig::KLIMT_GRPC)
 set_target_properties(klimt_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The service: state (models, worlds, sessions), the calls, the render thread.
-add_library(klimt_server STATIC service.cpp registry.cpp convert.cpp server.cpp)
+add_library(klimt_server STATIC service.cpp service_worlds.cpp service_runs.cpp registry.cpp convert.cpp server.cpp)
 target_include_directories(klimt_server PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_compile_options(klimt_server PRIVATE ${KLIMT_WARNINGS})
 find_package(PNG REQUIRED)
