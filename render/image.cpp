@@ -28,13 +28,13 @@ std::string temporary_path(const std::string& path) {
   return path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
 }
 
-void write_png(const Image& image, const std::string& path, bool fast) {
+namespace {
+// libpng's description of an image to write, after checking that it is one: `what` names it in
+// the error (a path, or the caller).
+png_image png_header(const Image& image, bool fast, const std::string& what) {
   if (image.width < 1 || image.height < 1 || (image.channels != 3 && image.channels != 4) ||
       image.pixels.size() != static_cast<std::size_t>(image.width) * image.height * image.channels)
-    throw Error(path + ": cannot write an empty or inconsistent image");
-  const std::string tmp = temporary_path(path);
-  FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw Error(path + ": cannot write (" + std::strerror(errno) + ")");
+    throw Error(what + ": cannot write an empty or inconsistent image");
   png_image png;
   std::memset(&png, 0, sizeof png);
   png.version = PNG_IMAGE_VERSION;
@@ -42,6 +42,15 @@ void write_png(const Image& image, const std::string& path, bool fast) {
   png.height = static_cast<png_uint_32>(image.height);
   png.format = image.channels == 4 ? PNG_FORMAT_RGBA : PNG_FORMAT_RGB;
   if (fast) png.flags |= PNG_IMAGE_FLAG_FAST;
+  return png;
+}
+}  // namespace
+
+void write_png(const Image& image, const std::string& path, bool fast) {
+  png_image png = png_header(image, fast, path);
+  const std::string tmp = temporary_path(path);
+  FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) throw Error(path + ": cannot write (" + std::strerror(errno) + ")");
   const int ok = png_image_write_to_stdio(&png, f, 0, image.pixels.data(), 0, nullptr);
   const std::string message = png.message;
   png_image_free(&png);
@@ -63,16 +72,7 @@ void write_png(const Image& image, const std::string& path, bool fast) {
 void write_png(const Image& image, const std::string& path) { detail::write_png(image, path, false); }
 
 std::string encode_png(const Image& image) {
-  if (image.width < 1 || image.height < 1 || (image.channels != 3 && image.channels != 4) ||
-      image.pixels.size() != static_cast<std::size_t>(image.width) * image.height * image.channels)
-    throw Error("encode_png: an empty or inconsistent image");
-  png_image png;
-  std::memset(&png, 0, sizeof png);
-  png.version = PNG_IMAGE_VERSION;
-  png.width = static_cast<png_uint_32>(image.width);
-  png.height = static_cast<png_uint_32>(image.height);
-  png.format = image.channels == 4 ? PNG_FORMAT_RGBA : PNG_FORMAT_RGB;
-  png.flags |= PNG_IMAGE_FLAG_FAST;
+  png_image png = detail::png_header(image, true, "encode_png");
   // First the size, then the bytes (libpng's simplified API writes to memory in two calls).
   png_alloc_size_t size = 0;
   if (!png_image_write_to_memory(&png, nullptr, &size, 0, image.pixels.data(), 0, nullptr)) {
