@@ -27,6 +27,7 @@ from typing import Callable, Iterator, List, Optional
 import grpc
 import numpy as np
 
+from . import _program_text  # the library's own: text, path or list of dicts -> (YAML, source)
 from .v1 import klimt_pb2 as pb
 from .v1 import klimt_pb2_grpc as pb_grpc
 
@@ -157,20 +158,6 @@ def _state(s):
 
 def _ik(r):
     return IkResult(_array(r.q), r.success, r.status, r.pos_error, r.rot_error, r.iterations, r.restarts, r.reason)
-
-
-def _program_text(program):
-    """YAML text of a program given as text, a file path or a list of dicts (as klimt.plan takes)."""
-    if isinstance(program, _os.PathLike):
-        program = _os.fspath(program)
-    if isinstance(program, str):
-        if "\n" not in program and _os.path.isfile(program):
-            with open(program, encoding="utf-8") as f:
-                return f.read()
-        return program
-    if isinstance(program, (list, tuple)):
-        return "[\n" + ",\n".join(_json.dumps(m) for m in program) + "\n]\n"
-    raise TypeError(f"plan: program must be YAML text, a file path or a list of dicts, not {type(program).__name__}")
 
 
 class Client:
@@ -319,7 +306,7 @@ class Client:
              sample_rate=100.0) -> Plan:
         """Plans a program (YAML text, a file path or a list of dicts, as klimt.plan) and samples the
         trajectory at `sample_rate` Hz (the end is always a sample)."""
-        req = pb.PlanRequest(model_id=_id(model), program=_program_text(program),
+        req = pb.PlanRequest(model_id=_id(model), program=_program_text(program)[0],
                              q_start=[] if q_start is None else _flat(q_start, "plan: q_start"), frame=frame,
                              rate=rate, profile=profile, sample_rate=sample_rate)
         r = self._call(self._stub.Plan, req)
