@@ -147,6 +147,21 @@ MujocoMap map_joints(const Model& m, const mjModel* mm) {
   return map;
 }
 
+// MuJoCo's inverse dynamics at the accelerations a_all (klimt's all-coordinates order) and its
+// state's velocities, into tau_all, with the joints' armature, damping and friction added as
+// klimt's rnea adds them (mj_rne has none). `rne` is its workspace (mm->nv): no allocation.
+void mujoco_inverse_dynamics(const Model& m, const mjModel* mm, mjData* md, const MujocoMap& map,
+                             const Eigen::VectorXd& a_all, std::vector<mjtNum>& rne, Eigen::VectorXd& tau_all) {
+  for (size_t k = 0; k < m.joints.size(); ++k) md->qacc[map.dof[k]] = a_all[m.joints[k].iv_all];
+  mj_rne(mm, md, 1, rne.data());
+  for (size_t k = 0; k < m.joints.size(); ++k) {
+    const JointInfo& j = m.joints[k];
+    const double vj = md->qvel[map.dof[k]];
+    tau_all[j.iv_all] = rne[map.dof[k]] + j.armature * a_all[j.iv_all] + j.damping * vj +
+                        (vj == 0 ? 0.0 : std::copysign(j.friction, vj));
+  }
+}
+
 // The peer's model is the same robot: its joint ranges are the limits, its mass matrix (mj_fullM)
 // is klimt's crba and its inverse dynamics (mj_rne with the joint losses added) klimt's rnea, at
 // random states. Throws otherwise.
@@ -164,6 +179,7 @@ std::pair<double, double> verify_mujoco(const Model& m, const mjModel* mm, mjDat
   auto uniform = [] { return 2.0 * std::rand() / RAND_MAX - 1.0; };
   Eigen::MatrixXd Mk(m.nv, m.nv), Mj_all(mm->nv, mm->nv);
   Eigen::VectorXd tau_k(m.nv), tau_all(mm->nv);
+  std::vector<mjtNum> rne(mm->nv);
   double worst_M = 0, worst_tau = 0;
   for (int s = 0; s < 20; ++s) {
     Eigen::VectorXd q(m.nq), v(m.nv), a(m.nv);
@@ -189,15 +205,7 @@ std::pair<double, double> verify_mujoco(const Model& m, const mjModel* mm, mjDat
         Mj_all(m.joints[r].iv_all, m.joints[c].iv_all) = dense[map.dof[r] * mm->nv + map.dof[c]];
     crba(m, d, q, Mk);
     worst_M = std::max(worst_M, (G.transpose() * Mj_all * G - Mk).cwiseAbs().maxCoeff() / Mk.cwiseAbs().maxCoeff());
-    for (size_t k = 0; k < m.joints.size(); ++k) md->qacc[map.dof[k]] = a_all[m.joints[k].iv_all];
-    std::vector<mjtNum> result(mm->nv);
-    mj_rne(mm, md, 1, result.data());
-    for (size_t k = 0; k < m.joints.size(); ++k) {
-      const JointInfo& j = m.joints[k];
-      const double vj = v_all[j.iv_all];
-      tau_all[j.iv_all] = result[map.dof[k]] + j.armature * a_all[j.iv_all] + j.damping * vj +
-                          (vj == 0 ? 0.0 : std::copysign(j.friction, vj));
-    }
+    mujoco_inverse_dynamics(m, mm, md, map, a_all, rne, tau_all);
     rnea(m, d, q, v, a, tau_k);
     worst_tau = std::max(worst_tau, (G.transpose() * tau_all - tau_k).cwiseAbs().maxCoeff() / tau_k.cwiseAbs().maxCoeff());
   }
@@ -358,15 +366,7 @@ std::vector<SimRow> compare_simulation(const std::string& robot, const std::stri
       }
       a_cmd = a_ref + kp * (q_ref - q) + kd * (v_ref - v);
       a_all.noalias() = G * a_cmd;
-      for (size_t k = 0; k < m.joints.size(); ++k) md->qacc[map.dof[k]] = a_all[m.joints[k].iv_all];
-      mj_rne(mm, md, 1, rne.data());
-      // klimt's rnea adds the joints' armature, damping and friction (MuJoCo's mj_rne has none).
-      for (size_t k = 0; k < m.joints.size(); ++k) {
-        const JointInfo& j = m.joints[k];
-        const double vj = md->qvel[map.dof[k]];
-        tau_all[j.iv_all] = rne[map.dof[k]] + j.armature * a_all[j.iv_all] + j.damping * vj +
-                            (vj == 0 ? 0.0 : std::copysign(j.friction, vj));
-      }
+      mujoco_inverse_dynamics(m, mm, md, map, a_all, rne, tau_all);
       tau.noalias() = G.transpose() * tau_all;
       tau = tau.cwiseMax(-effort).cwiseMin(effort);
       mju_zero(md->qfrc_applied, mm->nv);
