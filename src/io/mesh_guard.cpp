@@ -79,20 +79,22 @@ void check_collada_indices(const std::string& path, const std::string& text) {
   }
 }
 
-// The value of attribute `name` in the opening tag text [begin, end), or -1 when absent; a value
-// that is not a plain non-negative integer (or is larger than any file) counts as huge.
-double attribute_number(const std::string& text, std::size_t begin, std::size_t end, const char* name) {
+// The value of attribute `name` among the attributes text[begin, end) of an opening tag (any
+// white space between them), or -1 when absent; a value that is not a plain non-negative
+// integer (or is larger than any file) counts as huge.
+double attribute_number(const std::string& document, std::size_t begin, std::size_t stop, const char* name) {
+  std::string text = " " + document.substr(begin, stop - begin);
+  for (char& c : text) c = std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
+  const std::size_t end = text.size();
   const std::string key = std::string(" ") + name + "=";
-  std::size_t pos = begin;
-  while ((pos = text.find(key, pos)) != std::string::npos && pos < end) {
-    std::size_t i = pos + key.size();
-    if (i < end && (text[i] == '"' || text[i] == '\'')) ++i;
-    double v = 0;
-    std::size_t digits = 0;
-    while (i < end && std::isdigit(static_cast<unsigned char>(text[i])) && digits < 20) v = v * 10 + (text[i++] - '0'), ++digits;
-    return digits == 0 ? 0 : v;  // anything else assimp reads as 0 or refuses itself
-  }
-  return -1;
+  const std::size_t pos = text.find(key);
+  if (pos == std::string::npos) return -1;
+  std::size_t i = pos + key.size();
+  if (i < end && (text[i] == '"' || text[i] == '\'')) ++i;
+  double v = 0;
+  std::size_t digits = 0;
+  while (i < end && std::isdigit(static_cast<unsigned char>(text[i])) && digits < 20) v = v * 10 + (text[i++] - '0'), ++digits;
+  return v;  // 0 without digits: anything else assimp reads as 0 or refuses itself
 }
 
 // Primitive elements and the indices a vertex of each takes (<polylist> and <polygons> state
@@ -122,18 +124,13 @@ void check_collada_sizes(const std::string& path, const std::string& text) {
       }
       const std::size_t tag_end = text.find('>', after);
       if (tag_end == std::string::npos) return;  // malformed XML: the importer refuses it
-      std::string attrs = text.substr(after, tag_end - after);
-      for (char& c : attrs) c = std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
-      attrs = " " + attrs;
-      const double count = std::max(0.0, attribute_number(attrs, 0, attrs.size(), "count"));
+      const double count = std::max(0.0, attribute_number(text, after, tag_end, "count"));
       const std::size_t body_end = std::min(text.find(close, tag_end), text.size());
       double max_offset = 0;
       for (std::size_t in = text.find("<input", tag_end); in != std::string::npos && in < body_end;
            in = text.find("<input", in + 6)) {
         const std::size_t in_end = std::min(text.find('>', in), body_end);
-        std::string in_attrs = " " + text.substr(in + 6, in_end - in - 6);
-        for (char& c : in_attrs) c = std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
-        max_offset = std::max(max_offset, attribute_number(in_attrs, 0, in_attrs.size(), "offset"));
+        max_offset = std::max(max_offset, attribute_number(text, in + 6, in_end, "offset"));
       }
       double corners = count * kind.vertices;
       if (std::string(kind.tag) == "polylist") {  // assimp reserves the sum of <vcount>
@@ -167,9 +164,7 @@ void check_collada_sizes(const std::string& path, const std::string& text) {
     for (std::size_t pos = text.find(open); pos != std::string::npos; pos = text.find(open, pos + open.size())) {
       const std::size_t tag_end = text.find('>', pos);
       if (tag_end == std::string::npos) return;
-      std::string attrs = " " + text.substr(pos + open.size(), tag_end - pos - open.size());
-      for (char& c : attrs) c = std::isspace(static_cast<unsigned char>(c)) ? ' ' : c;
-      const double count = attribute_number(attrs, 0, attrs.size(), "count");
+      const double count = attribute_number(text, pos + open.size(), tag_end, "count");
       if (2 * count > limit + 2)
         throw Error(path + ":" + std::to_string(line_at(text, pos)) + ": Collada <" + tag + "> declares " +
                     std::to_string(static_cast<long long>(std::min(count, 1e18))) + " values, more than the file's " +
