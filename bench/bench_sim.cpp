@@ -1,6 +1,8 @@
-// sim::World::step of the Panda with its hand holding a pose (gravity torques, no contacts), and
-// Simulation::step tracking it with computed torque: for profiling the simulator's step
-// (klimt-compare holds the comparisons with bare Bullet and MuJoCo).
+// sim::World::step of the Panda with its hand holding a pose (gravity torques, no contacts), of a
+// work cell of two Pandas doing the same side by side (two multibodies; issue 11 asks for at most
+// 2.2 times the one Panda's step), and Simulation::step tracking the pose with computed torque:
+// for profiling the simulator's step (klimt-compare holds the comparisons with bare Bullet and
+// MuJoCo).
 #include <benchmark/benchmark.h>
 
 #include "klimt/dynamics.hpp"
@@ -19,6 +21,24 @@ klimt::Model panda() {
   return m;
 }
 
+// Two Pandas 1 m apart, as a scene's work cell is assembled: the second mounted on an RTCP of
+// the world (mount() prefixes its clashing names).
+klimt::Model two_pandas() {
+  klimt::set_warning_handler([](const std::string&) {});
+  klimt::Chain cell = klimt::load_robot(kPanda);
+  klimt::Chain right = cell;
+  right.name = "right";
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(0, 1, 0);
+  const klimt::Attribute at = klimt::Attribute::from_origin(klimt::Origin::from_transform(X));
+  for (klimt::Base& b : right.bases) b.attribute = klimt::Attribute::compose(at, b.attribute);
+  cell.bases.push_back({"right@world", klimt::Attribute{}, 0});
+  cell.end_effectors.push_back({"right@world", klimt::EndEffectorKind::RTCP, 0});
+  klimt::Model m = klimt::compile(klimt::mount(cell, "right@world", right));
+  klimt::set_warning_handler({});
+  return m;
+}
+
 // The middle of every joint's range.
 Eigen::VectorXd mid(const klimt::Model& m) {
   Eigen::VectorXd q = m.q_initial;
@@ -29,8 +49,7 @@ Eigen::VectorXd mid(const klimt::Model& m) {
   return q;
 }
 
-void world_step(benchmark::State& state) {
-  const klimt::Model m = panda();
+void world_step(benchmark::State& state, const klimt::Model& m) {
   klimt::sim::WorldOptions wo;
   wo.ground = false;
   klimt::sim::World w(m, wo);
@@ -57,7 +76,15 @@ void simulation_step(benchmark::State& state) {
   for (auto _ : state) s.step();
 }
 
-BENCHMARK(world_step);
+void world_step_panda(benchmark::State& state) { world_step(state, panda()); }
+void world_step_two_pandas(benchmark::State& state) {
+  const klimt::Model m = two_pandas();
+  if (klimt::sim::World(m).stats().multibodies != 2) state.SkipWithError("the cell is not two multibodies");
+  world_step(state, m);
+}
+
+BENCHMARK(world_step_panda);
+BENCHMARK(world_step_two_pandas);
 BENCHMARK(simulation_step);
 
 }  // namespace

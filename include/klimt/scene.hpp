@@ -166,6 +166,11 @@ struct Assembly {
   Model model;
   std::vector<AssembledRobot> robots;  ///< in scene order
   Eigen::VectorXd q_start;             ///< independent coordinates at the start
+  /// Each joint's name in a run's CSV columns, plots and report (Model::joints order): in a
+  /// scene of several robots ROBOT.JOINT, the scene's robot name and the joint's name in the
+  /// robot's own file (`arm1.a1`, `arm2.a1`, `gripper.finger_joint`); with one robot, its own
+  /// name.
+  std::vector<std::string> joint_labels;
   const AssembledRobot* find(const std::string& name) const;
 };
 

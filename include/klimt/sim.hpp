@@ -1,9 +1,12 @@
-// Physical simulation: a Model compiled into one Bullet btMultiBody (double precision), objects
-// and a ground plane beside it, controllers that follow a planned trajectory, and a recording
-// of every run.
+// Physical simulation: a Model compiled into Bullet btMultiBody objects (double precision), one
+// per robot, objects and a ground plane beside them, controllers that follow a planned
+// trajectory, and a recording of every run.
 //
-// Bullet stays behind this header (no Bullet type appears here). The compiled multibody has one
-// Bullet link per body of the Model, in the same order; every link carries a collider, because
+// Bullet stays behind this header (no Bullet type appears here). Each tree of bodies under the
+// world (a robot with what is mounted on it: the robots of a work cell are several trees of one
+// Model) is a multibody of its own, with a fixed base at the world origin or, where the tree's
+// root has a floating joint, that body as its free base. It has one Bullet link per body of the
+// tree, in the Model's order; every link carries a collider, because
 // Bullet silently ignores constraints on links without one. Dependent joints (the paper's set D)
 // stay separate Bullet joints held by constraints: a linear dependency by a gear constraint, an
 // expression by a coupling constraint of klimt's own, re-linearised every step. A link attached
@@ -70,8 +73,9 @@ struct WorldOptions {
   Integrator integrator = Integrator::Euler;
   Eigen::Vector3d gravity = kGravity;
   bool ground = true;                        ///< a static plane z = ground_height
-  /// Whether the robot's links collide with the ground. Off (scenes): the robot stands on it and
-  /// only objects rest on it. On: an arm that swings down or a robot that falls meets it.
+  /// Whether the robots' links collide with the ground. Off (scenes): a robot on a fixed base
+  /// stands on it and only objects rest on it. On: an arm that swings down meets it. The links of
+  /// a free robot (a floating root) always do: it stands on the ground.
   bool ground_touches_robot = false;
   double ground_height = 0;
   double ground_friction = 0.8;
@@ -118,12 +122,12 @@ class DivergenceError : public Error {
   std::string body;
 };
 
-/// A Bullet world holding one robot (a Model: a robot with its mounted grippers is one
-/// multibody), a ground plane and objects.
+/// A Bullet world holding one Model (one robot with its mounted grippers, or the several robots of
+/// a work cell, each its own multibody), a ground plane and objects.
 class World {
  public:
-  /// Builds the multibody. Throws klimt::Error for what cannot be simulated (a floating joint
-  /// that is not the single root, a moving body of zero mass without a default).
+  /// Builds the multibodies. Throws klimt::Error for what cannot be simulated (a floating joint
+  /// under another link, a floating root without mass or inertia, a coupling between two robots).
   explicit World(const Model& model, const WorldOptions& options = {});
   /// A temporary Model would be gone before the first step.
   explicit World(Model&&, const WorldOptions& = {}) = delete;
@@ -207,6 +211,7 @@ class World {
 
   /// What the multibody was built from (for tests and `klimt simulate --json`).
   struct Stats {
+    int multibodies = 0;  ///< one per tree of bodies under the world (a robot)
     int links = 0, colliders = 0, gear_constraints = 0, coupling_constraints = 0,
         closure_constraints = 0, limit_constraints = 0, friction_constraints = 0;
     int motors = 0;  ///< links added for the motors of elastic joints

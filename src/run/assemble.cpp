@@ -310,6 +310,13 @@ Assembly assemble(const Scene& scene, const LoadOptions& options) {
       throw Error(r.where + ": tcp '" + loaded[i].scene->tcp + "': no such frame in the assembly (an RTCP that carries a robot is gone)");
   }
   a.q_start = start_configuration(loaded, a);
+  for (const JointInfo& j : a.model.joints) a.joint_labels.push_back(j.name);
+  if (loaded.size() > 1)
+    for (const Loaded& l : loaded)
+      for (const JointInfo& j : l.own.joints) {
+        const int aj = a.model.joint_index(l.name(j.name));
+        if (aj >= 0) a.joint_labels[aj] = l.scene->name + "." + j.name;
+      }
   return a;
 }
 

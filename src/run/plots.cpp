@@ -151,7 +151,7 @@ std::vector<std::string> write_plots(const RunData& d, const std::string& dir, i
     for (size_t p = 0; p < joints.size(); ++p) {
       const JointInfo& j = m.joints[joints[p]];
       fill(joints[p], series[p]);
-      titles.push_back(j.name + ": " + what + " [" + (j.type == JointType::Prismatic ? pri : rev) + "]");
+      titles.push_back(r.joints[joints[p]] + ": " + what + " [" + (j.type == JointType::Prismatic ? pri : rev) + "]");
     }
     figure((std::filesystem::path(dir) / file).string(), what, titles, r.t, series, planned);
     files.push_back(file);

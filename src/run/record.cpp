@@ -115,6 +115,20 @@ class Recorder {
   size_t next_event_ = 0;
 };
 
+// Everything written names the joints as Assembly::joint_labels does (ROBOT.JOINT in a cell);
+// the simulation knows them by the model's names.
+void label_joints(RunData& data) {
+  const Model& m = data.assembly->model;
+  const std::vector<std::string>& labels = data.assembly->joint_labels;
+  auto label = [&](std::string& name) {
+    const int j = m.joint_index(name);
+    if (j >= 0) name = labels[j];
+  };
+  for (std::string& name : data.recording.joints) label(name);
+  for (sim::Recording::Saturation& s : data.recording.saturations) label(s.joint);
+  for (std::string& name : data.summary.joints) label(name);
+}
+
 }  // namespace
 
 RunData step_and_record(const Scene& scene, const Assembly& assembly, const ScenePlan& plan, SimulationSetup& sim,
@@ -171,6 +185,7 @@ RunData step_and_record(const Scene& scene, const Assembly& assembly, const Scen
 
   data.recording = simulation.recording();
   data.summary = simulation.summary();
+  label_joints(data);
   data.steps = nsteps;
   for (int o = 0; o < world.object_count(); ++o) data.object_end.push_back(world.object_pose(o));
   data.video = settings.pictures();

@@ -42,10 +42,10 @@ std::vector<LimitEvent> limit_events(const Model& m, const sim::Recording& r) {
       const JointInfo& ji = m.joints[j];
       const double q = r.q[k][j], qd = r.qd[k][j];
       const bool low = std::isfinite(ji.lower) && q <= ji.lower + 1e-3, high = std::isfinite(ji.upper) && q >= ji.upper - 1e-3;
-      if ((low || high) && !in_position[j]) events.push_back({r.t[k], ji.name, "position", q, low ? ji.lower : ji.upper});
+      if ((low || high) && !in_position[j]) events.push_back({r.t[k], r.joints[j], "position", q, low ? ji.lower : ji.upper});
       in_position[j] = low || high;
       const bool fast = std::isfinite(ji.velocity) && std::abs(qd) > 1.05 * ji.velocity;
-      if (fast && !in_velocity[j]) events.push_back({r.t[k], ji.name, "velocity", qd, ji.velocity});
+      if (fast && !in_velocity[j]) events.push_back({r.t[k], r.joints[j], "velocity", qd, ji.velocity});
       in_velocity[j] = fast;
     }
   return events;
@@ -75,7 +75,7 @@ json interval(const RunData& d, double t0, double t1, double wall, const std::ve
   bool within = true;
   for (size_t j = 0; j < n; ++j) {
     const JointInfo& ji = m.joints[j];
-    json jj = {{"name", ji.name}, {"max_tracking_error", max_err[j]}};
+    json jj = {{"name", r.joints[j]}, {"max_tracking_error", max_err[j]}};
     worst_error = std::max(worst_error, max_err[j]);
     if (ji.iv >= 0) {
       jj["max_torque"] = max_tau[j];
@@ -180,7 +180,7 @@ json step_responses(const RunData& d) {
       if (std::abs(s.to[k] - s.from[k]) < 1e-12) continue;
       const int j = joint_of_iq(s.iq[k]);
       json jr = response(r.t, column(j, false), s.t, t1, s.to[k]);
-      jr["joint"] = m.joints[j].name;
+      jr["joint"] = r.joints[j];
       joints.push_back(jr);
     }
     out.push_back({{"entry", plan.entries[s.entry].label}, {"kind", "step"}, {"t", s.t}, {"joints", joints}});
@@ -196,7 +196,7 @@ json step_responses(const RunData& d) {
         // The tracking error responds; its target is zero.
         json jr = response(r.t, column(ji, true), e.t, t1, 0.0);
         if (std::abs(jr["from"].get<double>() - jr["final"].get<double>()) < 1e-5) continue;  // it did not feel the payload
-        jr["joint"] = m.joints[ji].name;
+        jr["joint"] = r.joints[ji];
         joints.push_back(jr);
       }
       out.push_back({{"entry", plan.entries[e.entry].label}, {"kind", "payload_drop"}, {"t", e.t}, {"joints", joints}});
@@ -320,7 +320,7 @@ std::string report_json(const RunData& d) {
   json robots = json::array();
   for (const AssembledRobot& r : a.robots) {
     json names = json::array();
-    for (int j : r.joints) names.push_back(m.joints[j].name);
+    for (int j : r.joints) names.push_back(a.joint_labels[j]);
     robots.push_back({{"name", r.name},
                       {"model", scene.find_robot(r.name)->model},
                       {"mounted_on", r.host.empty() ? json(nullptr) : json(r.host)},
@@ -330,7 +330,7 @@ std::string report_json(const RunData& d) {
   report["robots"] = robots;
   json joints = json::array();
   for (const JointInfo& j : m.joints)
-    joints.push_back({{"name", j.name},
+    joints.push_back({{"name", a.joint_labels[&j - m.joints.data()]},
                       {"type", to_string(j.type)},
                       {"dependent", j.iq < 0},
                       {"lower", number(j.lower)},

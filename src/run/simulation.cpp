@@ -26,9 +26,8 @@ SimulationSetup build_simulation(const Scene& scene, const Assembly& assembly, c
   const Model& m = assembly.model;
   const SceneSimulation& ss = scene.simulation;
   SimulationSetup s;
-  // A floating robot stands on the ground (the others stand on it without touching it).
-  sim::WorldOptions wo = ss.world;
-  for (const JointInfo& j : m.joints) wo.ground_touches_robot = wo.ground_touches_robot || j.type == JointType::Floating;
+  // A floating robot stands on the ground (sim::World makes its links touch it).
+  const sim::WorldOptions wo = ss.world;
   s.world = std::make_unique<sim::World>(m, wo);
   s.world->set_state(plan.q_start, Eigen::VectorXd::Zero(m.nv));
   for (size_t o = 0; o < scene.objects.size(); ++o) {

@@ -22,10 +22,12 @@ int JointSpaceConstraint::getIslandIdA() const {
 }
 int JointSpaceConstraint::getIslandIdB() const { return getIslandIdA(); }
 
-CouplingConstraint::CouplingConstraint(btMultiBody* body, const Model& model, Data& data, int coupling, double erp)
-    : JointSpaceConstraint(body, bullet_link(model, model.joints[model.couplings[coupling].joint].body), /*rows=*/1,
+CouplingConstraint::CouplingConstraint(btMultiBody* body, const Model& model, const BodyLinks& where, Data& data,
+                                       int coupling, double erp)
+    : JointSpaceConstraint(body, where.link[model.joints[model.couplings[coupling].joint].body], /*rows=*/1,
                            /*unilateral=*/false, MAX_MULTIBODY_CONSTRAINT_TYPE),
       model_(model),
+      where_(where),
       data_(data),
       coupling_(coupling),
       erp_(erp) {}
@@ -34,15 +36,16 @@ void CouplingConstraint::createConstraintRows(btMultiBodyConstraintArray& rows, 
                                               const btContactSolverInfo& info) {
   if (m_numDofsFinalized != m_jacSizeBoth) finalizeMultiDof();
   const Coupling& c = model_.couplings[coupling_];
-  // The joint values as Bullet has them now.
-  // (A floating root is never a coupling's input.)
+  // The joint values of this multibody as Bullet has them now (a coupling's joints are all in
+  // one, and a floating root is never its input).
+  const int tree = where_.tree[model_.joints[c.joint].body];
   for (const JointInfo& j : model_.joints)
-    if (j.nq == 1) data_.q_all[j.iq_all] = m_bodyA->getJointPos(bullet_link(model_, j.body));
+    if (j.nq == 1 && where_.tree[j.body] == tree) data_.q_all[j.iq_all] = m_bodyA->getJointPos(where_.link[j.body]);
   const double f = evaluate_coupling(model_, data_, coupling_);
   btScalar* jac = jacobianA(0);
   for (int k = 0; k < m_jacSizeA; ++k) jac[k] = 0;
   // Bullet's Jacobian columns: 6 for the base, then each link's degrees of freedom.
-  const auto column = [&](int joint) { return 6 + m_bodyA->getLink(bullet_link(model_, model_.joints[joint].body)).m_dofOffset; };
+  const auto column = [&](int joint) { return 6 + m_bodyA->getLink(where_.link[model_.joints[joint].body]).m_dofOffset; };
   jac[column(c.joint)] = 1;
   for (int input : c.inputs) {
     const int iq = model_.joints[input].iq_all;

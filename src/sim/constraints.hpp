@@ -5,17 +5,18 @@
 
 #include <BulletDynamics/Featherstone/btMultiBodyConstraint.h>
 
+#include <vector>
+
 #include "klimt/model.hpp"
 
 namespace klimt::sim {
 
-/// Whether body 0 is a floating root: then it is the multibody's moving base, and every other
-/// body's Bullet link index is one less than its body index.
-inline bool has_floating_root(const Model& model) {
-  return !model.bodies.empty() && model.bodies[0].joint >= 0 && model.joints[model.bodies[0].joint].type == JointType::Floating;
-}
-/// The Bullet link of a body: its index, one less under a floating root; -1 for that root (the base).
-inline int bullet_link(const Model& model, int body) { return body - (has_floating_root(model) ? 1 : 0); }
+/// Where each body of a model is in Bullet: its multibody (sim::World builds one per tree of
+/// bodies under the world, or per set of trees joined by couplings) and its link there, -1 for a
+/// floating root (the multibody's base).
+struct BodyLinks {
+  std::vector<int> tree, link;
+};
 
 /// Rows on the joints of one multibody: the Jacobian storage and the island both kinds share.
 class JointSpaceConstraint : public btMultiBodyConstraint {
@@ -34,14 +35,16 @@ class JointSpaceConstraint : public btMultiBodyConstraint {
 class CouplingConstraint : public JointSpaceConstraint {
  public:
   /// `data` is a workspace of `model` that the constraint may overwrite while it builds its row.
-  CouplingConstraint(btMultiBody* body, const Model& model, Data& data, int coupling, double erp);
-  CouplingConstraint(btMultiBody* body, Model&& model, Data& data, int coupling, double erp) = delete;
+  /// The dependent joint and its inputs are on `body`, the multibody of their tree (`where`).
+  CouplingConstraint(btMultiBody* body, const Model& model, const BodyLinks& where, Data& data, int coupling, double erp);
+  CouplingConstraint(btMultiBody* body, Model&& model, const BodyLinks& where, Data& data, int coupling, double erp) = delete;
 
   void createConstraintRows(btMultiBodyConstraintArray& rows, btMultiBodyJacobianData& data,
                             const btContactSolverInfo& info) override;
 
  private:
   const Model& model_;
+  const BodyLinks& where_;
   Data& data_;
   int coupling_;
   double erp_;

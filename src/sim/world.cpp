@@ -33,29 +33,75 @@ Integrator parse_integrator(const std::string& text) {
 void World::Impl::build_multibody() {
   const int n = static_cast<int>(model.bodies.size());
   const int motors = static_cast<int>(model.motors.size());
-  // A floating joint is simulated as the multibody's free base: on the root body, the one root.
-  offset = has_floating_root(model) ? 1 : 0;
-  for (const JointInfo& j : model.joints) {
-    if (j.type != JointType::Floating) continue;
-    if (j.body != 0)
-      throw Error(model.source + ": joint '" + j.name +
-                  "': a floating joint is simulated only at the root of the tree (the link every other one hangs from)");
-    for (int i = 1; i < n; ++i)
-      if (model.bodies[i].parent < 0)
-        throw Error(model.source + ": link '" + model.bodies[i].name + "' is attached to the world beside the floating link '" +
-                    model.bodies[0].name + "': a floating robot has one root");
-    if (motors > 0)
-      throw Error(model.source + ": joint '" + j.name + "': elastic joints on a floating robot cannot be simulated yet");
-    const Body& root = model.bodies[0];
-    if (!(root.mass > 0) || !(root.inertia.diagonal().array() > 0).all())
-      throw Error(model.source + ": link '" + root.name + "': a floating base needs a mass and an inertia of its own (give it 'inertial'), got mass " +
-                  format_number(root.mass));
+  // The trees: a body attached to the world starts one, every other body is in its parent's
+  // (compile orders parents first). Trees that a coupling joins (two gear wheels on the ground)
+  // share one multibody: a coupling's row acts inside one. A floating joint is simulated as its
+  // tree's free base, so it must be on a body attached to the world.
+  std::vector<int> root(n);
+  for (int i = 0; i < n; ++i) root[i] = model.bodies[i].parent < 0 ? i : root[model.bodies[i].parent];
+  std::vector<int> joined(n);  // union-find over the roots
+  for (int i = 0; i < n; ++i) joined[i] = i;
+  const auto find = [&](int r) {
+    while (joined[r] != r) r = joined[r] = joined[joined[r]];
+    return r;
+  };
+  const auto floating = [&](int body) {
+    const int j = model.bodies[body].joint;
+    return j >= 0 && model.joints[j].type == JointType::Floating;
+  };
+  for (const Coupling& cp : model.couplings)
+    for (int input : cp.inputs) {
+      const int a = find(root[model.joints[cp.joint].body]), b = find(root[model.joints[input].body]);
+      if (a == b) continue;
+      if (floating(a) || floating(b))
+        throw Error(model.source + ": joint '" + model.joints[cp.joint].name + "' follows joint '" + model.joints[input].name +
+                    "' of another robot, and one of them is free (a floating root): such a coupling cannot be simulated");
+      joined[std::max(a, b)] = std::min(a, b);
+    }
+  where.tree.assign(n, -1);
+  where.link.assign(n, -1);
+  std::vector<int> tree_of_root(n, -1);
+  for (int i = 0; i < n; ++i) {
+    const Body& b = model.bodies[i];
+    const int r = find(root[i]);
+    if (tree_of_root[r] < 0) {
+      tree_of_root[r] = static_cast<int>(trees.size());
+      trees.emplace_back();
+    }
+    where.tree[i] = tree_of_root[r];
+    if (b.parent < 0) ++trees[where.tree[i]].roots;
+    if (!floating(i)) continue;
+    const JointInfo& j = model.joints[b.joint];
+    if (b.parent >= 0)
+      throw Error(model.source + ": joint '" + j.name + "': a floating joint is simulated only on a link attached to the world (the root of a robot), not under link '" +
+                  model.bodies[b.parent].name + "'");
+    if (!(b.mass > 0) || !(b.inertia.diagonal().array() > 0).all())
+      throw Error(model.source + ": link '" + b.name + "': a floating base needs a mass and an inertia of its own (give it 'inertial'), got mass " +
+                  format_number(b.mass));
+    trees[where.tree[i]].floating_root = i;
   }
-  // A fixed, massless base at the world origin: every root body hangs from it by its b_att; so do
-  // the motors of elastic joints, after the bodies. Under a floating root the base is that body.
-  mb = std::make_unique<btMultiBody>(n - offset + motors, 0.0, btVector3(0, 0, 0), /*fixedBase=*/offset == 0,
-                                     /*canSleep=*/false);
-  mb->setBaseWorldTransform(btTransform::getIdentity());
+  for (int i = 0; i < n; ++i)
+    if (trees[where.tree[i]].floating_root != i) where.link[i] = trees[where.tree[i]].links++;
+  motor_tree.assign(motors, -1);
+  motor_links.assign(motors, -1);
+  for (int k = 0; k < motors; ++k) {
+    const JointInfo& j = model.joints[model.motors[k]];
+    Tree& t = trees[where.tree[j.body]];
+    if (t.floating_root >= 0)
+      throw Error(model.source + ": joint '" + j.name + "': elastic joints on a floating robot cannot be simulated yet");
+    motor_tree[k] = where.tree[j.body];
+    motor_links[k] = t.links++;
+  }
+  // A fixed, massless base at the world origin: every root body of the tree hangs from it by its
+  // b_att; so do the motors of its elastic joints, after the bodies. A floating tree's base is its
+  // root body.
+  for (Tree& t : trees) {
+    t.mb = std::make_unique<btMultiBody>(t.links, 0.0, btVector3(0, 0, 0), /*fixedBase=*/t.floating_root < 0,
+                                         /*canSleep=*/false);
+    t.mb->setBaseWorldTransform(btTransform::getIdentity());
+    t.omega.resize(t.links + 1);
+    t.vel.resize(t.links + 1);
+  }
   X_BC.assign(n, Eigen::Isometry3d::Identity());
   mass.assign(n, 0);
   inertia.assign(n, Eigen::Vector3d::Zero());
@@ -94,7 +140,8 @@ void World::Impl::build_multibody() {
     const Eigen::Vector3d p_CpPivot = X_PCp.inverse() * Eigen::Vector3d(b.X_PJ.translation());
     const btVector3 parent_com_to_pivot = to_bt(p_CpPivot);
     const btVector3 pivot_to_com = to_bt(Eigen::Vector3d(R_BC.transpose() * b.com));
-    if (i < offset) {
+    btMultiBody* mb = mb_of(i);
+    if (link(i) < 0) {
       mb->setBaseMass(mass[i]);
       mb->setBaseInertia(to_bt(moments));
       continue;
@@ -113,22 +160,25 @@ void World::Impl::build_multibody() {
                           pivot_to_com, true);
     }
   }
-  add_motors(motor_link(0));
-  // Bullet's defaults are not physical: no damping, no speed clamp below the divergence check.
-  mb->setLinearDamping(0);
-  mb->setAngularDamping(0);
-  mb->setMaxCoordinateVelocity(options.max_joint_velocity);
-  mb->setMaxAppliedImpulse(kMaxImpulse);
-  mb->setUseGyroTerm(true);
-  mb->useRK4Integration(options.integrator == Integrator::Rk4);
-  // Bullet checks pairs of one multibody only with self-collision on (and never parent and
-  // child); the group bits of add_colliders() then say which pairs.
-  int trees = 0;
-  for (const Body& b : model.bodies) trees += b.parent < 0;
-  mb->setHasSelfCollision(options.self_collision || trees > 1);
-  mb->finalizeMultiDof();
-  world->addMultiBody(mb.get());
-  stats.links = n - offset + motors;
+  add_motors();
+  for (Tree& t : trees) {
+    btMultiBody* mb = t.mb.get();
+    // Bullet's defaults are not physical: no damping, no speed clamp below the divergence check.
+    mb->setLinearDamping(0);
+    mb->setAngularDamping(0);
+    mb->setMaxCoordinateVelocity(options.max_joint_velocity);
+    mb->setMaxAppliedImpulse(kMaxImpulse);
+    mb->setUseGyroTerm(true);
+    mb->useRK4Integration(options.integrator == Integrator::Rk4);
+    // Bullet checks pairs of one multibody only with self-collision on (and never parent and
+    // child); the group bits of add_colliders() then say which pairs (robots joined by a
+    // coupling collide with each other).
+    mb->setHasSelfCollision(options.self_collision || t.roots > 1);
+    mb->finalizeMultiDof();
+    world->addMultiBody(mb);
+    stats.links += t.links;
+  }
+  stats.multibodies = static_cast<int>(trees.size());
   stats.motors = motors;
 }
 
@@ -136,13 +186,14 @@ void World::Impl::build_multibody() {
 // inertia about (along) its own axis: its kinetic energy is that of its own spin alone, as in
 // Spong's model, and gravity does no work on it (the rotor's centre of mass is on its axis, the
 // slider moves across gravity).
-void World::Impl::add_motors(int first_link) {
+void World::Impl::add_motors() {
   motor_inertia = Eigen::VectorXd::Zero(static_cast<int>(model.motors.size()));
-  for (size_t k = 0; k < model.motors.size(); ++k) {
+  for (int k = 0; k < static_cast<int>(model.motors.size()); ++k) {
     const JointInfo& j = model.joints[model.motors[k]];
-    const int link = first_link + static_cast<int>(k);
+    btMultiBody* mb = motor_mb(k);
+    const int link = motor_link(k);
     const double J = j.elastic->motor_inertia;
-    motor_inertia[static_cast<int>(k)] = J;
+    motor_inertia[k] = J;
     const btQuaternion identity(0, 0, 0, 1);
     const btVector3 zero(0, 0, 0);
     if (j.type == JointType::Prismatic) {
@@ -193,12 +244,15 @@ void World::Impl::add_colliders() {
     const int p = model.bodies[i].parent;
     tree_bit[i] = p < 0 ? 1 << (kFirstTreeBit + std::min(roots++, kTreeBits - 1)) : tree_bit[p];
     all_trees |= tree_bit[i];
+    // A free robot stands on the ground whatever the option says (robots on fixed bases stand on
+    // it without touching it, unless ground_touches_robot).
+    if (trees[where.tree[i]].floating_root >= 0) floating_trees |= tree_bit[i];
   }
   colliders.resize(n);
   for (int i = 0; i < n; ++i) {
     const int own = tree_bit[i];
-    const int mask = kObjectGroup | (all_trees & ~own) | (options.self_collision ? own : 0) |
-                     (options.ground_touches_robot ? kGroundGroup : 0);
+    const bool on_ground = options.ground_touches_robot || (own & floating_trees) != 0;
+    const int mask = kObjectGroup | (all_trees & ~own) | (options.self_collision ? own : 0) | (on_ground ? kGroundGroup : 0);
     const Body& b = model.bodies[i];
     // Collision geometry, or the visual geometry where a link gives none.
     const std::vector<Geometry>& geometry = !model.collision[i].empty() ? model.collision[i] : model.visual[i];
@@ -210,7 +264,8 @@ void World::Impl::add_colliders() {
     }
     const bool has_shape = compound->getNumChildShapes() > 0;
     if (!has_shape) compound->addChildShape(btTransform::getIdentity(), shapes.placeholder());
-    auto collider = std::make_unique<btMultiBodyLinkCollider>(mb.get(), link(i));
+    btMultiBody* mb = mb_of(i);
+    auto collider = std::make_unique<btMultiBodyLinkCollider>(mb, link(i));
     collider->setCollisionShape(compound);
     collider->setFriction(options.link_friction);
     collider->setUserIndex(i);
@@ -226,12 +281,12 @@ void World::Impl::add_colliders() {
   for (int k = 0; k < static_cast<int>(model.motors.size()); ++k) {
     btCompoundShape* compound = shapes.compound();
     compound->addChildShape(btTransform::getIdentity(), shapes.placeholder());
-    auto collider = std::make_unique<btMultiBodyLinkCollider>(mb.get(), motor_link(k));
+    auto collider = std::make_unique<btMultiBodyLinkCollider>(motor_mb(k), motor_link(k));
     collider->setCollisionShape(compound);
     collider->setUserIndex(n + k);
     collider->setUserIndex2(0);  // not a body of the model (it collides with nothing anyway)
     world->addCollisionObject(collider.get(), kRobotGroup, 0);
-    mb->getLink(motor_link(k)).m_collider = collider.get();
+    motor_mb(k)->getLink(motor_link(k)).m_collider = collider.get();
     colliders.push_back(std::move(collider));
   }
   stats.colliders = static_cast<int>(colliders.size());
@@ -241,10 +296,12 @@ void World::Impl::add_constraints() {
   // Dependent joints: a gear for q = m x + offset, klimt's coupling row for expressions.
   for (int c = 0; c < static_cast<int>(model.couplings.size()); ++c) {
     const Coupling& cp = model.couplings[c];
-    const int follower = link(model.joints[cp.joint].body);
+    const int follower_body = model.joints[cp.joint].body;  // its inputs are in its multibody
+    btMultiBody* mb = mb_of(follower_body);
+    const int follower = link(follower_body);
     if (cp.linear) {
       const int leader = link(model.joints[cp.inputs[0]].body);
-      auto gear = std::make_unique<btMultiBodyGearConstraint>(mb.get(), follower, mb.get(), leader, btVector3(0, 0, 0),
+      auto gear = std::make_unique<btMultiBodyGearConstraint>(mb, follower, mb, leader, btVector3(0, 0, 0),
                                                               btVector3(0, 0, 0), btMatrix3x3::getIdentity(),
                                                               btMatrix3x3::getIdentity());
       // Bullet holds qA' + ratio qB' = 0 and qA + ratio qB = target.
@@ -254,7 +311,7 @@ void World::Impl::add_constraints() {
       add_constraint(std::move(gear));
       ++stats.gear_constraints;
     } else {
-      auto row = std::make_unique<CouplingConstraint>(mb.get(), model, data, c, options.constraint_erp);
+      auto row = std::make_unique<CouplingConstraint>(mb, model, where, data, c, options.constraint_erp);
       add_constraint(std::move(row));
       ++stats.coupling_constraints;
     }
@@ -267,12 +324,12 @@ void World::Impl::add_constraints() {
       // Against the world: the closure frame is a world pose.
       std::unique_ptr<btMultiBodyConstraint> con;
       if (lc.fixed)
-        con = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), link(lc.body_b), nullptr, to_bt(Eigen::Vector3d(X_CbJ.translation())),
+        con = std::make_unique<btMultiBodyFixedConstraint>(mb_of(lc.body_b), link(lc.body_b), nullptr, to_bt(Eigen::Vector3d(X_CbJ.translation())),
                                                            to_bt(Eigen::Vector3d(lc.X_AF.translation())),
                                                            to_bt(Eigen::Matrix3d(X_CbJ.linear())),
                                                            to_bt(Eigen::Matrix3d(lc.X_AF.linear())));
       else
-        con = std::make_unique<btMultiBodyPoint2Point>(mb.get(), link(lc.body_b), nullptr,
+        con = std::make_unique<btMultiBodyPoint2Point>(mb_of(lc.body_b), link(lc.body_b), nullptr,
                                                        to_bt(Eigen::Vector3d(X_CbJ.translation())),
                                                        to_bt(Eigen::Vector3d(lc.X_AF.translation())));
       add_constraint(std::move(con));
@@ -280,13 +337,13 @@ void World::Impl::add_constraints() {
       const Eigen::Isometry3d X_CaF = X_BC[lc.body_a].inverse() * lc.X_AF;
       std::unique_ptr<btMultiBodyConstraint> con;
       if (lc.fixed)
-        con = std::make_unique<btMultiBodyFixedConstraint>(mb.get(), link(lc.body_a), mb.get(), link(lc.body_b),
+        con = std::make_unique<btMultiBodyFixedConstraint>(mb_of(lc.body_a), link(lc.body_a), mb_of(lc.body_b), link(lc.body_b),
                                                            to_bt(Eigen::Vector3d(X_CaF.translation())),
                                                            to_bt(Eigen::Vector3d(X_CbJ.translation())),
                                                            to_bt(Eigen::Matrix3d(X_CaF.linear())),
                                                            to_bt(Eigen::Matrix3d(X_CbJ.linear())));
       else
-        con = std::make_unique<btMultiBodyPoint2Point>(mb.get(), link(lc.body_a), mb.get(), link(lc.body_b),
+        con = std::make_unique<btMultiBodyPoint2Point>(mb_of(lc.body_a), link(lc.body_a), mb_of(lc.body_b), link(lc.body_b),
                                                        to_bt(Eigen::Vector3d(X_CaF.translation())),
                                                        to_bt(Eigen::Vector3d(X_CbJ.translation())));
       add_constraint(std::move(con));
@@ -297,7 +354,7 @@ void World::Impl::add_constraints() {
   for (const JointInfo& j : model.joints) {
     if (j.iv < 0 || !(std::isfinite(j.lower) || std::isfinite(j.upper))) continue;
     const double lower = std::isfinite(j.lower) ? j.lower : -1e9, upper = std::isfinite(j.upper) ? j.upper : 1e9;
-    auto limit = std::make_unique<JointLimitConstraint>(mb.get(), link(j.body), lower, upper);
+    auto limit = std::make_unique<JointLimitConstraint>(mb_of(j.body), link(j.body), lower, upper);
     add_constraint(std::move(limit));
     ++stats.limit_constraints;
   }
@@ -306,7 +363,7 @@ void World::Impl::add_constraints() {
   // otherwise, implicitly (a torque -friction sign(v) would chatter about rest).
   for (const JointInfo& j : model.joints) {
     if (!(j.friction > 0)) continue;
-    auto row = std::make_unique<btMultiBodyJointMotor>(mb.get(), link(j.body), 0.0, j.friction * options.dt);
+    auto row = std::make_unique<btMultiBodyJointMotor>(mb_of(j.body), link(j.body), 0.0, j.friction * options.dt);
     row->finalizeMultiDof();
     friction_rows.emplace_back(row.get(), static_cast<int>(&j - model.joints.data()));
     world->addMultiBodyConstraint(row.get());
@@ -350,8 +407,8 @@ void World::Impl::add_ground() {
   ground->setFriction(options.ground_friction);
   ground->setUserIndex(0);
   ground->setUserIndex2(kKindGround);
-  // The robot stands on the ground: its links do not collide with it, unless asked to.
-  world->addRigidBody(ground.get(), kGroundGroup, kObjectGroup | (options.ground_touches_robot ? kRobotGroup : 0));
+  // The robots stand on the ground: their links do not collide with it, unless asked to or free.
+  world->addRigidBody(ground.get(), kGroundGroup, kObjectGroup | (options.ground_touches_robot ? kRobotGroup : floating_trees));
 }
 
 World::World(const Model& model, const WorldOptions& options) : impl_(std::make_unique<Impl>(model, options)) {
@@ -383,15 +440,14 @@ World::World(const Model& model, const WorldOptions& options) : impl_(std::make_
   // robot itself, the ground where it touches the robot, objects (add_object turns it on).
   int roots = 0;
   for (const Body& b : model.bodies) roots += b.parent < 0;
-  s.world->detect_collisions = roots > 1 || options.self_collision || (options.ground && options.ground_touches_robot);
+  s.world->detect_collisions =
+      roots > 1 || options.self_collision || (options.ground && (options.ground_touches_robot || s.floating_trees != 0));
   s.q_all = Eigen::VectorXd::Zero(model.nq_all);
   s.v_all = Eigen::VectorXd::Zero(model.nv_all);
   s.tau = Eigen::VectorXd::Zero(model.nv);
   s.tau_link = Eigen::VectorXd::Zero(model.nv);
   s.motor_q = Eigen::VectorXd::Zero(static_cast<int>(model.motors.size()));
   s.motor_v = s.motor_q;
-  s.scratch_omega.resize(model.bodies.size() + model.motors.size() + 1);
-  s.scratch_vel.resize(model.bodies.size() + model.motors.size() + 1);
   set_state(model.q_initial, Eigen::VectorXd::Zero(model.nv));
 }
 
@@ -403,7 +459,7 @@ World::~World() {
   for (auto& o : s.objects) s.world->removeRigidBody(o->body.get());
   if (s.ground) s.world->removeRigidBody(s.ground.get());
   for (auto& c : s.colliders) s.world->removeCollisionObject(c.get());
-  s.world->removeMultiBody(s.mb.get());
+  for (auto& t : s.trees) s.world->removeMultiBody(t.mb.get());
 }
 
 const Model& World::model() const { return impl_->model; }
@@ -469,7 +525,7 @@ void World::attach(int index, FrameId frame) {
   const Eigen::Isometry3d X_WO = object_pose(index);
   const Eigen::Isometry3d X_CO = X_WC.inverse() * X_WO;
   o.attachment = std::make_unique<btMultiBodyFixedConstraint>(
-      s.mb.get(), s.link(body), o.body.get(), to_bt(Eigen::Vector3d(X_CO.translation())), btVector3(0, 0, 0),
+      s.mb_of(body), s.link(body), o.body.get(), to_bt(Eigen::Vector3d(X_CO.translation())), btVector3(0, 0, 0),
       to_bt(Eigen::Matrix3d(X_CO.linear())), btMatrix3x3::getIdentity());
   o.attachment->setMaxAppliedImpulse(kMaxImpulse);
   o.attachment->finalizeMultiDof();
@@ -498,7 +554,7 @@ int World::add_point_closure(int body_a, const Eigen::Vector3d& p_A, int body_b,
   const Eigen::Isometry3d X_a = body_pose(body_a), X_b = body_pose(body_b);
   const Eigen::Vector3d d_null = s.unmovable_offset(body_a, X_a * p_A, body_b, X_b * p_B);
   const Eigen::Vector3d p_B_held = p_B + X_b.linear().transpose() * d_null;
-  auto con = std::make_unique<btMultiBodyPoint2Point>(s.mb.get(), s.link(body_a), s.mb.get(), s.link(body_b),
+  auto con = std::make_unique<btMultiBodyPoint2Point>(s.mb_of(body_a), s.link(body_a), s.mb_of(body_b), s.link(body_b),
                                                       to_bt(Eigen::Vector3d(s.X_BC[body_a].inverse() * p_A)),
                                                       to_bt(Eigen::Vector3d(s.X_BC[body_b].inverse() * p_B_held)));
   s.add_constraint(std::move(con));

@@ -11,7 +11,8 @@ class World;
 
 struct WorldAccess {
   static btMultiBodyDynamicsWorld* bullet_world(World& world);
-  static btMultiBody* multibody(World& world);
+  /// The multibody of one tree of bodies under the world (one per robot; klimt::Error for none).
+  static btMultiBody* multibody(World& world, int tree = 0);
 };
 
 }  // namespace klimt::sim

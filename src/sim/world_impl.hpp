@@ -20,6 +20,7 @@
 
 #include "klimt/sim.hpp"
 #include "model/checks.hpp"
+#include "sim/constraints.hpp"
 #include "sim/shapes.hpp"
 
 namespace klimt::sim::world_detail {
@@ -114,14 +115,36 @@ struct World::Impl {
   std::unique_ptr<DynamicsWorld> world;
   ShapeStore shapes;
 
-  std::unique_ptr<btMultiBody> mb;
-  // A floating root (body 0) is the multibody's moving base: the other bodies are Bullet links
-  // one index down (offset 1), and the motors of elastic joints follow them.
-  int offset = 0;
-  int link(int body) const { return body - offset; }
-  int motor_link(int k) const { return static_cast<int>(model.bodies.size()) - offset + k; }
+  // One Bullet multibody per tree of bodies under the world (a robot with what is mounted on it),
+  // or per set of trees that couplings join.
+  // Each has a base of its own, fixed at the world origin (its root bodies hang from it by their
+  // b_att) or, for a floating root, that body itself, so any number of robots, fixed or free,
+  // share a world and collide as separate multibodies.
+  struct Tree {
+    std::unique_ptr<btMultiBody> mb;
+    int floating_root = -1;  // the body that is the moving base, or -1: a fixed base
+    int roots = 0;           // bodies attached to the world (robots joined by a coupling)
+    int links = 0;           // Bullet links: its bodies but a floating root, then its motors
+    std::vector<btVector3> omega, vel;  // compTreeLinkVelocities' workspace (base first)
+  };
+  std::vector<Tree> trees;
+  int floating_trees = 0;                    // the collision group bits of the free trees
+  BodyLinks where;                            // each body's tree and Bullet link
+  std::vector<int> motor_tree, motor_links;  // each elastic joint's motor: its tree and link
+  btMultiBody* mb_of(int body) const { return trees[where.tree[body]].mb.get(); }
+  int link(int body) const { return where.link[body]; }
+  btMultiBody* motor_mb(int k) const { return trees[motor_tree[k]].mb.get(); }
+  int motor_link(int k) const { return motor_links[k]; }
   btTransform link_transform(int body) const {
+    btMultiBody* mb = mb_of(body);
     return link(body) < 0 ? mb->getBaseWorldTransform() : mb->getLink(link(body)).m_cachedWorldTransform;
+  }
+  // Bullet's link transforms (and the colliders') brought up to the joint positions just set.
+  void update_transforms() {
+    for (Tree& t : trees) {
+      t.mb->forwardKinematics(scratch_q, scratch_m);
+      t.mb->updateCollisionObjectWorldTransforms(scratch_q, scratch_m);
+    }
   }
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
   std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
@@ -155,7 +178,6 @@ struct World::Impl {
   Stats stats;
   btAlignedObjectArray<btQuaternion> scratch_q;
   btAlignedObjectArray<btVector3> scratch_m;
-  std::vector<btVector3> scratch_omega, scratch_vel;
 
   // Caps the impulse, finalises and adds a constraint of the robot, and keeps it.
   void add_constraint(std::unique_ptr<btMultiBodyConstraint> c) {
@@ -172,7 +194,7 @@ struct World::Impl {
   }
 
   void build_multibody();
-  void add_motors(int first_link);
+  void add_motors();
   void check_springs() const;
   void add_colliders();
   void add_constraints();
@@ -187,6 +209,10 @@ struct World::Impl {
   bool feeds_forward() const;
   void rk4_step_with_constraint_forces();
   void check_divergence();
+  // Bullet's link velocities, per tree (Tree::omega, vel); omega and velocity read them by body.
+  void link_velocities();
+  Eigen::Vector3d omega(int body) const { return to_eigen(trees[where.tree[body]].omega[link(body) + 1]); }
+  Eigen::Vector3d velocity(int body) const { return to_eigen(trees[where.tree[body]].vel[link(body) + 1]); }
   void collect_contacts();
   std::string collider_name(const btCollisionObject* object) const;
 };

@@ -30,17 +30,16 @@ void World::set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
       s.set_base_state(j, s.data.q_all.data() + j.iq_all, v_all.data() + j.iv_all);
       continue;
     }
-    s.mb->setJointPos(s.link(j.body), s.data.q_all[j.iq_all]);
-    s.mb->setJointVel(s.link(j.body), v_all[j.iv_all]);
+    s.mb_of(j.body)->setJointPos(s.link(j.body), s.data.q_all[j.iq_all]);
+    s.mb_of(j.body)->setJointVel(s.link(j.body), v_all[j.iv_all]);
   }
   // Springs relaxed: each motor where its link is.
   for (size_t k = 0; k < m.motors.size(); ++k) {
     const JointInfo& j = m.joints[m.motors[k]];
-    s.mb->setJointPos(s.motor_link(static_cast<int>(k)), s.data.q_all[j.iq_all]);
-    s.mb->setJointVel(s.motor_link(static_cast<int>(k)), v_all[j.iv_all]);
+    s.motor_mb(static_cast<int>(k))->setJointPos(s.motor_link(static_cast<int>(k)), s.data.q_all[j.iq_all]);
+    s.motor_mb(static_cast<int>(k))->setJointVel(s.motor_link(static_cast<int>(k)), v_all[j.iv_all]);
   }
-  s.mb->forwardKinematics(s.scratch_q, s.scratch_m);
-  s.mb->updateCollisionObjectWorldTransforms(s.scratch_q, s.scratch_m);
+  s.update_transforms();
   s.read_state();
 }
 
@@ -53,11 +52,10 @@ void World::set_motor_state(const Eigen::Ref<const Eigen::VectorXd>& theta, cons
                 std::to_string(motors) + " elastic joints");
   if (!theta.allFinite() || !theta_dot.allFinite()) throw Error("simulation: the motor state is not finite");
   for (int k = 0; k < motors; ++k) {
-    s.mb->setJointPos(s.motor_link(k), theta[k]);
-    s.mb->setJointVel(s.motor_link(k), theta_dot[k]);
+    s.motor_mb(k)->setJointPos(s.motor_link(k), theta[k]);
+    s.motor_mb(k)->setJointVel(s.motor_link(k), theta_dot[k]);
   }
-  s.mb->forwardKinematics(s.scratch_q, s.scratch_m);
-  s.mb->updateCollisionObjectWorldTransforms(s.scratch_q, s.scratch_m);
+  s.update_transforms();
   s.read_state();
 }
 
@@ -79,12 +77,12 @@ void World::Impl::read_state() {
       read_base_state(j);
       continue;
     }
-    q_all[j.iq_all] = mb->getJointPos(link(j.body));
-    v_all[j.iv_all] = mb->getJointVel(link(j.body));
+    q_all[j.iq_all] = mb_of(j.body)->getJointPos(link(j.body));
+    v_all[j.iv_all] = mb_of(j.body)->getJointVel(link(j.body));
   }
   for (int k = 0; k < motor_q.size(); ++k) {
-    motor_q[k] = mb->getJointPos(motor_link(k));
-    motor_v[k] = mb->getJointVel(motor_link(k));
+    motor_q[k] = motor_mb(k)->getJointPos(motor_link(k));
+    motor_v[k] = motor_mb(k)->getJointVel(motor_link(k));
   }
 }
 
@@ -93,6 +91,7 @@ void World::Impl::read_state() {
 // centre of mass and the angular velocity, both in world axes.
 void World::Impl::set_base_state(const JointInfo& j, const double* q, const double* v) {
   const Body& b = model.bodies[j.body];
+  btMultiBody* mb = mb_of(j.body);
   const Eigen::Isometry3d X_WB = b.X_PJ * joint_motion(j, q);
   mb->setBaseWorldTransform(to_bt(Eigen::Isometry3d(X_WB * X_BC[j.body])));
   const Eigen::Matrix3d& R = X_WB.linear();
@@ -104,6 +103,7 @@ void World::Impl::set_base_state(const JointInfo& j, const double* q, const doub
 
 void World::Impl::read_base_state(const JointInfo& j) {
   const Body& b = model.bodies[j.body];
+  const btMultiBody* mb = mb_of(j.body);
   const Eigen::Isometry3d X_WB = to_eigen(mb->getBaseWorldTransform()) * X_BC[j.body].inverse();
   // The joint motion: X_PJ^-1 X_WB (the root hangs from the world by X_PJ).
   const Eigen::Isometry3d M = b.X_PJ.inverse() * X_WB;
@@ -229,7 +229,7 @@ Eigen::Vector3d World::Impl::unmovable_offset(int a, const Eigen::Vector3d& pa_W
 }
 
 void World::Impl::apply_torques() {
-  mb->clearForcesAndTorques();
+  for (Tree& t : trees) t.mb->clearForcesAndTorques();
   tau_all_applied.setZero();
   for (int ji : model.independent) {
     const JointInfo& j = model.joints[ji];
@@ -242,14 +242,15 @@ void World::Impl::apply_torques() {
     const Elastic& e = *j.elastic;
     const double spring = e.stiffness * (motor_q[k] - q_all[j.iq_all]) + e.damping * (motor_v[k] - v_all[j.iv_all]);
     tau_all_applied[j.iv_all] += spring;
-    mb->addJointTorque(motor_link(k), tau[j.iv] - spring);
+    motor_mb(k)->addJointTorque(motor_link(k), tau[j.iv] - spring);
   }
   if (has_losses) add_loss_torques();
   for (const JointInfo& j : model.joints) {
     if (j.type != JointType::Floating) {
-      mb->addJointTorque(link(j.body), tau_all_applied[j.iv_all]);
+      mb_of(j.body)->addJointTorque(link(j.body), tau_all_applied[j.iv_all]);
       continue;
     }
+    btMultiBody* mb = mb_of(j.body);
     // The root's generalised force, [force; torque about the body origin] in body axes, as a
     // force at the centre of mass and a torque about it in world axes.
     const Eigen::Matrix3d R = to_eigen(mb->getBaseWorldTransform()).linear() * X_BC[j.body].linear().transpose();
@@ -357,21 +358,21 @@ bool World::Impl::feeds_forward() const {
 // of velocity; the next probe sees it as a position error and corrects it.
 void World::Impl::rk4_step_with_constraint_forces() {
   apply_torques();
-  mb->useRK4Integration(false);
+  for (Tree& t : trees) t.mb->useRK4Integration(false);
   world->stepSimulation(options.dt, 0, options.dt);
   for (const JointInfo& j : model.joints) {
+    btMultiBody* mb = mb_of(j.body);
     ff_a_all[j.iv_all] = (mb->getJointVel(link(j.body)) - v_all[j.iv_all]) / options.dt;
     mb->setJointPos(link(j.body), q_all[j.iq_all]);
     mb->setJointVel(link(j.body), v_all[j.iv_all]);
   }
-  mb->forwardKinematics(scratch_q, scratch_m);
-  mb->updateCollisionObjectWorldTransforms(scratch_q, scratch_m);
+  update_transforms();
   gather_q(model, q_all, ff_q);
   detail::rnea_all(model, ff_data, ff_q, v_all, ff_a_all, options.gravity);
-  mb->clearForcesAndTorques();
-  for (const JointInfo& j : model.joints) mb->addJointTorque(link(j.body), ff_data.tau_all[j.iv_all]);
+  for (Tree& t : trees) t.mb->clearForcesAndTorques();
+  for (const JointInfo& j : model.joints) mb_of(j.body)->addJointTorque(link(j.body), ff_data.tau_all[j.iv_all]);
   for (const auto& c : constraints) world->removeMultiBodyConstraint(c.get());
-  mb->useRK4Integration(true);
+  for (Tree& t : trees) t.mb->useRK4Integration(true);
   world->stepSimulation(options.dt, 0, options.dt);
   for (const auto& c : constraints) world->addMultiBodyConstraint(c.get());
   if (model.couplings.empty()) return;
@@ -383,9 +384,8 @@ void World::Impl::rk4_step_with_constraint_forces() {
   gather_q(model, q_all, ff_q);
   expand_dependent(model, data, ff_q);
   for (const JointInfo& j : model.joints)
-    if (j.iq < 0) mb->setJointPos(link(j.body), data.q_all[j.iq_all]);
-  mb->forwardKinematics(scratch_q, scratch_m);
-  mb->updateCollisionObjectWorldTransforms(scratch_q, scratch_m);
+    if (j.iq < 0) mb_of(j.body)->setJointPos(link(j.body), data.q_all[j.iq_all]);
+  update_transforms();
 }
 
 double World::time() const { return impl_->time; }
@@ -442,16 +442,22 @@ double World::closure_residual() const {
   return worst;
 }
 
+// Bullet's own link velocities (base first, then the links) in each link's inertia frame, at its
+// centre of mass, from link caches brought up to the present joint positions first.
+void World::Impl::link_velocities() {
+  for (Tree& t : trees) {
+    t.mb->forwardKinematics(scratch_q, scratch_m);
+    t.mb->compTreeLinkVelocities(t.omega.data(), t.vel.data());
+  }
+}
+
 double World::energy() const {
   Impl& s = *impl_;
-  // Bullet's own link velocities (index 0 the base, then the links), in each link's frame, from
-  // link caches brought up to the present joint positions first.
-  s.mb->forwardKinematics(s.scratch_q, s.scratch_m);
-  s.mb->compTreeLinkVelocities(s.scratch_omega.data(), s.scratch_vel.data());
+  s.link_velocities();
   const Eigen::Vector3d g = s.options.gravity;
   double e = 0;
   for (int i = 0; i < static_cast<int>(s.model.bodies.size()); ++i) {
-    const Eigen::Vector3d w = to_eigen(s.scratch_omega[s.link(i) + 1]), v = to_eigen(s.scratch_vel[s.link(i) + 1]);
+    const Eigen::Vector3d w = s.omega(i), v = s.velocity(i);
     const Eigen::Vector3d p = to_eigen(s.link_transform(i).getOrigin());
     e += 0.5 * s.mass[i] * v.squaredNorm() + 0.5 * w.dot(s.inertia[i].cwiseProduct(w)) - s.mass[i] * g.dot(p);
   }
@@ -474,8 +480,7 @@ double World::energy() const {
 
 World::Momentum World::momentum() const {
   Impl& s = *impl_;
-  s.mb->forwardKinematics(s.scratch_q, s.scratch_m);
-  s.mb->compTreeLinkVelocities(s.scratch_omega.data(), s.scratch_vel.data());
+  s.link_velocities();
   Momentum out;
   double total = 0;
   const int n = static_cast<int>(s.model.bodies.size());
@@ -485,10 +490,9 @@ World::Momentum World::momentum() const {
   }
   if (total > 0) out.com /= total;
   for (int i = 0; i < n; ++i) {
-    // Bullet's velocities are in each link's inertia frame, at its centre of mass.
     const btTransform X = s.link_transform(i);
     const Eigen::Matrix3d R = to_eigen(X).linear();
-    const Eigen::Vector3d w = to_eigen(s.scratch_omega[s.link(i) + 1]), v = R * to_eigen(s.scratch_vel[s.link(i) + 1]);
+    const Eigen::Vector3d w = s.omega(i), v = R * s.velocity(i);
     out.p += s.mass[i] * v;
     out.L += (to_eigen(X.getOrigin()) - out.com).cross(s.mass[i] * v) + R * s.inertia[i].cwiseProduct(w);
   }
@@ -509,6 +513,11 @@ World::Stats World::stats() const { return impl_->stats; }
 namespace klimt::sim {
 
 btMultiBodyDynamicsWorld* WorldAccess::bullet_world(World& world) { return world.impl_->world.get(); }
-btMultiBody* WorldAccess::multibody(World& world) { return world.impl_->mb.get(); }
+btMultiBody* WorldAccess::multibody(World& world, int tree) {
+  auto& trees = world.impl_->trees;
+  if (tree < 0 || tree >= static_cast<int>(trees.size()))
+    throw Error("WorldAccess::multibody: no tree " + std::to_string(tree) + ", the world has " + std::to_string(trees.size()));
+  return trees[tree].mb.get();
+}
 
 }  // namespace klimt::sim

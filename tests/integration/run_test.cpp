@@ -136,7 +136,7 @@ TEST(Run, DemoGraspsCarriesAndPlacesTheBox) {
   EXPECT_LT(g["place_error"].get<double>(), 0.01);  // measured 9e-4
   EXPECT_TRUE(r["grasp_success"].get<bool>());
   // The arm tracks its plan; the fingers stop at the box (their error is the squeeze).
-  expect_tracking(r, {"a1", "a2", "a3", "a4", "a5", "a6"}, 0.01);
+  expect_tracking(r, {"arm.a1", "arm.a2", "arm.a3", "arm.a4", "arm.a5", "arm.a6"}, 0.01);
   // Contacts between the fingers and the box while it is carried (program entry 6).
   bool fingers = false;
   for (const json& p : r["motions"][5]["contacts"]["pairs"])
@@ -156,8 +156,8 @@ TEST(Run, DemoGraspsCarriesAndPlacesTheBox) {
   for (const char* f : {"joint_positions.png", "joint_velocities.png", "joint_torques.png", "tracking_error.png"})
     EXPECT_GT(fs::file_size(dir / f), 10000u) << f;
   const std::string csv = slurp(dir / "trajectory.csv");
-  EXPECT_EQ(csv.rfind("t,q_plan:a1,", 0), 0u);
-  EXPECT_NE(csv.find(",tau:f1_proximal"), std::string::npos);
+  EXPECT_EQ(csv.rfind("t,q_plan:arm.a1,", 0), 0u);  // ROBOT.JOINT: the scene has two robots
+  EXPECT_NE(csv.find(",tau:hand.f1_proximal"), std::string::npos);
   EXPECT_GT(std::count(csv.begin(), csv.end(), '\n'), 900);
 }
 
@@ -238,7 +238,7 @@ TEST(Run, PaperM1OnM2OpensAndCloses) {
   fs::path dir;
   const json r = run_scene("scenes/paper_m1_on_m2.yaml", "--no-video --no-plots", dir);
   ASSERT_FALSE(r.empty());
-  expect_tracking(r, {"bottom", "right", "left"}, 2e-3);  // measured 1.7e-4 at most
+  expect_tracking(r, {"m2.bottom", "m1.right", "m1.left"}, 2e-3);  // measured 1.7e-4 at most
   // left = -right, a gear row: measured 0, as in the unit test (1e-12 there).
   EXPECT_LT(r["residuals"]["coupling"].get<double>(), 1e-9);
   EXPECT_TRUE(r["video"].is_null());
@@ -277,13 +277,13 @@ TEST(Run, TwoArmsOnTheGroundHandAPartOver) {
   ASSERT_EQ(r["robots"].size(), 2u);
   EXPECT_TRUE(r["robots"][1]["mounted_on"].is_null());
   EXPECT_EQ(r["robots"][1]["tcp"], "right/flange");
-  EXPECT_EQ(r["robots"][1]["joints"][0], "right/a1");
+  EXPECT_EQ(r["robots"][1]["joints"][0], "right.a1");
   ASSERT_EQ(r["grasps"].size(), 2u);
   EXPECT_EQ(r["grasps"][0]["robot"], "left");
   EXPECT_EQ(r["grasps"][1]["robot"], "right");
   EXPECT_TRUE(r["grasp_success"].get<bool>());
   EXPECT_LT(r["grasps"][1]["place_error"].get<double>(), 3e-3);  // measured 6.5e-4
-  expect_tracking(r, {"a1", "a2", "a3", "right/a1", "right/a2", "right/a3"}, 0.02);
+  expect_tracking(r, {"left.a1", "left.a2", "left.a3", "right.a1", "right.a2", "right.a3"}, 0.02);
   // The robots collide with each other (one multibody, a group per robot): the cell is laid out
   // so that they never touch.
   for (const json& mo : r["motions"])
@@ -297,7 +297,8 @@ TEST(Run, TwoArmsOnTheGroundHandAPartOver) {
   std::vector<std::string> head;
   for (std::stringstream ss(line); std::getline(ss, line, ',');) head.push_back(line);
   const auto col = [&](const std::string& name) { return std::find(head.begin(), head.end(), name) - head.begin(); };
-  const long left = col("q_plan:a2"), right = col("q_plan:right/a2");
+  // Each arm's joints under its own name in the scene (the assembly renamed the right one's).
+  const long left = col("q_plan:left.a2"), right = col("q_plan:right.a2");
   ASSERT_LT(left, static_cast<long>(head.size()));
   ASSERT_LT(right, static_cast<long>(head.size()));
   std::vector<std::vector<double>> rows;
@@ -475,7 +476,7 @@ TEST(Run, SharedRealRobotUr5WithRobotiq) {
   fs::path dir;
   const json r = run_scene("scenes/ur5_robotiq.yaml", "--no-video --no-plots", dir);
   ASSERT_FALSE(r.empty());
-  expect_tracking(r, {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "finger_joint"}, 0.005);
+  expect_tracking(r, {"ur5.shoulder_pan_joint", "ur5.shoulder_lift_joint", "ur5.elbow_joint", "ur5.wrist_1_joint", "gripper.finger_joint"}, 0.005);
   EXPECT_EQ(r["robots"][1]["mounted_on"], "ur5");
   EXPECT_EQ(r["robots"][0]["tcp"], "grasp");
 }

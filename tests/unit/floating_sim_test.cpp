@@ -182,6 +182,92 @@ bases: [{name: a, origin: {xyz: [0, 0, 0.5]}}, {name: b, origin: {xyz: [0.4, 0, 
   // collided: a robot's own links do not) and pushed it on.
   EXPECT_GT(world.q()[b], 0.1);
   EXPECT_GT(world.q()[a], 0.38);
+  EXPECT_EQ(world.stats().multibodies, 2);
+}
+
+// Two wheels on their own axes in the world, one geared to the other: two trees that a coupling
+// joins are one multibody (a coupling's row acts inside one), and the follower turns with the
+// driven wheel.
+TEST(WorkCell, TreesJoinedByACouplingShareAMultibody) {
+  const Model m = compile(read_yaml_robot(R"(
+name: gears
+links:
+  - {name: wheel, joint: {type: revolute, axis: [0, 0, 1]}, inertial: {mass: 1, inertia: [0.01, 0.01, 0.02, 0, 0, 0]}}
+  - {name: pinion, joint: {type: revolute, axis: [0, 0, 1]}, depends: {on: wheel, multiplier: -2},
+     inertial: {mass: 0.5, inertia: [0.005, 0.005, 0.01, 0, 0, 0]}}
+  - {name: other, joint: {type: revolute, axis: [0, 0, 1]}, inertial: {mass: 1, inertia: [0.01, 0.01, 0.02, 0, 0, 0]}}
+bases: [{name: wheel}, {name: pinion, origin: {xyz: [0.3, 0, 0]}}, {name: other, origin: {xyz: [2, 0, 0]}}]
+)", "gears.yaml"));
+  sim::WorldOptions o;
+  o.ground = false;
+  sim::World world(m, o);
+  EXPECT_EQ(world.stats().multibodies, 2);  // wheel and pinion; the other wheel alone
+  Eigen::VectorXd tau = Eigen::VectorXd::Zero(m.nv);
+  tau[m.joints[m.joint_index("wheel")].iv] = 0.1;
+  for (int k = 0; k < 500; ++k) {
+    world.set_torque(tau);
+    world.step();
+  }
+  const double wheel = world.q_all()[m.joints[m.joint_index("wheel")].iq_all];
+  EXPECT_GT(wheel, 0.05);
+  EXPECT_NEAR(world.q_all()[m.joints[m.joint_index("pinion")].iq_all], -2 * wheel, 1e-6);
+  EXPECT_EQ(world.q_all()[m.joints[m.joint_index("other")].iq_all], 0.0);
+}
+
+// Each robot of a cell is a multibody of its own, so free robots stand beside fixed ones: two
+// free bodies and a fixed arm in one world (one tree each). Without gravity the arm swings into
+// the first free body and pushes it; under gravity both free bodies fall exactly as Bullet's
+// semi-implicit Euler integrates a free fall, z_n = z_0 - g dt^2 n (n + 1) / 2, while the arm,
+// turning about the vertical, stays where it is.
+TEST(WorkCell, FreeRobotsBesideAFixedOneAreMultibodiesOfTheirOwn) {
+  const Model m = compile(read_yaml_robot(R"(
+name: cell
+links:
+  - {name: crate, joint: {type: floating}, inertial: {mass: 2, inertia: [0.01, 0.01, 0.01, 0, 0, 0]},
+     collision: [{box: [0.1, 0.1, 0.1]}]}
+  - {name: drone, joint: {type: floating}, inertial: {mass: 1, inertia: [0.01, 0.01, 0.01, 0, 0, 0]},
+     collision: [{sphere: 0.05}], successors: [{name: rotor, origin: {xyz: [0, 0, 0.06]}}]}
+  - {name: rotor, joint: {type: revolute, axis: [0, 0, 1]}, inertial: {mass: 0.1, inertia: [0.001, 0.001, 0.002, 0, 0, 0]}}
+  - {name: swing, joint: {type: revolute, axis: [0, 0, 1]}, inertial: {mass: 1, com: [0.25, 0, 0], inertia: [0.001, 0.02, 0.02, 0, 0, 0]},
+     collision: [{box: [0.5, 0.04, 0.04], origin: {xyz: [0.25, 0, 0]}}]}
+bases: [{name: crate, origin: {xyz: [0.3, 0.3, 0.5]}}, {name: drone, origin: {xyz: [-2, 0, 1]}}, {name: swing, origin: {xyz: [0, 0, 0.5]}}]
+)", "cell.yaml"));
+  const int crate = m.body_index("crate"), drone = m.body_index("drone");
+  {
+    sim::WorldOptions o;
+    o.ground = false;
+    o.gravity.setZero();
+    sim::World world(m, o);
+    EXPECT_EQ(world.stats().multibodies, 3);
+    EXPECT_EQ(world.stats().links, 2);  // the free bodies are their multibodies' bases
+    Eigen::VectorXd tau = Eigen::VectorXd::Zero(m.nv);
+    tau[m.joints[m.joint_index("swing")].iv] = 0.5;
+    bool touched = false;
+    for (int k = 0; k < 1500; ++k) {
+      world.set_torque(tau);
+      world.step();
+      for (const sim::Contact& c : world.contacts())
+        touched = touched || (c.body_a == "link 'swing'" && c.body_b == "link 'crate'") ||
+                  (c.body_a == "link 'crate'" && c.body_b == "link 'swing'");
+    }
+    EXPECT_TRUE(touched);
+    // The swing turned counter-clockwise into the crate at 45 degrees and pushed it away from the
+    // axis; the drone, far away, never moved.
+    const Eigen::Vector3d c = world.body_pose(crate).translation();
+    EXPECT_GT(Eigen::Vector2d(c.x(), c.y()).norm(), 0.5) << c.transpose();  // from 0.42
+    EXPECT_EQ(world.body_pose(drone).translation(), Eigen::Vector3d(-2, 0, 1));
+  }
+  {
+    sim::WorldOptions o;
+    o.ground = false;
+    sim::World world(m, o);
+    const long n = 500;
+    for (long k = 0; k < n; ++k) world.step();
+    const double fall = 9.80665 * o.dt * o.dt * n * (n + 1) / 2;
+    EXPECT_NEAR(world.body_pose(crate).translation().z(), 0.5 - fall, 1e-9);
+    EXPECT_NEAR(world.body_pose(drone).translation().z(), 1.0 - fall, 1e-9);
+    EXPECT_EQ(world.q()[m.joints[m.joint_index("swing")].iq], 0.0);
+  }
 }
 
 TEST(FloatingSim, AFloatingJointOffTheRootIsRefused) {
@@ -192,7 +278,7 @@ links:
   - {name: b, joint: {type: floating}, inertial: {mass: 1, inertia: [1, 1, 1, 0, 0, 0]}}
 bases: [{name: a}]
 )", "two.yaml"));
-  test::expect_error([&] { sim::World w(m, sim::WorldOptions{}); }, {"two.yaml", "joint 'b'", "only at the root"});
+  test::expect_error([&] { sim::World w(m, sim::WorldOptions{}); }, {"two.yaml", "joint 'b'", "only on a link attached to the world", "not under link 'a'"});
   // Bullet inverts a free base's own inertia: a root without one is refused, named.
   const Model bare = compile(read_yaml_robot(R"(
 name: bare
