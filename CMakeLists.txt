@@ -125,6 +125,7 @@ endif()
 pkg_check_modules(KLIMT_BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 add_library(klimt_sim
   src/sim/shapes.cpp
+  src/sim/collision_query.cpp
   src/sim/constraints.cpp
   src/sim/world.cpp
   src/sim/world_step.cpp

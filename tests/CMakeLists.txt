@@ -41,7 +41,7 @@ klimt_test(unit_tests
 )
 target_link_libraries(unit_tests PRIVATE ZLIB::ZLIB)  # cad_unit_test writes a gzip'd VRML file
 # The Bullet simulation against closed-form answers (physical validation).
-klimt_test(sim_tests unit/sim_test.cpp unit/joint_dynamics_test.cpp unit/floating_sim_test.cpp)
+klimt_test(sim_tests unit/sim_test.cpp unit/joint_dynamics_test.cpp unit/floating_sim_test.cpp unit/collision_query_test.cpp)
 target_link_libraries(sim_tests PRIVATE klimt::sim)
 if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   klimt_test(conformance_tests conformance/robots_test.cpp conformance/library_conformance_test.cpp)

@@ -93,6 +93,9 @@ struct SceneSimulation {
     std::string where;
   };
   std::vector<Gain> gains;
+  /// Where `self_collision_ignore` (world.self_collision_ignore: link names of the assembly) is
+  /// written, for the message naming a link that is not there.
+  std::string self_collision_ignore_where;
   double settle = 0.5;        ///< s simulated after the program ends
   double record_rate = 100;   ///< Hz of trajectory.csv, the plots and the metrics; 0: every step
 };

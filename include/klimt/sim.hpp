@@ -79,7 +79,15 @@ struct WorldOptions {
   bool ground_touches_robot = false;
   double ground_height = 0;
   double ground_friction = 0.8;
-  bool self_collision = false;               ///< between links that are not adjacent
+  /// Collisions between the links of one robot that are neither parent nor child of each other
+  /// (off by default: on, Bullet's compound pairs allocate in the step), except the pairs that touch (closer than 1 mm) in the model's initial configuration (parts
+  /// of one wrist, a gripper's base in its flange), the two bodies of a loop closure, the links
+  /// of one coupled mechanism (a gripper's mimic fingers) and the pairs in
+  /// self_collision_ignore; World::Stats::self_collision_ignored counts them.
+  bool self_collision = false;
+  /// Pairs of links (names in the model) whose collisions are left out; klimt::Error for a name
+  /// that is no link of the model.
+  std::vector<std::pair<std::string, std::string>> self_collision_ignore;
   /// N m s/rad (N s/m) on every joint in place of the robot file's own damping; unset: each
   /// joint's own (JointInfo::damping). Friction and armature always come from the file.
   std::optional<double> joint_damping;
@@ -215,6 +223,9 @@ class World {
     int links = 0, colliders = 0, gear_constraints = 0, coupling_constraints = 0,
         closure_constraints = 0, limit_constraints = 0, friction_constraints = 0;
     int motors = 0;  ///< links added for the motors of elastic joints
+    /// Pairs of a robot's own links left out of self-collision: touching in the initial
+    /// configuration, or listed in WorldOptions::self_collision_ignore.
+    int self_collision_ignored = 0;
   };
   Stats stats() const;
 

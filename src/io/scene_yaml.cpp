@@ -308,7 +308,7 @@ class SceneReader {
   void simulation(const YAML::Node& n, SceneSimulation& s) const {
     keys(n, "simulation", {"dt", "controller", "omega", "zeta", "gains", "settle", "record_rate", "gravity", "ground",
                            "ground_height", "ground_friction", "joint_damping", "link_friction", "self_collision",
-                           "solver_iterations", "divergence_speed"});
+                           "self_collision_ignore", "solver_iterations", "divergence_speed"});
     sim::WorldOptions& w = s.world;
     if (n["dt"]) {
       w.dt = positive(n["dt"], "simulation dt");
@@ -332,6 +332,15 @@ class SceneReader {
     if (n["joint_damping"]) w.joint_damping = non_negative(n["joint_damping"], "simulation joint_damping");
     if (n["link_friction"]) w.link_friction = non_negative(n["link_friction"], "simulation link_friction");
     if (n["self_collision"]) w.self_collision = flag(n["self_collision"], "simulation self_collision");
+    if (const YAML::Node& ig = n["self_collision_ignore"]) {
+      const std::string what = "simulation self_collision_ignore";
+      if (!ig.IsSequence()) fail(ig, what + ": a list of link pairs, [[LINK, LINK], ...]");
+      for (const YAML::Node& pair : ig) {
+        if (!pair.IsSequence() || pair.size() != 2) fail(pair, what + ": each entry is a pair of link names, [LINK, LINK]");
+        w.self_collision_ignore.emplace_back(str(pair[0], what), str(pair[1], what));
+      }
+      s.self_collision_ignore_where = where(ig);
+    }
     if (n["solver_iterations"]) {
       const double it = positive(n["solver_iterations"], "simulation solver_iterations");
       if (it != std::floor(it) || it > 10000) fail(n["solver_iterations"], "simulation solver_iterations must be a whole number up to 10000");

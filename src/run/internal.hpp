@@ -10,22 +10,9 @@
 
 namespace klimt::run {
 
-/// An oriented box: centre pose and half extents.
-struct Obb {
-  Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
-  Eigen::Vector3d half = Eigen::Vector3d::Zero();
-};
-
-/// The bounding box of a geometry (in its own frame, from its origin); meshes by their bounds.
-/// Returns false when the geometry has no extent that can be bounded; throws klimt::Error for a
-/// mesh that cannot be read.
-bool geometry_box(const Geometry& g, Obb& box_in_frame);
-
-/// How deep two boxes overlap (the smallest overlap over the separating axes); <= 0: apart.
-double overlap(const Obb& a, const Obb& b);
-
-/// Checks the planned reference for moving links that run into static objects or the ground.
-/// Throws klimt::Error naming the program entry, the time, the link and the object.
+/// Checks the start (robots apart, each free of itself) and the planned reference (moving links
+/// against static objects and the ground) with the simulation's collision shapes. Throws
+/// klimt::Error naming the program entry, the time, the links or the object.
 void check_collisions(const Scene& scene, const Assembly& assembly, const ScenePlan& plan,
                       const std::vector<Eigen::Isometry3d>& object_poses);
 

@@ -29,7 +29,7 @@ Status Service::CreateWorld(ServerContext* ctx, const pb::CreateWorldRequest* re
       wo.gravity = to_vector3(o.gravity(), "CreateWorld: options.gravity", wo.gravity);
       wo.ground = !o.no_ground();
       wo.ground_touches_robot = o.ground_touches_robot();
-      wo.self_collision = o.self_collision();
+      if (o.has_self_collision()) wo.self_collision = o.self_collision();
       sim::ControllerOptions co;
       if (!req->controller().kind().empty()) co.kind = sim::parse_controller(req->controller().kind());
       if (req->controller().omega() > 0) co.omega = req->controller().omega();

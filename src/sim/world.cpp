@@ -15,6 +15,7 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
+#include "sim/collision_query.hpp"
 #include "sim/constraints.hpp"
 #include "sim/world_impl.hpp"
 
@@ -292,6 +293,27 @@ void World::Impl::add_colliders() {
   stats.colliders = static_cast<int>(colliders.size());
 }
 
+// The pairs of a robot's own links that self-collision leaves out: those that touch in the
+// initial configuration (a gripper's base in its flange, the shells of one wrist: always touching,
+// they would push the robot apart), found with the same shapes, and those the options list.
+void World::Impl::set_up_self_collision() {
+  const int n = static_cast<int>(model.bodies.size());
+  if (!options.self_collision) return;
+  constexpr double kTouching = 1e-3;  // m: closer than this counts as touching
+  self_ignore = self_collision_exclusions(model, -kTouching);
+  for (const auto& [a, b] : options.self_collision_ignore) {
+    const int ia = model.body_index(a), ib = model.body_index(b);
+    for (const auto& [name, index] : {std::pair{a, ia}, std::pair{b, ib}})
+      if (index < 0) throw Error(model.source + ": self_collision_ignore: the model '" + model.name + "' has no link '" + name + "'");
+    self_ignore[ia * n + ib] = self_ignore[ib * n + ia] = 1;
+  }
+  for (int i = 0; i < n; ++i)
+    for (int k = i + 1; k < n; ++k) stats.self_collision_ignored += self_ignore[i * n + k];
+  self_filter.ignore = &self_ignore;
+  self_filter.bodies = n;
+  broadphase.getOverlappingPairCache()->setOverlapFilterCallback(&self_filter);
+}
+
 void World::Impl::add_constraints() {
   // Dependent joints: a gear for q = m x + offset, klimt's coupling row for expressions.
   for (int c = 0; c < static_cast<int>(model.couplings.size()); ++c) {
@@ -432,6 +454,7 @@ World::World(const Model& model, const WorldOptions& options) : impl_(std::make_
   info.m_timeStep = options.dt;
   s.check_springs();
   s.build_multibody();
+  s.set_up_self_collision();
   s.add_colliders();
   s.add_constraints();
   s.set_up_losses();

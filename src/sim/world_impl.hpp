@@ -69,6 +69,21 @@ class DynamicsWorld : public btMultiBodyDynamicsWorld {
   }
 };
 
+// Bullet's group and mask test, and then the pairs of a robot's own links that self-collision
+// leaves out (World::Impl::self_ignore, body a * bodies + body b).
+struct SelfCollisionFilter : btOverlapFilterCallback {
+  const std::vector<char>* ignore = nullptr;
+  int bodies = 0;
+  bool needBroadphaseCollision(btBroadphaseProxy* p0, btBroadphaseProxy* p1) const override {
+    if (!(p0->m_collisionFilterGroup & p1->m_collisionFilterMask) || !(p1->m_collisionFilterGroup & p0->m_collisionFilterMask))
+      return false;
+    const auto* a = static_cast<const btCollisionObject*>(p0->m_clientObject);
+    const auto* b = static_cast<const btCollisionObject*>(p1->m_clientObject);
+    if (a->getUserIndex2() != kKindLink || b->getUserIndex2() != kKindLink || !ignore) return true;
+    return !(*ignore)[static_cast<size_t>(a->getUserIndex()) * bodies + b->getUserIndex()];
+  }
+};
+
 // The independent coordinates from all of them (a floating joint's seven at once). No allocation.
 inline void gather_q(const Model& m, const Eigen::VectorXd& q_all, Eigen::Ref<Eigen::VectorXd> q) {
   for (int ji : m.independent) {
@@ -114,6 +129,8 @@ struct World::Impl {
   btMultiBodyConstraintSolver solver;
   std::unique_ptr<DynamicsWorld> world;
   ShapeStore shapes;
+  std::vector<char> self_ignore;  // pairs of bodies left out of self-collision (both orders)
+  SelfCollisionFilter self_filter;
 
   // One Bullet multibody per tree of bodies under the world (a robot with what is mounted on it),
   // or per set of trees that couplings join.
@@ -197,6 +214,7 @@ struct World::Impl {
   void add_motors();
   void check_springs() const;
   void add_colliders();
+  void set_up_self_collision();
   void add_constraints();
   void add_ground();
   void read_state();

@@ -127,6 +127,8 @@ TEST(SceneErrors, EveryMessageNamesItsLine) {
       {kHead + "simulation: {controller: magic}\n", "magic", 5},
       {kHead + "simulation: {solver_iterations: 2.5}\n", "whole number up to 10000", 5},
       {kHead + "simulation: {self_collision: maybe}\n", "must be true or false", 5},
+      {kHead + "simulation: {self_collision_ignore: [a, b]}\n", "each entry is a pair of link names", 5},
+      {kHead + "simulation: {self_collision_ignore: {a: b}}\n", "a list of link pairs", 5},
       {kHead + "simulation: {gains: 5}\n", "simulation gains: a list", 5},
       {kHead + "simulation:\n  gains:\n    - {robot: arm, kp: 1}\n", "gain: needs 'joint'", 7},
       {kHead + "simulation:\n  gains:\n    - {robot: arm, joint: a1}\n", "give kp, kd or both", 7},

@@ -253,18 +253,5 @@ program:
   EXPECT_DOUBLE_EQ(q[2], 0.4);
 }
 
-TEST(SceneGeometry, BoxOverlapBySeparatingAxes) {
-  run::Obb a, b;
-  a.half = b.half = Eigen::Vector3d(0.5, 0.5, 0.5);
-  b.X_WB.translation() = Eigen::Vector3d(0.9, 0, 0);
-  EXPECT_NEAR(run::overlap(a, b), 0.1, 1e-12);
-  b.X_WB.translation() = Eigen::Vector3d(1.2, 0, 0);
-  EXPECT_NEAR(run::overlap(a, b), -0.2, 1e-12);
-  // Turned 45 degrees about z: its corner reaches 0.5 sqrt(2) towards a.
-  b.X_WB.linear() = Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  b.X_WB.translation() = Eigen::Vector3d(1.1, 0, 0);
-  EXPECT_NEAR(run::overlap(a, b), 0.5 + 0.5 * std::sqrt(2.0) - 1.1, 1e-9);
-}
-
 }  // namespace
 }  // namespace klimt
