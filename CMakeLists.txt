@@ -125,6 +125,7 @@ endif()
 pkg_check_modules(KLIMT_BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 add_library(klimt_sim
   src/sim/shapes.cpp
+  src/sim/decompose.cpp
   src/sim/constraints.cpp
   src/sim/world.cpp
   src/sim/world_step.cpp
@@ -134,7 +135,13 @@ add_library(klimt_sim
 add_library(klimt::sim ALIAS klimt_sim)
 target_include_directories(klimt_sim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(klimt_sim PRIVATE ${KLIMT_WARNINGS})
-target_link_libraries(klimt_sim PUBLIC klimt::core PRIVATE PkgConfig::KLIMT_BULLET)
+# Convex decomposition of concave mesh colliders: HACD from Bullet's extras (Debian
+# libbullet-extras-dev ships the library without a .pc file; its Real is double in either build).
+# Large meshes are simplified for it first by meshoptimizer (as the renderer's levels of detail).
+find_library(KLIMT_HACD_LIBRARY NAMES HACD-float64 REQUIRED)
+find_package(meshoptimizer REQUIRED CONFIG)
+target_link_libraries(klimt_sim PUBLIC klimt::core PRIVATE PkgConfig::KLIMT_BULLET ${KLIMT_HACD_LIBRARY}
+                      meshoptimizer::meshoptimizer)
 
 # klimt::render — offscreen rendering (OSMesa, assimp, libpng, libav*), see render/CMakeLists.txt
 add_subdirectory(render)

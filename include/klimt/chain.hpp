@@ -82,6 +82,12 @@ struct Inertial {
   std::array<double, 6> inertia{0, 0, 0, 0, 0, 0};
 };
 
+/// How the simulator turns a mesh into a collider (issue 11). Auto: a concave mesh (its volume
+/// clearly below its convex hull's) becomes several convex pieces (HACD, cached per file), a
+/// convex one its hull. Hull: always the one convex hull of all its vertices (cheaper, but a cup
+/// or a finger collides as its hull). Set per robot: `collision: {decompose: auto|hull}`.
+enum class MeshCollider { Auto, Hull };
+
 /// Visual or collision geometry (part of E), placed in the link frame.
 struct Geometry {
   enum class Kind { Box, Cylinder, Sphere, Capsule, Mesh };
@@ -97,6 +103,7 @@ struct Geometry {
   std::optional<Eigen::Vector4d> color;            ///< rgba
   std::string material;
   Origin origin;
+  MeshCollider collider = MeshCollider::Auto;      ///< meshes in the simulator
 };
 
 /// The set D of a link: j_value = d_fct(values of the links named in `on`).
@@ -254,6 +261,9 @@ bool is_sub_chain(const Chain& sub, const Chain& chain);
 bool equal(const Chain& a, const Chain& b);
 /// True sub chain: sub chain and not equal.
 bool is_true_sub_chain(const Chain& sub, const Chain& chain);
+/// Sets how the simulator makes colliders of every mesh of the chain (visual geometry included:
+/// a link without collision geometry collides with its visual one).
+void set_mesh_collider(Chain& chain, MeshCollider collider);
 /// Junction (B1 u B2, L1 u L2). Elements present in both must be equal; a name that means two
 /// different things is an error.
 Chain junction(const Chain& a, const Chain& b);

@@ -94,7 +94,7 @@ bool equal_geometry(const Geometry& a, const Geometry& b) {
     // Compare the files meant, not how the reference was spelled.
     const std::string& fa = a.mesh_path.empty() ? a.mesh_uri : a.mesh_path;
     const std::string& fb = b.mesh_path.empty() ? b.mesh_uri : b.mesh_path;
-    if (fa != fb || !near(a.scale, b.scale)) return false;
+    if (fa != fb || !near(a.scale, b.scale) || a.collider != b.collider) return false;
   }
   if (a.color.has_value() != b.color.has_value()) return false;
   if (a.color && (*a.color - *b.color).cwiseAbs().maxCoeff() > kTol) return false;
@@ -188,6 +188,12 @@ bool is_sub_chain(const Chain& sub, const Chain& chain) {
 }
 
 bool equal(const Chain& a, const Chain& b) { return is_sub_chain(a, b) && is_sub_chain(b, a); }
+
+void set_mesh_collider(Chain& chain, MeshCollider collider) {
+  for (Link& l : chain.links)
+    for (auto* list : {&l.ext.visual, &l.ext.collision})
+      for (Geometry& g : *list) g.collider = collider;
+}
 
 bool is_true_sub_chain(const Chain& sub, const Chain& chain) {
   return is_sub_chain(sub, chain) && !is_sub_chain(chain, sub);

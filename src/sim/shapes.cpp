@@ -1,28 +1,9 @@
 #include "sim/shapes.hpp"
 
-#include <BulletCollision/CollisionShapes/btShapeHull.h>
-
 #include "klimt/error.hpp"
 #include "klimt/check.hpp"
-#include "io/mesh_file.hpp"
 
 namespace klimt::sim {
-
-std::vector<btVector3> read_mesh_vertices(const std::string& path, const Eigen::Vector3d& scale,
-                                          const std::string& context) {
-  // The one mesh loader (src/io/mesh_file.hpp) that the renderer uses too.
-  io::MeshData mesh;
-  try {
-    mesh = io::read_mesh_file(path, scale);
-  } catch (const Error& e) {
-    throw Error(context + ": " + e.what());
-  }
-  std::vector<btVector3> vertices;
-  vertices.reserve(mesh.positions.size());
-  for (const Eigen::Vector3f& p : mesh.positions) vertices.emplace_back(p.x(), p.y(), p.z());
-  if (vertices.size() < 4) throw Error(context + ": mesh '" + path + "' has fewer than 4 vertices");
-  return vertices;
-}
 
 btCollisionShape* ShapeStore::keep(btCollisionShape* shape) {
   shapes_.emplace_back(shape);
@@ -36,6 +17,32 @@ btCompoundShape* ShapeStore::compound() {
 }
 
 btCollisionShape* ShapeStore::placeholder() { return keep(new btSphereShape(1e-3)); }
+
+btCollisionShape* ShapeStore::mesh(const Geometry& g, const std::string& context) {
+  const auto key = std::make_tuple(g.mesh_path, g.scale.x(), g.scale.y(), g.scale.z(), g.collider);
+  if (const auto it = meshes_.find(key); it != meshes_.end()) return it->second;
+  const MeshPieces m = mesh_pieces(g.mesh_path, g.scale, g.collider, DecomposeParams{}, context);
+  auto hull = [&](const ConvexPiece& piece) {
+    std::vector<btVector3> points;
+    points.reserve(piece.points.size());
+    for (const Eigen::Vector3d& p : piece.points) points.emplace_back(p.x(), p.y(), p.z());
+    auto* shape = new btConvexHullShape(&points[0].x(), static_cast<int>(points.size()), sizeof(btVector3));
+    // The pieces are the hulls themselves: a small margin, not Bullet's 0.04 m.
+    shape->setMargin(0.001);
+    return keep(shape);
+  };
+  btCollisionShape* shape = nullptr;
+  if (m.pieces.size() == 1) {
+    shape = hull(m.pieces.front());
+  } else {
+    // Bullet collides compounds of compounds: the pieces sit in the link's compound as one child.
+    btCompoundShape* pieces = compound();
+    for (const ConvexPiece& piece : m.pieces) pieces->addChildShape(btTransform::getIdentity(), hull(piece));
+    shape = pieces;
+  }
+  meshes_.emplace(key, shape);
+  return shape;
+}
 
 btCollisionShape* ShapeStore::make(const Geometry& g, const std::string& context) {
   auto positive = [&](double value, const char* what) {
@@ -57,19 +64,8 @@ btCollisionShape* ShapeStore::make(const Geometry& g, const std::string& context
       positive(g.radius, "capsule radius");
       if (!(g.length >= 0)) throw Error(context + ": capsule length must not be negative");
       return keep(new btCapsuleShapeZ(g.radius, g.length));
-    case Geometry::Kind::Mesh: {
-      const std::vector<btVector3> vertices = read_mesh_vertices(g.mesh_path, g.scale, context);
-      // The hull of every vertex, reduced to its extreme points: contact queries stay cheap.
-      btConvexHullShape full(&vertices[0].x(), static_cast<int>(vertices.size()), sizeof(btVector3));
-      // Bullet's default margin (0.04 m) would be baked into the reduced hull's points: a 0.1 m
-      // cube came out 0.176 m wide.
-      full.setMargin(0);
-      btShapeHull hull(&full);
-      hull.buildHull(0);
-      auto* shape = new btConvexHullShape(&hull.getVertexPointer()->x(), hull.numVertices(), sizeof(btVector3));
-      shape->setMargin(0.001);
-      return keep(shape);
-    }
+    case Geometry::Kind::Mesh:
+      return mesh(g, context);
   }
   throw Error(context + ": unknown geometry kind");
 }

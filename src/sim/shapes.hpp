@@ -1,22 +1,27 @@
 // Collision shapes for Bullet from klimt geometry: primitives as primitives, meshes as convex
-// hulls of their vertices. Internal to klimt::sim.
+// hulls, one for a convex mesh and several for a concave one (decompose.hpp). Internal to
+// klimt::sim.
 #pragma once
 
 #include <btBulletDynamicsCommon.h>
 
+#include <map>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "klimt/chain.hpp"
+#include "sim/decompose.hpp"
 
 namespace klimt::sim {
 
 /// Owns every shape it made (Bullet shapes are not reference counted).
 class ShapeStore {
  public:
-  /// A shape for one geometry, centred as the geometry is (its origin is not applied).
-  /// Throws klimt::Error naming `context` for an empty or unreadable mesh and bad sizes.
+  /// A shape for one geometry, centred as the geometry is (its origin is not applied). A
+  /// decomposed mesh is a compound of its pieces. Throws klimt::Error naming `context` for an
+  /// empty or unreadable mesh and bad sizes.
   btCollisionShape* make(const Geometry& geometry, const std::string& context);
   /// A compound of several geometries placed by X_CG (geometry frame in the collider frame).
   btCompoundShape* compound();
@@ -25,12 +30,11 @@ class ShapeStore {
 
  private:
   btCollisionShape* keep(btCollisionShape* shape);
+  btCollisionShape* mesh(const Geometry& geometry, const std::string& context);
   std::vector<std::unique_ptr<btCollisionShape>> shapes_;
+  // The shape of each mesh (file, scale, mode) already made: a gripper's left and right fingers
+  // share one (Bullet shapes hold no per-body state).
+  std::map<std::tuple<std::string, double, double, double, MeshCollider>, btCollisionShape*> meshes_;
 };
-
-/// The vertices of a mesh file, scaled, in the mesh's own frame as URDF tools read it (a Collada
-/// file's up axis is ignored, as RViz does). Throws klimt::Error naming `context`.
-std::vector<btVector3> read_mesh_vertices(const std::string& path, const Eigen::Vector3d& scale,
-                                          const std::string& context);
 
 }  // namespace klimt::sim
