@@ -49,6 +49,9 @@ struct SceneRobot {
   /// A free robot (legged, mobile): its root link gets a floating joint (klimt::free_root) that
   /// starts at the robot's base pose, and the robot's links touch the ground.
   bool floating = false;
+  /// `collision: {decompose: auto | hull}`: how its meshes become colliders, in place of the
+  /// robot file's own setting (unset: the file's, by default auto).
+  std::optional<MeshCollider> collider;
   std::string where;  ///< "scene.yaml:LINE: robot 'NAME'"
 };
 

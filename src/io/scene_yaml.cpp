@@ -183,7 +183,7 @@ class SceneReader {
   }
 
   SceneRobot robot(const YAML::Node& n) const {
-    keys(n, "robot", {"name", "model", "base", "mount", "tcp", "initial", "floating"});
+    keys(n, "robot", {"name", "model", "base", "mount", "tcp", "initial", "floating", "collision"});
     SceneRobot r;
     if (!n["name"]) fail(n, "robot: needs a 'name'");
     r.name = str(n["name"], "robot name");
@@ -225,6 +225,16 @@ class SceneReader {
       }
     }
     if (n["initial"]) joint_values(n["initial"], "robot '" + r.name + "': initial", r.initial, r.initial_in_order);
+    if (n["collision"]) {
+      const YAML::Node& c = n["collision"];
+      const std::string what = "robot '" + r.name + "': collision";
+      keys(c, what, {"decompose"});
+      if (!c["decompose"]) fail(c, what + ": needs 'decompose: auto' or 'decompose: hull'");
+      const std::string v = str(c["decompose"], what + ": decompose");
+      if (v == "auto") r.collider = MeshCollider::Auto;
+      else if (v == "hull") r.collider = MeshCollider::Hull;
+      else fail(c["decompose"], what + ": decompose '" + v + "' (expected auto or hull)");
+    }
     return r;
   }
 

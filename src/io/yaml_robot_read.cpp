@@ -26,7 +26,7 @@ class Reader {
   Chain read(const std::string& text) {
     const YAML::Node root = detail::load_yaml(text, source_);
     if (!root.IsMap()) fail(root, "expected a robot description (a map with name, links, bases, ...)");
-    keys(root, "robot", {"name", "links", "bases", "end_effectors", "dh_table", "mounts", "datasheet"});
+    keys(root, "robot", {"name", "links", "bases", "end_effectors", "dh_table", "mounts", "datasheet", "collision"});
     Chain c;
     c.source = source_;
     c.name = root["name"] ? str(root["name"], "robot", "name") : fs::path(source_).stem().string();
@@ -42,6 +42,7 @@ class Reader {
       c.end_effectors.push_back(read_end_effector(n));
     for (const YAML::Node& n : seq(root["mounts"], "robot", "mounts")) c.mounts.push_back(read_mount(n));
     if (root["datasheet"]) c.datasheet = read_datasheet(root["datasheet"], c);
+    if (root["collision"]) set_mesh_collider(c, mesh_collider(root["collision"]));
     return c;
   }
 
@@ -141,6 +142,16 @@ class Reader {
       a.steps.insert(a.steps.end(), one.steps.begin(), one.steps.end());
     }
     return a;
+  }
+
+  // collision: {decompose: auto | hull}, how the simulator makes colliders of the robot's meshes.
+  MeshCollider mesh_collider(const YAML::Node& n) const {
+    keys(n, "collision", {"decompose"});
+    if (!n["decompose"]) fail(n, "collision: needs 'decompose: auto' or 'decompose: hull'");
+    const std::string v = str(n["decompose"], "collision", "decompose");
+    if (v == "auto") return MeshCollider::Auto;
+    if (v == "hull") return MeshCollider::Hull;
+    fail(n["decompose"], "collision: decompose '" + v + "' (expected auto or hull)");
   }
 
   Limits limits(const YAML::Node& n, const std::string& ctx) const {

@@ -258,6 +258,14 @@ std::string write_yaml_robot(const Chain& chain, const std::string& out_dir) {
   e << YAML::BeginMap;
   e << YAML::Key << "name" << YAML::Value << chain.name;
   if (chain.datasheet) emit_datasheet(e, *chain.datasheet);
+  // The reader sets the switch for the whole robot; a chain whose meshes are hulls says so.
+  bool hull = false;
+  for (const Link& l : chain.links)
+    for (const auto* list : {&l.ext.visual, &l.ext.collision})
+      for (const Geometry& g : *list) hull = hull || (g.kind == Geometry::Kind::Mesh && g.collider == MeshCollider::Hull);
+  if (hull)
+    e << YAML::Key << "collision" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "decompose"
+      << YAML::Value << "hull" << YAML::EndMap;
   e << YAML::Key << "links" << YAML::Value << YAML::BeginSeq;
   for (const Link& l : chain.links) emit_link(e, l, out_dir);
   e << YAML::EndSeq;

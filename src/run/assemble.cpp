@@ -60,6 +60,7 @@ Loaded load(const SceneRobot& r, const LoadOptions& options) {
     throw Error(r.where + ": model '" + r.model + "': " + e.what());
   }
   l.chain.name = r.name;  // a mount prefixes clashing names with the scene's robot name
+  if (r.collider) set_mesh_collider(l.chain, *r.collider);
   if (r.floating) {
     try {
       l.floating_pose = r.base * free_root(l.chain);
