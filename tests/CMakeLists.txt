@@ -13,10 +13,12 @@ function(klimt_test name)
     KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}"
     KLIMT_CLI="$<TARGET_FILE:klimt>")
+  # Decomposed mesh colliders are cached inside the build folder, not in the user's ~/.cache.
+  set(env "KLIMT_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache")
   if(KT_TIMEOUT)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${KT_TIMEOUT})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${KT_TIMEOUT} ENVIRONMENT "${env}")
   else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${env}")
   endif()
 endfunction()
 
@@ -43,6 +45,9 @@ target_link_libraries(unit_tests PRIVATE ZLIB::ZLIB)  # cad_unit_test writes a g
 # The Bullet simulation against closed-form answers (physical validation).
 klimt_test(sim_tests unit/sim_test.cpp unit/joint_dynamics_test.cpp unit/floating_sim_test.cpp)
 target_link_libraries(sim_tests PRIVATE klimt::sim)
+# Mesh colliders of convex pieces (issue 11): decomposition, a ball in a cup, the cache, the switch.
+klimt_test(decompose_tests unit/decompose_test.cpp)
+target_link_libraries(decompose_tests PRIVATE klimt::sim klimt::run)
 if(EXISTS ${KLIMT_SHARED_ROBOTS}/README.md)
   klimt_test(conformance_tests conformance/robots_test.cpp conformance/library_conformance_test.cpp)
   # The CAD models of ../shared/cad (issue 12), beside ../shared/robots; the loop simulates.
