@@ -81,3 +81,12 @@ target_compile_definitions(bench_response PRIVATE KLIMT_SOURCE_DIR="${CMAKE_SOUR
 if(KLIMT_HAVE_SERVER)
   add_subdirectory(server)
 endif()
+
+# Mesh colliders of convex pieces (issue 11): first decomposition against a load from the cache
+# (the Robotiq 2F-85's collision meshes), and a UR5 + Robotiq step with hulls and with pieces.
+add_executable(bench_decompose bench_decompose.cpp)
+target_compile_options(bench_decompose PRIVATE ${KLIMT_WARNINGS})
+target_include_directories(bench_decompose PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(bench_decompose PRIVATE klimt::core klimt::sim klimt::run benchmark::benchmark)
+target_compile_definitions(bench_decompose PRIVATE KLIMT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  KLIMT_SHARED_ROBOTS="${KLIMT_SHARED_ROBOTS}")
