@@ -23,6 +23,7 @@
 
 #include "klimt/error.hpp"
 #include "klimt/io.hpp"
+#include "io/mesh_file.hpp"
 
 namespace klimt {
 namespace {
@@ -360,13 +361,49 @@ Inertial read_inertial(const Where& where, const std::string& link, const urdf::
   return inertial;
 }
 
-/// The default for a moving link without <inertial>: 0.01 kg, a solid sphere of radius 0.01 m.
-Inertial default_inertial() {
-  constexpr double m = 0.01, r = 0.01;
+/// The default for a moving link without <inertial>: 0.01 kg as a solid box over the bounds of
+/// its collision geometry (else its visual), each side at least 0.02 m; a solid sphere of radius
+/// 0.01 m at the link frame where it has no geometry (or a mesh cannot be read). A sphere at the
+/// joint gave the Robotiq 2F-85's fingers (whose URDF comments its inertials out) 4e-7 kg m^2
+/// about their joints where their geometry implies about 7e-6: grasping, a pad weighed 1/200 of
+/// a 0.1 kg cube, Bullet's solver let the mimic rows slip by 1e-2 rad and the computed-torque
+/// squeeze (M Kp e) came to 0.9 N a pad.
+Inertial default_inertial(const std::vector<Geometry>& geometry, const LoadOptions& options) {
+  constexpr double m = 0.01, r = 0.01, min_side = 2 * r;
   Inertial inertial;
   inertial.mass = m;
   const double i = 0.4 * m * r * r;
   inertial.inertia = {i, i, i, 0, 0, 0};
+  Eigen::AlignedBox3d bounds;
+  for (const Geometry& g : geometry) {
+    std::vector<Eigen::Vector3d> points;
+    const auto corners = [&](const Eigen::Vector3d& half) {
+      for (int k = 0; k < 8; ++k)
+        points.emplace_back(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(), k & 4 ? half.z() : -half.z());
+    };
+    switch (g.kind) {
+      case Geometry::Kind::Box: corners(g.size / 2); break;
+      case Geometry::Kind::Sphere: corners(Eigen::Vector3d::Constant(g.radius)); break;
+      case Geometry::Kind::Cylinder: corners(Eigen::Vector3d(g.radius, g.radius, g.length / 2)); break;
+      case Geometry::Kind::Capsule: corners(Eigen::Vector3d(g.radius, g.radius, g.length / 2 + g.radius)); break;
+      case Geometry::Kind::Mesh: {
+        if (!options.check_meshes || g.mesh_path.empty()) return inertial;
+        try {
+          for (const Eigen::Vector3f& p : io::read_mesh_file(g.mesh_path, g.scale).positions) points.push_back(p.cast<double>());
+        } catch (const Error&) {
+          return inertial;  // the mesh's own reader reports it where the mesh is used
+        }
+        break;
+      }
+    }
+    const Eigen::Isometry3d X = g.origin.transform();
+    for (const Eigen::Vector3d& p : points) bounds.extend(X * p);
+  }
+  if (bounds.isEmpty() || !bounds.min().allFinite() || !bounds.max().allFinite()) return inertial;
+  const Eigen::Vector3d side = bounds.sizes().cwiseMax(min_side);
+  inertial.origin.xyz = bounds.center();
+  const Eigen::Vector3d sq = side.cwiseProduct(side);
+  inertial.inertia = {m * (sq.y() + sq.z()) / 12, m * (sq.x() + sq.z()) / 12, m * (sq.x() + sq.y()) / 12, 0, 0, 0};
   return inertial;
 }
 
@@ -580,11 +617,11 @@ void read_link_extensions(UrdfReading& r, const std::string& root, const std::st
     if (ulink->inertial) {
       link.ext.inertial =
           read_inertial(where, link.name, *ulink->inertial, e->FirstChildElement("inertial"));
-    } else if (link.name != root && link.joint.type != JointType::Fixed) {
-      link.ext.inertial = default_inertial();
+    }
+    const bool defaulted = !ulink->inertial && link.name != root && link.joint.type != JointType::Fixed;
+    if (defaulted)
       warn(where.label + ": link " + quoted(link.name) +
            ": no <inertial>, using the default 0.01 kg");
-    }
 
     const std::vector<const TiXmlElement*> visual_xml = children(e, "visual");
     if (visual_xml.size() != ulink->visual_array.size()) {
@@ -611,6 +648,8 @@ void read_link_extensions(UrdfReading& r, const std::string& root, const std::st
       link.ext.collision.push_back(
           read_geometry(where, link.name, *c.geometry, c.name, collision_xml[i], source, options));
     }
+    if (defaulted)
+      link.ext.inertial = default_inertial(!link.ext.collision.empty() ? link.ext.collision : link.ext.visual, options);
   }
 }
 
