@@ -247,6 +247,8 @@ struct ControllerOptions {
   struct GainOverride {
     int iv = -1;
     std::optional<double> kp, kd;
+    /// The most the joint's actuator gives (replaces its effort limit): a gripper's squeeze.
+    std::optional<double> effort;
   };
   std::vector<GainOverride> overrides;
   /// The dynamics the controller believes in (default: the simulated model itself). A payload
@@ -290,6 +292,8 @@ class Controller {
   const ControllerOptions& options() const;
   const Eigen::VectorXd& kp() const;
   const Eigen::VectorXd& kd() const;
+  /// Where compute() saturates each joint: its effort limit, or an override's effort.
+  const Eigen::VectorXd& effort() const;
 
  private:
   struct Impl;

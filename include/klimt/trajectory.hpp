@@ -129,6 +129,11 @@ struct MotionSpec {
   Grip grip = Grip::To;
   std::string grip_joint, grip_joint_where;
   double grip_value = 0;
+  /// GRIP: the most the drive pushes with (N m, N for a prismatic joint; `effort:`), unset: the
+  /// controller's own law. A simulated gripper closing on an object squeezes it with this effort
+  /// (sim::ControllerOptions::GainOverride::effort), not with what its links' inertia gives.
+  std::optional<double> grip_effort;
+  std::string grip_effort_where;
 };
 
 /// The independent scalar joints a MotionSpec may name: `joints` (model joint indices) in the

@@ -142,7 +142,7 @@ class MotionReader {
   void read_grip(const YAML::Node& n, MotionSpec& s) const {
     Motion& m = s.motion;
     m.kind = Motion::Kind::Grip;
-    keys(n, m, {"joint", "to", "close", "open", "speed", "accel"});
+    keys(n, m, {"joint", "to", "close", "open", "effort", "speed", "accel"});
     s.grip_joint_where = where(n);
     if (n["joint"]) {
       if (!n["joint"].IsScalar()) fail(n["joint"], "grip 'joint' must be a joint name");
@@ -159,6 +159,12 @@ class MotionReader {
     if (n["open"]) {
       if (!n["open"].IsScalar() || n["open"].Scalar() != "true") fail(n["open"], "grip 'open' must be 'true'");
       s.grip = MotionSpec::Grip::Open;
+    }
+    if (n["effort"]) {
+      const double effort = num(n["effort"], "grip 'effort'");
+      if (!(effort > 0) || !std::isfinite(effort)) fail(n["effort"], "grip 'effort' must be positive (N m, or N for a prismatic joint)");
+      s.grip_effort = effort;
+      s.grip_effort_where = where(n["effort"]);
     }
     common(n, m);
   }

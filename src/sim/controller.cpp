@@ -92,6 +92,11 @@ struct Controller::Impl {
   int floating_iv = -1;
   Eigen::VectorXd motor_inertia;  // per independent joint; 0 for a rigid one
   bool elastic = false;
+  // Joints with an effort override (grippers): computed torque feeds only their reference
+  // forward (feedback 0 in a_cmd, so that the other joints do not answer a squeeze that never
+  // happens) and adds their own PD, kp and kd scaled by their inertia at q_gains (N m/rad).
+  Eigen::VectorXd feedback, drive_kp, drive_kd;
+  bool drives = false;
 };
 
 Controller::Controller(const Model& model, const ControllerOptions& options)
@@ -114,9 +119,35 @@ Controller::Controller(const Model& model, const ControllerOptions& options)
     if (j.elastic) s.motor_inertia[j.iv] = j.elastic->motor_inertia;
   }
   s.elastic = !m.motors.empty();
-  Gains g = default_gains(m, options, options.q_gains.size() ? options.q_gains : m.q_initial);
+  s.feedback = Eigen::VectorXd::Ones(m.nv);
+  s.drive_kp = Eigen::VectorXd::Zero(m.nv);
+  s.drive_kd = Eigen::VectorXd::Zero(m.nv);
+  for (const ControllerOptions::GainOverride& o : options.overrides) {
+    if (!o.effort) continue;
+    if (o.iv < 0 || o.iv >= m.nv)
+      throw Error("controller: an effort override names velocity " + std::to_string(o.iv) + ", the model has " +
+                  std::to_string(m.nv));
+    if (!(*o.effort > 0) || !std::isfinite(*o.effort))
+      throw Error("controller: the effort of joint '" + m.joints[joint_of_velocity(m, o.iv)].name +
+                  "' must be positive, got " + format_number(*o.effort));
+    s.effort[o.iv] = *o.effort;
+    s.drives = true;
+  }
+  const Eigen::VectorXd& q_gains = options.q_gains.size() ? options.q_gains : m.q_initial;
+  Gains g = default_gains(m, options, q_gains);
   s.kp = std::move(g.kp);
   s.kd = std::move(g.kd);
+  if (s.drives && options.kind == ControllerKind::ComputedTorque) {
+    Data d(m);
+    Eigen::MatrixXd M(m.nv, m.nv);
+    crba(m, d, q_gains, M);
+    for (const ControllerOptions::GainOverride& o : options.overrides) {
+      if (!o.effort) continue;
+      s.feedback[o.iv] = 0;
+      s.drive_kp[o.iv] = s.kp[o.iv] * M(o.iv, o.iv);
+      s.drive_kd[o.iv] = s.kd[o.iv] * M(o.iv, o.iv);
+    }
+  }
 }
 
 Controller::~Controller() = default;
@@ -146,10 +177,11 @@ void Controller::compute(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen
       break;
     case ControllerKind::ComputedTorque:
       difference(s.model, q, q_ref, s.error);
-      s.a_cmd = a_ref + s.kp.cwiseProduct(s.error) + s.kd.cwiseProduct(v_ref - v);
+      s.a_cmd = a_ref + s.feedback.cwiseProduct(s.kp.cwiseProduct(s.error) + s.kd.cwiseProduct(v_ref - v));
       rnea(s.model, s.data, q, v, s.a_cmd, tau, s.options.gravity);
       // The motors of elastic joints are accelerated too (the links, through their springs).
       if (s.elastic) tau += s.motor_inertia.cwiseProduct(s.a_cmd);
+      if (s.drives) tau += s.drive_kp.cwiseProduct(s.error) + s.drive_kd.cwiseProduct(v_ref - v);
       break;
   }
   for (int k = 0; k < tau.size(); ++k) {
@@ -168,5 +200,6 @@ void Controller::compute(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen
 const ControllerOptions& Controller::options() const { return impl_->options; }
 const Eigen::VectorXd& Controller::kp() const { return impl_->kp; }
 const Eigen::VectorXd& Controller::kd() const { return impl_->kd; }
+const Eigen::VectorXd& Controller::effort() const { return impl_->effort; }
 
 }  // namespace klimt::sim

@@ -230,7 +230,7 @@ void Simulation::step() {
   for (int k = 0; k < m.nv; ++k) {
     if (s.saturated[k] && !s.was_saturated[k]) {
       const JointInfo& j = m.joints[s.joint_of_v[k]];
-      s.recording.saturations.push_back({t, j.name, s.tau[k], j.effort});
+      s.recording.saturations.push_back({t, j.name, s.tau[k], s.controller.effort()[k]});
     }
     s.was_saturated[k] = s.saturated[k];
   }

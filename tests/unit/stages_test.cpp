@@ -96,9 +96,9 @@ TEST_F(StagesTest, DefaultGainsCheckTheirInputs) {
   EXPECT_EQ(g.kp, Eigen::VectorXd::Constant(m.nv, 3600));
   EXPECT_EQ(g.kd, Eigen::VectorXd::Constant(m.nv, 120));
   test::expect_error([&] { sim::default_gains(m, o, Eigen::VectorXd::Zero(3)); }, {"3 values", std::to_string(m.nq)});
-  o.overrides.push_back({m.nv, 1.0, std::nullopt});
+  o.overrides.push_back({m.nv, 1.0, std::nullopt, std::nullopt});
   test::expect_error([&] { sim::default_gains(m, o, m.q_initial); }, {"velocity " + std::to_string(m.nv)});
-  o.overrides = {{0, -1.0, std::nullopt}};
+  o.overrides = {{0, -1.0, std::nullopt, std::nullopt}};
   test::expect_error([&] { sim::default_gains(m, o, m.q_initial); }, {"'a1'", "not negative"});
 }
 
