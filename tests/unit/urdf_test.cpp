@@ -400,6 +400,33 @@ TEST(Urdf, MissingInertialGetsTheDefault) {
   EXPECT_EQ(warnings.list[0], "r.urdf: link 'moving': no <inertial>, using the default 0.01 kg");
 }
 
+TEST(Urdf, MissingInertialSpreadsTheDefaultOverTheGeometry) {
+  // A finger: a 1 x 4 x 10 cm box 5 cm out along z, and a 1 cm sphere beside it (the bounds of
+  // both, x and y at least 2 cm).
+  const char* text = R"(<robot name="r">
+  <link name="root"/>
+  <link name="finger">
+    <collision><origin xyz="0 0 0.05"/><geometry><box size="0.01 0.04 0.1"/></geometry></collision>
+    <collision><origin xyz="0 0.02 0.1"/><geometry><sphere radius="0.005"/></geometry></collision>
+  </link>
+  <joint name="j" type="revolute">
+    <parent link="root"/><child link="finger"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+</robot>)";
+  Warnings warnings;
+  const Chain c = klimt::read_urdf(text, "r.urdf");
+  const klimt::Inertial& in = *c.find_link("finger")->ext.inertial;
+  EXPECT_EQ(in.mass, 0.01);
+  // Bounds x [-0.005, 0.005] -> 0.02 (the least side), y [-0.02, 0.025], z [0, 0.105].
+  EXPECT_LT((in.origin.xyz - Eigen::Vector3d(0, 0.0025, 0.0525)).norm(), 1e-12);
+  const double a = 0.02, b = 0.045, h = 0.105;
+  EXPECT_NEAR(in.inertia[0], 0.01 * (b * b + h * h) / 12, 1e-15);
+  EXPECT_NEAR(in.inertia[1], 0.01 * (a * a + h * h) / 12, 1e-15);
+  EXPECT_NEAR(in.inertia[2], 0.01 * (a * a + b * b) / 12, 1e-15);
+  EXPECT_TRUE(warnings.any_contains("'finger'", "no <inertial>"));
+}
+
 TEST(Urdf, NegativeMassIsAnError) {
   const std::string text =
       replaced(three_joints("", "", ""), "<mass value=\"1\"/>", "<mass value=\"-1\"/>");
