@@ -77,6 +77,11 @@ std::vector<size_t> keyframe_samples(const ScenePlan& plan, const std::vector<Fr
   std::vector<double> events;
   for (const ScenePlan::Event& e : plan.events)
     if (e.t > 0 && e.t < end) events.push_back(e.t);
+  // Grips that grasp by contact are no events: their closing and opening count too.
+  for (const ScenePlan::Grasp& g : plan.grasps)
+    for (double t : {g.t_close, g.t_open})
+      if (t > 0 && t < end && std::find(events.begin(), events.end(), t) == events.end()) events.push_back(t);
+  std::sort(events.begin(), events.end());
   if (events.size() > kMax - 2) {
     std::vector<double> kept;
     for (size_t k = 0; k < kMax - 2; ++k) kept.push_back(events[k * (events.size() - 1) / (kMax - 3)]);

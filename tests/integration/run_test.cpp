@@ -470,14 +470,75 @@ TEST(Run, StepResponseReportsRiseOvershootSettling) {
   }
 }
 
+// The largest normal force between `link` and the cube in program entry `entry` (1-based).
+double pad_force(const json& report, int entry, const std::string& link) {
+  double f = 0;
+  for (const json& p : report["motions"][entry - 1]["contacts"]["pairs"])
+    if ((p["a"] == "link '" + link + "'" && p["b"] == "object 'cube'") || (p["b"] == "link '" + link + "'" && p["a"] == "object 'cube'"))
+      f = std::max(f, p["max_normal_force"].get<double>());
+  return f;
+}
+
+// The Robotiq's pick and place through contact: both pads squeeze the cube before it leaves the
+// table and while it is carried, it goes up with the gripper and ends on the table at its place.
+// Before the grip drive, the fingers' inertia from their geometry and the mimic projection
+// (measured on these two scenes without `effort:`): in both, one pad pushed the off-centre cube
+// at 0.8-0.9 N and stalled against the table's friction, the other touching it only once it was
+// lifted; the mimic rows drifted by 2.1e-2 and 2.6e-2 rad; the lower pick ended 4.3 cm off its
+// place, the cube turned in the grip onto the inner knuckles.
+void expect_robotiq_pick(const json& r, double cube_z) {
+  ASSERT_EQ(r["grasps"].size(), 1u);
+  const json& g = r["grasps"][0];
+  EXPECT_EQ(g["mechanism"], "fingers");
+  EXPECT_TRUE(g["held"].get<bool>());
+  EXPECT_TRUE(g["success"].get<bool>());
+  EXPECT_LT(g["place_error"].get<double>(), 4e-3);  // measured 3.7e-4 and 3.2e-4 (variant)
+  EXPECT_NEAR(g["final_xyz"][2].get<double>(), cube_z, 1e-3) << "not standing on the table";
+  // Planned 0.125 m up; the cube sits about 4 mm lower in the grip (measured 0.1208, 0.1197).
+  EXPECT_GT(g["max_lift"].get<double>(), 0.11);
+  EXPECT_EQ(g["gripped_by"], json({"link 'left_inner_finger_pad'", "link 'right_inner_finger_pad'"}));
+  // Entry 4 waits with the gripper closed on the cube, still on the table; entry 6 carries it.
+  // Measured 13-16 N and 18-19 N a pad (2 N m on finger_joint).
+  for (const std::string pad : {"left_inner_finger_pad", "right_inner_finger_pad"}) {
+    EXPECT_GT(pad_force(r, 4, pad), 8) << pad << " does not squeeze before the lift";
+    EXPECT_GT(pad_force(r, 6, pad), 12) << pad << " does not squeeze during the carry";
+  }
+  EXPECT_LT(r["residuals"]["coupling"].get<double>(), 1e-9);  // the mimic chain holds (measured 0)
+}
+
 TEST(Run, SharedRealRobotUr5WithRobotiq) {
   ASSERT_TRUE(fs::exists(klimt::test::robot_path("ur5/ur_description/urdf/ur5.urdf"))) << "shared robots missing";
   fs::path dir;
   const json r = run_scene("scenes/ur5_robotiq.yaml", "--no-video --no-plots", dir);
   ASSERT_FALSE(r.empty());
-  expect_tracking(r, {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "finger_joint"}, 0.005);
+  // finger_joint stops at the cube, short of its target: it is squeezing, not tracking.
+  expect_tracking(r, {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint"}, 0.005);
   EXPECT_EQ(r["robots"][1]["mounted_on"], "ur5");
   EXPECT_EQ(r["robots"][0]["tcp"], "grasp");
+  {
+    SCOPED_TRACE("scenes/ur5_robotiq.yaml");
+    expect_robotiq_pick(r, 0.125);
+  }
+  // The same pick from a table 5 cm lower, of a 4.5 cm cube 8 mm off the TCP on the other side.
+  std::string text = slurp(klimt::test::source_path("scenes/ur5_robotiq.yaml"));
+  const std::vector<std::pair<std::string, std::string>> changes = {
+      {"${KLIMT_SHARED_ROBOTS}", klimt::test::robot_path("").substr(0, klimt::test::robot_path("").size() - 1)},
+      {"box: [0.4, 0.6, 0.1], mass: 0, pose: {xyz: [0.45, 0, 0.05]}", "box: [0.4, 0.6, 0.05], mass: 0, pose: {xyz: [0.45, 0, 0.025]}"},
+      {"box: [0.05, 0.05, 0.05]", "box: [0.045, 0.045, 0.045]"},
+      {"[0.455, 0.11, 0.125]", "[0.442, 0.11, 0.0725]"},
+      {"0.125]", "0.0725]"},
+      {"0.126]", "0.0735]"},
+      {"0.25]", "0.2]"}};
+  for (const auto& [from, to] : changes) {
+    ASSERT_NE(text.find(from), std::string::npos) << from;
+    for (size_t at = text.find(from); at != std::string::npos; at = text.find(from, at + to.size())) text.replace(at, from.size(), to);
+  }
+  const fs::path lower = scratch() / "ur5_robotiq_lower_table.yaml";
+  std::ofstream(lower) << text;
+  const json v = run_scene(lower.string(), "--no-video --no-plots --no-keyframes --no-replay", dir);
+  ASSERT_FALSE(v.empty());
+  SCOPED_TRACE("lower table, smaller cube");
+  expect_robotiq_pick(v, 0.0725);
 }
 
 TEST(Run, JsonAndQuietAndCheck) {
