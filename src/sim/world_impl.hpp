@@ -186,7 +186,6 @@ struct World::Impl {
   void add_loss_torques();
   bool feeds_forward() const;
   void rk4_step_with_constraint_forces();
-  void project_dependent_positions();
   void check_divergence();
   void collect_contacts();
   std::string collider_name(const btCollisionObject* object) const;

@@ -188,9 +188,6 @@ void World::step() {
   } else {
     s.apply_torques();
     s.world->stepSimulation(s.options.dt, 0, s.options.dt);
-    // Under load the solver's iterations leave the gear rows short: the Robotiq's pads, squeezing
-    // a cube, tilted by 1e-2 rad in 0.1 s of lifting and held it on one edge. Not left to add up.
-    s.project_dependent_positions();
   }
   ++s.steps;
   s.time = s.steps * s.options.dt;
@@ -377,15 +374,11 @@ void World::Impl::rk4_step_with_constraint_forces() {
   mb->useRK4Integration(true);
   world->stepSimulation(options.dt, 0, options.dt);
   for (const auto& c : constraints) world->addMultiBodyConstraint(c.get());
-  // The probe's position correction alone left 1e-6 rad.
-  project_dependent_positions();
-}
-
-// Couplings are functions: the dependent joints are put where their inputs say (a projection
-// of what the rows left over in one step). Their velocities stay: the next step's rows make them
-// agree, and projecting them too would take energy (1e-6 of the Panda's in 0.3 s with RK4).
-void World::Impl::project_dependent_positions() {
   if (model.couplings.empty()) return;
+  // Couplings are functions: the dependent joints are put where their inputs say (a projection
+  // of O(dt^3) a step; the probe's position correction alone left 1e-6 rad). Their velocities
+  // stay: the next probe makes them agree, and projecting them too would take energy (1e-6 of
+  // the Panda's in 0.3 s).
   read_state();
   gather_q(model, q_all, ff_q);
   expand_dependent(model, data, ff_q);
