@@ -481,7 +481,7 @@ double pad_force(const json& report, int entry, const std::string& link) {
 
 // The Robotiq's pick and place through contact: both pads squeeze the cube before it leaves the
 // table and while it is carried, it goes up with the gripper and ends on the table at its place.
-// Before the grip drive, the fingers' inertia from their geometry and the mimic projection
+// Before the grip drive and the fingers' inertia from their geometry
 // (measured on these two scenes without `effort:`): in both, one pad pushed the off-centre cube
 // at 0.8-0.9 N and stalled against the table's friction, the other touching it only once it was
 // lifted; the mimic rows drifted by 2.1e-2 and 2.6e-2 rad; the lower pick ended 4.3 cm off its
@@ -492,13 +492,13 @@ void expect_robotiq_pick(const json& r, double cube_z) {
   EXPECT_EQ(g["mechanism"], "fingers");
   EXPECT_TRUE(g["held"].get<bool>());
   EXPECT_TRUE(g["success"].get<bool>());
-  EXPECT_LT(g["place_error"].get<double>(), 4e-3);  // measured 3.7e-4 and 6.4e-4 (the lower pick)
+  EXPECT_LT(g["place_error"].get<double>(), 4e-3);  // measured 1.9e-3 and 6.7e-4 (the lower pick)
   EXPECT_NEAR(g["final_xyz"][2].get<double>(), cube_z, 1e-3) << "not standing on the table";
-  // Planned 0.125 m up; the cube sits up to 4 mm lower in the grip (measured 0.1208 and 0.1255).
+  // Planned 0.125 m up; the cube sits up to 4 mm lower in the grip (measured 0.1234 and 0.1278).
   EXPECT_GT(g["max_lift"].get<double>(), 0.11);
   EXPECT_EQ(g["gripped_by"], json({"link 'left_inner_finger_pad'", "link 'right_inner_finger_pad'"}));
   // Entry 4 waits with the gripper closed on the cube, still on the table; entry 6 carries it.
-  // Measured 13-16 N (6.6 N and more on the smaller cube) and 18-19 N a pad (2 N m on finger_joint).
+  // Measured 7.8-15 N (6.7-14 N on the smaller cube) and 17-19 N a pad (2 N m on finger_joint).
   for (const std::string pad : {"left_inner_finger_pad", "right_inner_finger_pad"}) {
     EXPECT_GT(pad_force(r, 4, pad), 3) << pad << " does not squeeze before the lift";
     EXPECT_GT(pad_force(r, 6, pad), 12) << pad << " does not squeeze during the carry";
