@@ -6,8 +6,7 @@
 # A pick and place through contact and friction (no attach): the arm comes down over a 5 cm cube
 # on a table, which stands 5 mm off the TCP along the closing direction (world x), the gripper
 # closes on it (one pad touches first and pushes the cube to the middle, then both squeeze 8 to
-# 19 N), the
-# arm lifts it, carries it 22 cm and puts it down, the gripper opens. `effort: 2` is the squeeze
+# 19 N), the arm lifts it, carries it 22 cm and puts it down, the gripper opens. `effort: 2` is the squeeze
 # of finger_joint, 2 N m, about 19 N a pad (the 2F-85 grips with 20 to 235 N).
 name: ur5_robotiq
 robots:
