@@ -23,10 +23,6 @@ std::string mm(double m) {
   return buf;
 }
 
-}  // namespace
-
-namespace {
-
 // What the simulation makes collide must not overlap at the start: robots of a work cell would
 // explode apart in its first step, a robot whose links overlap (the pairs self-collision leaves
 // out aside) would push itself apart. Each tree of bodies under the world is one robot on the
@@ -34,6 +30,12 @@ namespace {
 void check_start(const Scene& scene, const Assembly& a, const ScenePlan& plan) {
   const Model& m = a.model;
   const sim::WorldOptions& w = scene.simulation.world;
+  // The ignored pairs' links, located in the scene (whether self-collision is on or not).
+  for (const auto& [x, y] : w.self_collision_ignore)
+    for (const std::string& link : {x, y})
+      if (m.body_index(link) < 0)
+        throw Error(scene.simulation.self_collision_ignore_where + ": self_collision_ignore: the scene's robots have no link '" +
+                    link + "' (links of a robot renamed in the assembly are named as it names them, e.g. 'right/link3')");
   const int n = static_cast<int>(m.bodies.size());
   std::vector<int> tree(n);
   int trees = 0;
@@ -46,13 +48,7 @@ void check_start(const Scene& scene, const Assembly& a, const ScenePlan& plan) {
   pairs.between_trees = trees > 1;
   pairs.self = w.self_collision;
   if (!pairs.between_trees && !pairs.self) return;
-  if (pairs.self) {
-    pairs.ignore = sim::self_collision_exclusions(m, -1e-3);  // as sim::World leaves them out
-    for (const auto& [x, y] : w.self_collision_ignore) {
-      const int bx = m.body_index(x), by = m.body_index(y);
-      if (bx >= 0 && by >= 0) pairs.ignore[bx * n + by] = pairs.ignore[by * n + bx] = 1;
-    }
-  }
+  if (pairs.self) pairs.ignore = sim::self_collision_ignored(m, w);  // as sim::World leaves them out
   sim::CollisionQuery query(m, std::move(pairs));
   query.set_configuration(plan.q_start);
   for (const sim::Penetration& p : query.penetrations(kTolerance)) {

@@ -72,12 +72,7 @@ SimulationSetup build_simulation(const Scene& scene, const Assembly& assembly, c
   const SceneSimulation& ss = scene.simulation;
   SimulationSetup s;
   // A floating robot stands on the ground (sim::World makes its links touch it).
-  const sim::WorldOptions wo = ss.world;
-  for (const auto& [a, b] : wo.self_collision_ignore)
-    for (const std::string& link : {a, b})
-      if (m.body_index(link) < 0)
-        throw Error(ss.self_collision_ignore_where + ": self_collision_ignore: the scene's robots have no link '" + link +
-                    "' (links of a robot renamed in the assembly are named as it names them, e.g. 'right/link3')");
+  const sim::WorldOptions wo = ss.world;  // its self_collision_ignore is checked with the plan
   s.world = std::make_unique<sim::World>(m, wo);
   s.world->set_state(plan.q_start, Eigen::VectorXd::Zero(m.nv));
   for (size_t o = 0; o < scene.objects.size(); ++o) {

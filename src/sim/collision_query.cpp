@@ -219,4 +219,17 @@ std::vector<char> self_collision_exclusions(const Model& model, double tolerance
   return out;
 }
 
+std::vector<char> self_collision_ignored(const Model& model, const WorldOptions& options) {
+  const int n = static_cast<int>(model.bodies.size());
+  constexpr double kTouching = 1e-3;  // m: closer than this counts as touching
+  std::vector<char> ignored = self_collision_exclusions(model, -kTouching);
+  for (const auto& [a, b] : options.self_collision_ignore) {
+    const int ia = model.body_index(a), ib = model.body_index(b);
+    for (const auto& [name, index] : {std::pair{a, ia}, std::pair{b, ib}})
+      if (index < 0) throw Error(model.source + ": self_collision_ignore: the model '" + model.name + "' has no link '" + name + "'");
+    ignored[ia * n + ib] = ignored[ib * n + ia] = 1;
+  }
+  return ignored;
+}
+
 }  // namespace klimt::sim

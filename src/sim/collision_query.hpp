@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "klimt/model.hpp"
+#include "klimt/sim.hpp"
 
 namespace klimt::sim {
 
@@ -69,5 +70,10 @@ class CollisionQuery {
 /// configuration, the two bodies of each loop closure, and the links of one coupled mechanism
 /// (the bodies of joints joined by couplings, with what is fixed to them: a gripper's fingers).
 std::vector<char> self_collision_exclusions(const Model& model, double tolerance);
+
+/// What a World with `options` leaves out of self-collision: self_collision_exclusions with
+/// "touching" as closer than 1 mm, and the pairs in options.self_collision_ignore (klimt::Error
+/// naming the model for a name that is no link of it).
+std::vector<char> self_collision_ignored(const Model& model, const WorldOptions& options);
 
 }  // namespace klimt::sim

@@ -299,14 +299,7 @@ void World::Impl::add_colliders() {
 void World::Impl::set_up_self_collision() {
   const int n = static_cast<int>(model.bodies.size());
   if (!options.self_collision) return;
-  constexpr double kTouching = 1e-3;  // m: closer than this counts as touching
-  self_ignore = self_collision_exclusions(model, -kTouching);
-  for (const auto& [a, b] : options.self_collision_ignore) {
-    const int ia = model.body_index(a), ib = model.body_index(b);
-    for (const auto& [name, index] : {std::pair{a, ia}, std::pair{b, ib}})
-      if (index < 0) throw Error(model.source + ": self_collision_ignore: the model '" + model.name + "' has no link '" + name + "'");
-    self_ignore[ia * n + ib] = self_ignore[ib * n + ia] = 1;
-  }
+  self_ignore = self_collision_ignored(model, options);
   for (int i = 0; i < n; ++i)
     for (int k = i + 1; k < n; ++k) stats.self_collision_ignored += self_ignore[i * n + k];
   self_filter.ignore = &self_ignore;

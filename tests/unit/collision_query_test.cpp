@@ -54,18 +54,21 @@ TEST(CollisionQuery, DepthsBetweenTwoRobotsAsWorkedByHand) {
   EXPECT_TRUE(q.penetrations(0.01).empty());
 }
 
-// Self pairs, the parent and child that never collide, static objects and the ground.
-TEST(CollisionQuery, SelfPairsObjectsAndTheGround) {
-  const Model m = compile(read_yaml_robot(R"(
+// An upper arm on a base and a forearm that can fold back down onto the base.
+const char* kFolder = R"(
 name: folder
 links:
   - {name: base, collision: [{box: [0.2, 0.2, 0.2], origin: {xyz: [0, 0, 0.1]}}], successors: [{name: upper, origin: {xyz: [0, 0, 0.2]}}]}
   - {name: upper, joint: {type: revolute, axis: [0, 1, 0]}, inertial: {mass: 1, inertia: [0.1, 0.1, 0.1, 0, 0, 0]},
      collision: [{box: [0.1, 0.1, 0.3], origin: {xyz: [0, 0, 0.15]}}], successors: [{name: fore, origin: {xyz: [0, 0, 0.3]}}]}
-  - {name: fore, joint: {type: revolute, axis: [0, 1, 0]}, inertial: {mass: 1, inertia: [0.1, 0.1, 0.1, 0, 0, 0]},
+  - {name: fore, joint: {type: revolute, axis: [0, 1, 0]}, inertial: {mass: 0.5, com: [0, 0, 0.25], inertia: [0.01, 0.01, 0.001, 0, 0, 0]},
      collision: [{box: [0.1, 0.1, 0.5], origin: {xyz: [0, 0, 0.25]}}]}
 bases: [{name: base}]
-)", "folder.yaml"));
+)";
+
+// Self pairs, the parent and child that never collide, static objects and the ground.
+TEST(CollisionQuery, SelfPairsObjectsAndTheGround) {
+  const Model m = compile(read_yaml_robot(kFolder, "folder.yaml"));
   // Upright nothing touches but parent and child (left out); folded back onto itself, the
   // forearm reaches into the base.
   sim::CollisionQuery::Pairs self;
@@ -105,16 +108,7 @@ bases: [{name: base}]
 // In the simulation: with self-collision on, the forearm folding down is stopped by the base;
 // with the pair in self_collision_ignore it swings through. A name that is no link is refused.
 TEST(SelfCollision, TheBaseStopsTheFoldingForearmUnlessThePairIsIgnored) {
-  const Model m = compile(read_yaml_robot(R"(
-name: folder
-links:
-  - {name: base, collision: [{box: [0.2, 0.2, 0.2], origin: {xyz: [0, 0, 0.1]}}], successors: [{name: upper, origin: {xyz: [0, 0, 0.2]}}]}
-  - {name: upper, joint: {type: revolute, axis: [0, 1, 0]}, inertial: {mass: 1, inertia: [0.1, 0.1, 0.1, 0, 0, 0]},
-     collision: [{box: [0.1, 0.1, 0.3], origin: {xyz: [0, 0, 0.15]}}], successors: [{name: fore, origin: {xyz: [0, 0, 0.3]}}]}
-  - {name: fore, joint: {type: revolute, axis: [0, 1, 0]}, inertial: {mass: 0.5, com: [0, 0, 0.25], inertia: [0.01, 0.01, 0.001, 0, 0, 0]},
-     collision: [{box: [0.1, 0.1, 0.5], origin: {xyz: [0, 0, 0.25]}}]}
-bases: [{name: base}]
-)", "folder.yaml"));
+  const Model m = compile(read_yaml_robot(kFolder, "folder.yaml"));
   const int upper = m.joints[m.joint_index("upper")].iq, fore = m.joints[m.joint_index("fore")].iq;
   auto fold = [&](const sim::WorldOptions& o) {
     sim::World w(m, o);

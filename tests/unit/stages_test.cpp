@@ -121,6 +121,29 @@ TEST_F(StagesTest, TheSimulationStartsAtThePlansStart) {
 }
 
 // A collision mesh that cannot be read stops the plan check (it used to be left out silently).
+// A pair in self_collision_ignore that names no link of the scene's robots is refused with its
+// line before anything runs, whether self-collision is on or not.
+TEST_F(StagesTest, AnIgnoredSelfCollisionPairNamesItsLink) {
+  const test::TempDir tmp("klimt_stages");
+  const fs::path dir = tmp.path();
+  std::ofstream(dir / "arm.yaml") << R"(
+name: arm
+links:
+  - name: base
+    successors: [{name: link, origin: {xyz: [0, 0, 0.1]}}]
+  - name: link
+    joint: {type: revolute, axis: [0, 1, 0]}
+    limits: {lower: -1, upper: 1, velocity: 1, effort: 10}
+    inertial: {mass: 1, inertia: [0.01, 0.01, 0.01, 0, 0, 0]}
+bases: [{name: base}]
+)";
+  const Scene s = read_scene_text("robots:\n  - {name: arm, model: arm.yaml}\nprogram:\n  - ptp: {robot: arm, to: [0.5]}\n"
+                                  "simulation:\n  self_collision_ignore: [[base, elbow]]\n",
+                                  (dir / "scene.yaml").string());
+  const Assembly a = assemble(s);
+  test::expect_error([&] { plan_scene(s, a); }, {"scene.yaml:6", "self_collision_ignore", "no link 'elbow'"});
+}
+
 TEST_F(StagesTest, AnUnreadableCollisionMeshIsAnError) {
   const test::TempDir tmp("klimt_stages");
   const fs::path dir = tmp.path();
