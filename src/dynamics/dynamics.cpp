@@ -277,6 +277,34 @@ void rnea(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
   else tau.noalias() = d.dqall_dq.transpose() * d.tau_all;
 }
 
+void detail::congruence(const Eigen::MatrixXd& G, const Eigen::MatrixXd& S, Eigen::MatrixXd& work,
+                        Eigen::Ref<Eigen::MatrixXd> out) {
+  // work = G' S, a row of it per column of G: S's rows are its columns (S symmetric).
+  work.setZero();
+  for (Eigen::Index a = 0; a < G.cols(); ++a)
+    for (Eigen::Index i = 0; i < G.rows(); ++i)
+      if (const double g = G(i, a); g != 0.0) work.row(a) += g * S.col(i).transpose();
+  out.setZero();
+  for (Eigen::Index b = 0; b < G.cols(); ++b)
+    for (Eigen::Index j = 0; j < G.rows(); ++j)
+      if (const double g = G(j, b); g != 0.0) out.col(b) += g * work.col(j);
+}
+
+void detail::add_weighted_gram(const Eigen::MatrixXd& G, const Eigen::VectorXd& w, double c,
+                               Eigen::Ref<Eigen::MatrixXd> out) {
+  // out += c sum_i w_i g_i g_i' over G's rows g_i, each of a nonzero or two.
+  for (Eigen::Index i = 0; i < G.rows(); ++i) {
+    const double wi = c * w[i];
+    if (wi == 0.0) continue;
+    for (Eigen::Index a = 0; a < G.cols(); ++a) {
+      const double ga = G(i, a);
+      if (ga == 0.0) continue;
+      for (Eigen::Index b = 0; b < G.cols(); ++b)
+        if (const double gb = G(i, b); gb != 0.0) out(a, b) += wi * ga * gb;
+    }
+  }
+}
+
 void detail::rnea_all(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& q,
                       const Eigen::Ref<const Eigen::VectorXd>& v_all, const Eigen::Ref<const Eigen::VectorXd>& a_all,
                       const Eigen::Vector3d& gravity) {
@@ -382,10 +410,9 @@ void crba(const Model& model, Data& d, const Eigen::Ref<const Eigen::VectorXd>& 
   if (model.couplings.empty()) {
     M = d.M_all;
   } else {
-    // Coefficient-wise products: for these few coordinates Eigen's blocked GEMM (packing the
-    // operands first) cost more than the whole CRBA (the Panda with its hand: 1.1 us a call).
-    d.GtM.noalias() = d.dqall_dq.transpose().lazyProduct(d.M_all);
-    M.noalias() = d.GtM.lazyProduct(d.dqall_dq);
+    // Eigen's blocked GEMM (packing the operands first) cost more than the whole CRBA (the Panda
+    // with its hand: 1.1 us a call), and even coefficient-wise products grow as n^3.
+    detail::congruence(d.dqall_dq, d.M_all, d.GtM, M);
   }
 }
 

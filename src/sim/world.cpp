@@ -404,7 +404,6 @@ void World::Impl::set_up_losses() {
   loss_rhs = Eigen::VectorXd::Zero(nv);
   loss_a = Eigen::VectorXd::Zero(nv);
   loss_M = Eigen::MatrixXd::Zero(nv, nv);
-  loss_BG = Eigen::MatrixXd::Zero(nv_all, nv);
   loss_Mr = Eigen::MatrixXd::Zero(nv, nv);
   // Factored once here so that the steps' factorisations find their storage (LLT(n) leaves its
   // status unset, which UBSan reports when it is moved).

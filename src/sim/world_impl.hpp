@@ -117,7 +117,7 @@ struct World::Impl {
   bool has_losses = false;
   Data loss_data;
   Eigen::VectorXd loss_q, loss_rhs_all, loss_rhs, loss_a, loss_a_all, tau_all_applied;
-  Eigen::MatrixXd loss_M, loss_BG, loss_Mr;
+  Eigen::MatrixXd loss_M, loss_Mr;
   Eigen::LLT<Eigen::MatrixXd> loss_llt, loss_llt_r;
   Eigen::VectorXd loss_e, loss_x;
   // Coulomb friction rows and the joints they act on (see add_loss_torques).

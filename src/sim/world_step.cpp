@@ -279,9 +279,7 @@ void World::Impl::add_loss_torques() {
     if (model.couplings.empty()) {
       loss_Mr.diagonal() -= armature_all;
     } else {
-      const Eigen::MatrixXd& G = loss_data.dqall_dq;
-      loss_BG.noalias() = armature_all.asDiagonal() * G;
-      loss_Mr.noalias() -= G.transpose().lazyProduct(loss_BG);
+      detail::add_weighted_gram(loss_data.dqall_dq, armature_all, -1.0, loss_Mr);
     }
   }
   loss_a_all.setZero();
@@ -294,8 +292,7 @@ void World::Impl::add_loss_torques() {
   } else {
     const Eigen::MatrixXd& G = loss_data.dqall_dq;
     loss_rhs.noalias() = G.transpose() * loss_rhs_all;
-    loss_BG.noalias() = damping_all.asDiagonal() * G;
-    loss_M.noalias() += dt * G.transpose().lazyProduct(loss_BG);  // coefficient-wise: few coordinates
+    detail::add_weighted_gram(G, damping_all, dt, loss_M);
   }
   loss_llt.compute(loss_M);
   if (loss_llt.info() != Eigen::Success) {
