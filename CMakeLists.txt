@@ -126,6 +126,7 @@ pkg_check_modules(KLIMT_BULLET REQUIRED IMPORTED_TARGET bullet-float64)
 add_library(klimt_sim
   src/sim/shapes.cpp
   src/sim/collision_query.cpp
+  src/sim/kept_pairs.cpp
   src/sim/decompose.cpp
   src/sim/constraints.cpp
   src/sim/world.cpp

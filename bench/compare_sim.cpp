@@ -306,6 +306,7 @@ std::vector<SimRow> compare_simulation(const std::string& robot, const std::stri
     const Trajectory t = plan(m, {mo}, q_mid);
     sim::WorldOptions wo;
     wo.ground = false;
+    wo.self_collision = false;  // the MuJoCo model has no geoms: no contacts on either side
     const long steps = static_cast<long>(std::ceil((t.duration() + 0.2) / wo.dt));
     sim::SimulationOptions so;
     const double kp = so.controller.omega * so.controller.omega, kd = 2 * so.controller.zeta * so.controller.omega;

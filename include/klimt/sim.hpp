@@ -79,12 +79,12 @@ struct WorldOptions {
   bool ground_touches_robot = false;
   double ground_height = 0;
   double ground_friction = 0.8;
-  /// Collisions between the links of one robot that are neither parent nor child of each other
-  /// (off by default: on, Bullet's compound pairs allocate in the step), except the pairs that touch (closer than 1 mm) in the model's initial configuration (parts
+  /// Collisions between the links of one robot that are neither parent nor child of each other,
+  /// except the pairs that touch (closer than 1 mm) in the model's initial configuration (parts
   /// of one wrist, a gripper's base in its flange), the two bodies of a loop closure, the links
   /// of one coupled mechanism (a gripper's mimic fingers) and the pairs in
   /// self_collision_ignore; World::Stats::self_collision_ignored counts them.
-  bool self_collision = false;
+  bool self_collision = true;
   /// Pairs of links (names in the model) whose collisions are left out; klimt::Error for a name
   /// that is no link of the model.
   std::vector<std::pair<std::string, std::string>> self_collision_ignore;

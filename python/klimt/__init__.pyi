@@ -138,7 +138,7 @@ def plan(model: Model, program: Union[str, os.PathLike, Sequence[dict]], q_start
 
 class World:
     def __init__(self, model: Model, dt: float = 0.001, ground: bool = True, *, integrator: str = "euler",
-                 gravity: Optional[ArrayLike] = None, joint_damping: Optional[float] = None, self_collision: bool = False,
+                 gravity: Optional[ArrayLike] = None, joint_damping: Optional[float] = None, self_collision: bool = True,
                  ground_height: float = 0.0, ground_friction: float = 0.8, solver_iterations: int = 100) -> None: ...
     @property
     def model(self) -> Model: ...

@@ -58,7 +58,7 @@ py::array rows(const std::vector<Eigen::VectorXd>& v, py::ssize_t width) {
 }
 
 const char* kWorldDoc = R"doc(World(model, dt=0.001, ground=True, *, integrator='euler', gravity=None, joint_damping=None,
-      self_collision=False, ground_height=0.0, ground_friction=0.8, solver_iterations=100)
+      self_collision=True, ground_height=0.0, ground_friction=0.8, solver_iterations=100)
 
 A Bullet world holding the robot as one multibody, a ground plane and objects. joint_damping
 (N m s/rad) replaces every joint's own damping from the robot file; None keeps them. Keeps its Model
@@ -86,7 +86,7 @@ void bind_world(py::module_& m) {
            }),
            py::arg("model"), py::arg("dt") = 1e-3, py::arg("ground") = true, py::kw_only(),
            py::arg("integrator") = "euler", py::arg("gravity") = py::none(), py::arg("joint_damping") = py::none(),
-           py::arg("self_collision") = false, py::arg("ground_height") = 0.0, py::arg("ground_friction") = 0.8,
+           py::arg("self_collision") = true, py::arg("ground_height") = 0.0, py::arg("ground_friction") = 0.8,
            py::arg("solver_iterations") = 100)
       .def_property_readonly("model", [](const PyWorld& w) { return w.model; })
       .def_property_readonly("dt", [](const PyWorld& w) { return w.world->options().dt; })

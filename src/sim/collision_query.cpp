@@ -103,7 +103,7 @@ CollisionQuery::CollisionQuery(const Model& model, Pairs pairs) : impl_(std::mak
     const std::vector<Geometry>& geometry = !model.collision[b].empty() ? model.collision[b] : model.visual[b];
     btCompoundShape* compound = s.shapes.compound();
     for (const Geometry& g : geometry)
-      compound->addChildShape(to_bt(g.origin.transform()), s.shapes.make(g, model.source + ": link '" + body.name + "'"));
+      s.shapes.add(compound, to_bt(g.origin.transform()), g, model.source + ": link '" + body.name + "'");
     s.has_shape[b] = compound->getNumChildShapes() > 0;
     // A body without shapes still takes its place (index = body); it never touches anything.
     if (!s.has_shape[b]) compound->addChildShape(btTransform::getIdentity(), s.shapes.placeholder());
@@ -173,6 +173,22 @@ std::vector<Penetration> CollisionQuery::penetrations(double tolerance) {
   return out;
 }
 
+void exclude_loop(const Model& model, int body_a, int body_b, std::vector<char>& pairs) {
+  const size_t n = model.bodies.size();
+  std::vector<int> up_a, up_b;  // a and its ancestors, b and its
+  for (int i = body_a; i >= 0; i = model.bodies[i].parent) up_a.push_back(i);
+  for (int i = body_b; i >= 0; i = model.bodies[i].parent) up_b.push_back(i);
+  // Off the common ancestors: what is left of each list is its side of the loop.
+  while (!up_a.empty() && !up_b.empty() && up_a.back() == up_b.back()) {
+    up_a.pop_back();
+    up_b.pop_back();
+  }
+  up_a.insert(up_a.end(), up_b.begin(), up_b.end());
+  for (int i : up_a)
+    for (int k : up_a)
+      if (i != k) pairs[i * n + k] = 1;
+}
+
 std::vector<char> self_collision_exclusions(const Model& model, double tolerance) {
   const int n = static_cast<int>(model.bodies.size());
   std::vector<char> out(static_cast<size_t>(n) * n, 0);
@@ -186,8 +202,22 @@ std::vector<char> self_collision_exclusions(const Model& model, double tolerance
     CollisionQuery query(model, self);
     for (const Penetration& p : query.penetrations(tolerance)) exclude(p.body_a, p.body_b);
   }
-  // A loop closure joins its two bodies as a joint would.
-  for (const LoopClosure& c : model.closures) exclude(c.body_a, c.body_b);
+  // One joint apart, counting bodies fixed to each other as one (Bullet leaves out only a link
+  // and its parent): minitaur's chassis plates, fixed to its trunk, hold the upper legs' motors.
+  std::vector<int> rigid(n);  // the body each is fixed to, through fixed joints
+  for (int i = 0; i < n; ++i) {
+    int r = i;
+    while (model.bodies[r].joint < 0 && model.bodies[r].parent >= 0) r = model.bodies[r].parent;
+    rigid[i] = r;
+  }
+  const auto carried_by = [&](int child, int parent) {
+    const int p = model.bodies[rigid[child]].parent;
+    return p >= 0 && rigid[p] == rigid[parent];
+  };
+  for (int i = 0; i < n; ++i)
+    for (int k = i + 1; k < n; ++k)
+      if (rigid[i] == rigid[k] || carried_by(i, k) || carried_by(k, i)) exclude(i, k);
+  for (const LoopClosure& c : model.closures) exclude_loop(model, c.body_a, c.body_b, out);
   // The links that coupled joints move (a gripper's fingers on its mimic joints), with what is
   // fixed to them: one mechanism, whose parts the coupling moves together (the real linkage's
   // pins hold them where their meshes meet). Union-find over the bodies of coupled joints.

@@ -67,9 +67,16 @@ class CollisionQuery {
 
 /// The pairs of links of one robot that self-collision leaves out, as a body-pair matrix for
 /// Pairs::ignore: those that overlap by more than `tolerance` in the model's initial
-/// configuration, the two bodies of each loop closure, and the links of one coupled mechanism
+/// configuration, those one joint apart (bodies fixed to each other counting as one), the links
+/// of each closed loop, and the links of one coupled mechanism
 /// (the bodies of joints joined by couplings, with what is fixed to them: a gripper's fingers).
 std::vector<char> self_collision_exclusions(const Model& model, double tolerance);
+
+/// Marks in `pairs` (bodies x bodies, both orders) the pairs among the links of the loop that a
+/// closure of body a on body b makes: a and b and the links between each and their common
+/// ancestor, which stays out (a five-bar leg's four links, not the trunk they hang from). Their
+/// pins hold them where their meshes meet, as a mechanism's; colliding, they would jam it.
+void exclude_loop(const Model& model, int body_a, int body_b, std::vector<char>& pairs);
 
 /// What a World with `options` leaves out of self-collision: self_collision_exclusions with
 /// "touching" as closer than 1 mm, and the pairs in options.self_collision_ignore (klimt::Error

@@ -16,6 +16,17 @@ btCompoundShape* ShapeStore::compound() {
   return shape;
 }
 
+void ShapeStore::add(btCompoundShape* compound, const btTransform& X_CG, const Geometry& g, const std::string& context) {
+  btCollisionShape* shape = make(g, context);
+  if (!shape->isCompound()) {
+    compound->addChildShape(X_CG, shape);
+    return;
+  }
+  auto* pieces = static_cast<btCompoundShape*>(shape);
+  for (int i = 0; i < pieces->getNumChildShapes(); ++i)
+    compound->addChildShape(X_CG * pieces->getChildTransform(i), pieces->getChildShape(i));
+}
+
 btCollisionShape* ShapeStore::placeholder() { return keep(new btSphereShape(1e-3)); }
 
 btCollisionShape* ShapeStore::mesh(const Geometry& g, const std::string& context) {

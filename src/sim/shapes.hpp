@@ -25,6 +25,10 @@ class ShapeStore {
   btCollisionShape* make(const Geometry& geometry, const std::string& context);
   /// A compound of several geometries placed by X_CG (geometry frame in the collider frame).
   btCompoundShape* compound();
+  /// Adds a geometry to `compound` at X_CG: one child, or the pieces of a decomposed mesh each
+  /// as a child of its own (Bullet collides a compound in a compound through algorithms it makes
+  /// and frees on the heap as the children meet; sim/kept_pairs.hpp collides flat ones).
+  void add(btCompoundShape* compound, const btTransform& X_CG, const Geometry& geometry, const std::string& context);
   /// A small sphere for links that have no geometry at all (they still need a collider).
   btCollisionShape* placeholder();
 

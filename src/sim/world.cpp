@@ -258,11 +258,8 @@ void World::Impl::add_colliders() {
     // Collision geometry, or the visual geometry where a link gives none.
     const std::vector<Geometry>& geometry = !model.collision[i].empty() ? model.collision[i] : model.visual[i];
     btCompoundShape* compound = shapes.compound();
-    for (const Geometry& g : geometry) {
-      const std::string context = model.source + ": link '" + b.name + "'";
-      btCollisionShape* shape = shapes.make(g, context);
-      compound->addChildShape(to_bt(X_BC[i].inverse() * g.origin.transform()), shape);
-    }
+    for (const Geometry& g : geometry)
+      shapes.add(compound, to_bt(X_BC[i].inverse() * g.origin.transform()), g, model.source + ": link '" + b.name + "'");
     const bool has_shape = compound->getNumChildShapes() > 0;
     if (!has_shape) compound->addChildShape(btTransform::getIdentity(), shapes.placeholder());
     btMultiBody* mb = mb_of(i);
@@ -305,6 +302,40 @@ void World::Impl::set_up_self_collision() {
   self_filter.ignore = &self_ignore;
   self_filter.bodies = n;
   broadphase.getOverlappingPairCache()->setOverlapFilterCallback(&self_filter);
+}
+
+// The links of a loop closed after the world was built leave self-collision (exclude_loop):
+// their pairs that Bullet's broadphase holds already go with their colliders' proxies.
+void World::Impl::ignore_loop(int body_a, int body_b) {
+  const size_t n = model.bodies.size();
+  const std::vector<char> before = self_ignore;
+  exclude_loop(model, body_a, body_b, self_ignore);
+  std::vector<char> touched(n, 0);
+  for (size_t i = 0; i < n; ++i)
+    for (size_t k = i + 1; k < n; ++k)
+      if (self_ignore[i * n + k] && !before[i * n + k]) {
+        ++stats.self_collision_ignored;
+        touched[i] = touched[k] = 1;
+      }
+  for (size_t i = 0; i < n; ++i)
+    if (touched[i]) world->refreshBroadphaseProxy(colliders[i].get());
+}
+
+// Every pair self-collision tests gets its collision algorithm now, not in the step where the
+// two links' boxes first meet (KeptPairs).
+void World::Impl::keep_self_pairs() {
+  if (!options.self_collision) return;
+  const int n = static_cast<int>(model.bodies.size());
+  for (int i = 0; i < n; ++i)
+    for (int k = i + 1; k < n; ++k) {
+      const btCollisionObject* a = colliders[i].get();
+      const btCollisionObject* b = colliders[k].get();
+      const bool shaped = a->getBroadphaseHandle()->m_collisionFilterMask != 0 && b->getBroadphaseHandle()->m_collisionFilterMask != 0;
+      if (where.tree[i] != where.tree[k] || !shaped || self_ignore[i * n + k] || !a->checkCollideWith(b)) continue;
+      kept_pairs->keep(a, b);
+    }
+  // Room for every manifold they can hold, and as many again for objects and the ground.
+  dispatcher.reserve_manifolds(2 * kept_pairs->child_pairs() + 64);
 }
 
 void World::Impl::add_constraints() {
@@ -446,8 +477,10 @@ World::World(const Model& model, const WorldOptions& options) : impl_(std::make_
   info.m_timeStep = options.dt;
   s.check_springs();
   s.build_multibody();
+  s.kept_pairs = std::make_unique<KeptPairs>(s.dispatcher, s.config, static_cast<int>(model.bodies.size()), kKindLink);
   s.set_up_self_collision();
   s.add_colliders();
+  s.keep_self_pairs();
   s.add_constraints();
   s.set_up_losses();
   s.add_ground();
@@ -575,6 +608,7 @@ int World::add_point_closure(int body_a, const Eigen::Vector3d& p_A, int body_b,
   s.add_constraint(std::move(con));
   s.point_closures.push_back({body_a, body_b, p_A, p_B_held});
   ++s.stats.closure_constraints;
+  if (s.options.self_collision) s.ignore_loop(body_a, body_b);
   return static_cast<int>(s.model.closures.size() + s.point_closures.size()) - 1;
 }
 

@@ -21,6 +21,7 @@
 #include "klimt/sim.hpp"
 #include "model/checks.hpp"
 #include "sim/constraints.hpp"
+#include "sim/kept_pairs.hpp"
 #include "sim/shapes.hpp"
 
 namespace klimt::sim::world_detail {
@@ -124,7 +125,8 @@ struct World::Impl {
   std::vector<std::pair<btMultiBodyJointMotor*, int>> friction_rows;
 
   btDefaultCollisionConfiguration config;
-  btCollisionDispatcher dispatcher{&config};
+  Dispatcher dispatcher{&config};
+  std::unique_ptr<KeptPairs> kept_pairs;  // the link pairs' algorithms (gone before the dispatcher)
   btDbvtBroadphase broadphase;
   btMultiBodyConstraintSolver solver;
   std::unique_ptr<DynamicsWorld> world;
@@ -215,6 +217,8 @@ struct World::Impl {
   void check_springs() const;
   void add_colliders();
   void set_up_self_collision();
+  void keep_self_pairs();
+  void ignore_loop(int body_a, int body_b);
   void add_constraints();
   void add_ground();
   void read_state();

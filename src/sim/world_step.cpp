@@ -510,6 +510,9 @@ World::Stats World::stats() const { return impl_->stats; }
 namespace klimt::sim {
 
 btMultiBodyDynamicsWorld* WorldAccess::bullet_world(World& world) { return world.impl_->world.get(); }
+int WorldAccess::overlapping_pairs(World& world) {
+  return world.impl_->broadphase.getOverlappingPairCache()->getNumOverlappingPairs();
+}
 btMultiBody* WorldAccess::multibody(World& world, int tree) {
   auto& trees = world.impl_->trees;
   if (tree < 0 || tree >= static_cast<int>(trees.size()))

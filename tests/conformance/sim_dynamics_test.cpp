@@ -61,6 +61,9 @@ Payload skewed_payload() {
 double worst_open_loop_error(const Model& m, const Model& believed, int trials, unsigned seed) {
   sim::WorldOptions options;
   options.ground = false;
+  // Random states put links inside each other; the rows self-collision adds would be part of
+  // the step, and this compares the free dynamics.
+  options.self_collision = false;
   sim::World w(m, options);
   Data d(believed);
   std::mt19937 rng(seed);

@@ -83,9 +83,14 @@ TEST(CollisionQuery, SelfPairsObjectsAndTheGround) {
   ASSERT_EQ(p.size(), 1u);
   EXPECT_EQ(m.bodies[p[0].body_a].name, "base");
   EXPECT_EQ(m.bodies[p[0].body_b].name, "fore");
-  // The pair is left out where it touches at rest: none of them touch upright.
+  // The pair is left out where it touches at rest: none of them touch upright, so only the two
+  // pairs one joint apart are (both orders), and base and forearm are not.
   const std::vector<char> rest = sim::self_collision_exclusions(m, -1e-3);
-  EXPECT_EQ(std::count(rest.begin(), rest.end(), 1), 0);
+  EXPECT_EQ(std::count(rest.begin(), rest.end(), 1), 4);
+  const int n = static_cast<int>(m.bodies.size());
+  EXPECT_EQ(rest[m.body_index("base") * n + m.body_index("upper")], 1);
+  EXPECT_EQ(rest[m.body_index("upper") * n + m.body_index("fore")], 1);
+  EXPECT_EQ(rest[m.body_index("base") * n + m.body_index("fore")], 0);
   // A table the upright arm's elbow sits in, and the ground the base stands on: the base does not
   // move, so only the table counts with moving_only.
   sim::CollisionQuery::Pairs around;
@@ -105,8 +110,39 @@ TEST(CollisionQuery, SelfPairsObjectsAndTheGround) {
   EXPECT_NEAR(hits[0].depth, 0.05, 1e-6);
 }
 
-// In the simulation: with self-collision on, the forearm folding down is stopped by the base;
-// with the pair in self_collision_ignore it swings through. A name that is no link is refused.
+// Bodies fixed to each other count as one for "one joint apart": a plate fixed to the base, well
+// clear of the upper arm, is left out with it (Bullet alone leaves out only a link and its
+// parent), and with the base; the forearm, two joints away, is not.
+TEST(CollisionQuery, APlateFixedToTheBaseIsOneJointFromTheUpperArm) {
+  const Model m = compile(read_yaml_robot(R"(
+name: plated
+links:
+  - {name: base, collision: [{box: [0.2, 0.2, 0.2], origin: {xyz: [0, 0, 0.1]}}],
+     successors: [{name: plate, origin: {xyz: [0.4, 0, 0.1]}}, {name: upper, origin: {xyz: [0, 0, 0.2]}}]}
+  - {name: plate, collision: [{box: [0.05, 0.05, 0.05]}]}
+  - {name: upper, joint: {type: revolute, axis: [0, 1, 0]}, inertial: {mass: 1, inertia: [0.1, 0.1, 0.1, 0, 0, 0]},
+     collision: [{box: [0.1, 0.1, 0.3], origin: {xyz: [0, 0, 0.15]}}], successors: [{name: fore, origin: {xyz: [0, 0, 0.3]}}]}
+  - {name: fore, joint: {type: revolute, axis: [0, 1, 0]}, inertial: {mass: 0.5, com: [0, 0, 0.25], inertia: [0.01, 0.01, 0.001, 0, 0, 0]},
+     collision: [{box: [0.1, 0.1, 0.5], origin: {xyz: [0, 0, 0.25]}}]}
+bases: [{name: base}]
+)", "plated.yaml"));
+  const std::vector<char> out = sim::self_collision_exclusions(m, -1e-3);
+  const int n = static_cast<int>(m.bodies.size());
+  auto left_out = [&](const char* a, const char* b) {
+    const int ia = m.body_index(a), ib = m.body_index(b);
+    EXPECT_GE(ia, 0) << a;
+    EXPECT_GE(ib, 0) << b;
+    return out[ia * n + ib] == 1 && out[ib * n + ia] == 1;
+  };
+  EXPECT_TRUE(left_out("plate", "upper"));
+  EXPECT_TRUE(left_out("plate", "base"));
+  EXPECT_FALSE(left_out("plate", "fore"));
+  EXPECT_FALSE(left_out("base", "fore"));
+}
+
+// In the simulation: with self-collision on (the default), the forearm folding down is stopped
+// by the base; with it off, or the pair in self_collision_ignore, it swings through. A name that
+// is no link is refused.
 TEST(SelfCollision, TheBaseStopsTheFoldingForearmUnlessThePairIsIgnored) {
   const Model m = compile(read_yaml_robot(kFolder, "folder.yaml"));
   const int upper = m.joints[m.joint_index("upper")].iq, fore = m.joints[m.joint_index("fore")].iq;
@@ -125,9 +161,11 @@ TEST(SelfCollision, TheBaseStopsTheFoldingForearmUnlessThePairIsIgnored) {
   sim::WorldOptions o;
   o.ground = false;
   o.gravity.setZero();
+  EXPECT_TRUE(o.self_collision);
+  const double stopped = fold(o);
+  o.self_collision = false;
   const double free = fold(o);
   o.self_collision = true;
-  const double stopped = fold(o);
   // The forearm, at phi = pi - q from hanging straight down from the elbow (z 0.5), crosses the
   // base's top (z 0.2) at 0.3 tan(phi) from the axis; it meets the base (half width 0.1, its own
   // 0.05) once that is below 0.15: tan(phi) < 0.5, q > pi - 0.46 = 2.68 rad (measured 2.66, the
@@ -138,7 +176,7 @@ TEST(SelfCollision, TheBaseStopsTheFoldingForearmUnlessThePairIsIgnored) {
   o.self_collision_ignore = {{"base", "fore"}};
   EXPECT_GT(fold(o), 2.8);
   sim::World counted(m, o);
-  EXPECT_EQ(counted.stats().self_collision_ignored, 1);
+  EXPECT_EQ(counted.stats().self_collision_ignored, 3);  // and the two pairs one joint apart
   o.self_collision_ignore = {{"base", "elbow"}};
   test::expect_error([&] { sim::World w(m, o); }, {"folder.yaml", "self_collision_ignore", "no link 'elbow'"});
 }

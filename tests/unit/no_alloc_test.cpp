@@ -13,6 +13,7 @@
 #include "klimt/profiles.hpp"
 #include "klimt/sim.hpp"
 #include "klimt/trajectory.hpp"
+#include "sim/world_access.hpp"
 #include "test_support.hpp"
 
 extern "C" void* __libc_malloc(size_t size);
@@ -173,6 +174,13 @@ namespace {
 
 // A simulation step of the Panda with its hand (gear-coupled fingers, limit rows) under computed
 // torque along a PTP: the controller, Bullet's step and the state read-back, after warm-up.
+// With self-collision on (the default), pairs of the arm's links begin and end as their boxes
+// meet and part, and so do their children's pairs; the link pairs' algorithms are klimt's, kept
+// for the world's life (sim/kept_pairs.hpp), so the step allocates nothing for them. Bullet's
+// arrays of the step's manifolds (its islands', its solver's) grow, doubling, the first time
+// more manifolds exist than ever before, and keep their room: the arm goes out and back once,
+// then the same round trip is measured (before KeptPairs it allocated 96 times in 500 steps,
+// every time two links' boxes met).
 TEST(NoAlloc, SimulationStepOfThePanda) {
   set_warning_handler([](const std::string&) {});
   const Model m =
@@ -180,22 +188,40 @@ TEST(NoAlloc, SimulationStepOfThePanda) {
   set_warning_handler({});
   sim::WorldOptions wo;
   wo.ground = false;
+  ASSERT_TRUE(wo.self_collision);
   sim::World w(m, wo);
+  EXPECT_GT(w.stats().self_collision_ignored, 0);
   Eigen::VectorXd q0 = m.q_initial, q1 = m.q_initial;
   q0.head(7) << 0, -0.3, 0, -2.0, 0, 1.6, 0.8;
   q1.head(7) << 0.8, 0.2, -0.4, -1.2, 0.5, 2.2, -0.3;
   w.set_state(q0, Eigen::VectorXd::Zero(m.nv));
-  Motion motion;
-  for (int k = 0; k < m.nq; ++k) motion.joints.emplace_back(k, q1[k]);
-  const Trajectory t = plan(m, {motion}, q0);
+  Motion out, back;
+  for (int k = 0; k < m.nq; ++k) {
+    out.joints.emplace_back(k, q1[k]);
+    back.joints.emplace_back(k, q0[k]);
+  }
+  const Trajectory t = plan(m, {out, back}, q0);
+  const double period = t.duration();
+  const sim::Simulation::ReferenceFunction round_trip = [&](double time, Eigen::Ref<Eigen::VectorXd> q,
+                                                             Eigen::Ref<Eigen::VectorXd> v, Eigen::Ref<Eigen::VectorXd> a) {
+    t.sample(std::fmod(time, period), q, v, a);
+  };
   sim::SimulationOptions so;
-  so.record_rate = 0.5;  // the recording appends vectors: keep samples out of the window
+  so.record_rate = 1e-3;  // the recording appends vectors: no sample after the first
   sim::Simulation s(w, so);
-  s.follow(&t);
-  for (int i = 0; i < 50; ++i) s.step();
+  s.follow(&round_trip);
+  const int steps = static_cast<int>(std::ceil(period / wo.dt));
+  for (int i = 0; i < steps; ++i) s.step();
   const long before = allocations();
-  for (int i = 0; i < 500; ++i) s.step();
+  int least = 1 << 30, most = 0;
+  for (int i = 0; i < steps; ++i) {
+    s.step();
+    least = std::min(least, sim::WorldAccess::overlapping_pairs(w));
+    most = std::max(most, sim::WorldAccess::overlapping_pairs(w));
+  }
   EXPECT_EQ(allocations() - before, 0);
+  EXPECT_LT(least, most) << "no pair of links began or ended: the test shows nothing";
+  EXPECT_LT((w.q() - q0).head(7).norm(), 0.05);  // the round trip came back
 }
 
 // The loop of a response test: an elastic joint (a motor link and its spring pair), computed
