@@ -1,6 +1,7 @@
 // Controllers in independent coordinates: computed torque (klimt's RNEA feed-forward with PD on
 // the tracking error), PD only, and passive.
 #include <cmath>
+#include <vector>
 
 #include "klimt/configuration.hpp"
 #include "klimt/sim.hpp"
@@ -88,8 +89,8 @@ struct Controller::Impl {
   Data data;
   Eigen::VectorXd kp, kd, a_cmd, effort;
   Eigen::VectorXd error;  // q_ref - q on the configuration space (configuration.hpp)
-  // A floating root is not actuated: the velocities it spans get no torque.
-  int floating_iv = -1;
+  // Floating roots are not actuated: the six velocities each spans get no torque.
+  std::vector<int> floating_iv;
   Eigen::VectorXd motor_inertia;  // per independent joint; 0 for a rigid one
   bool elastic = false;
   // Joints with an effort override (grippers): computed torque feeds only their reference
@@ -111,10 +112,7 @@ Controller::Controller(const Model& model, const ControllerOptions& options)
                 " and " + format_number(options.zeta));
   for (int ji : m.independent) {
     const JointInfo& j = m.joints[ji];
-    if (j.type == JointType::Floating) {
-      if (s.floating_iv >= 0) throw Error("controller: the model '" + m.name + "' has more than one floating joint");
-      s.floating_iv = j.iv;
-    }
+    if (j.type == JointType::Floating) s.floating_iv.push_back(j.iv);
     for (int c = 0; c < j.nv; ++c) s.effort[j.iv + c] = j.effort;
     if (j.elastic) s.motor_inertia[j.iv] = j.elastic->motor_inertia;
   }
@@ -190,10 +188,10 @@ void Controller::compute(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen
     if (saturated[k]) tau[k] = std::copysign(limit, tau[k]);
   }
   // Computed torque on a floating robot asks the root for a wrench no motor gives: dropped (the
-  // joints' share of it is what the motors can do).
-  if (s.floating_iv >= 0) {
-    tau.segment<6>(s.floating_iv).setZero();
-    saturated.segment<6>(s.floating_iv).setZero();
+  // joints' share of it is what the motors can do), on every free robot of the model.
+  for (int iv : s.floating_iv) {
+    tau.segment<6>(iv).setZero();
+    saturated.segment<6>(iv).setZero();
   }
 }
 

@@ -214,13 +214,8 @@ bases: [{name: wheel}, {name: pinion, origin: {xyz: [0.3, 0, 0]}}, {name: other,
   EXPECT_EQ(world.q_all()[m.joints[m.joint_index("other")].iq_all], 0.0);
 }
 
-// Each robot of a cell is a multibody of its own, so free robots stand beside fixed ones: two
-// free bodies and a fixed arm in one world (one tree each). Without gravity the arm swings into
-// the first free body and pushes it; under gravity both free bodies fall exactly as Bullet's
-// semi-implicit Euler integrates a free fall, z_n = z_0 - g dt^2 n (n + 1) / 2, while the arm,
-// turning about the vertical, stays where it is.
-TEST(WorkCell, FreeRobotsBesideAFixedOneAreMultibodiesOfTheirOwn) {
-  const Model m = compile(read_yaml_robot(R"(
+// Two free bodies (a crate, a drone with a rotor) and a fixed arm turning about the vertical.
+const char* kCell = R"(
 name: cell
 links:
   - {name: crate, joint: {type: floating}, inertial: {mass: 2, inertia: [0.01, 0.01, 0.01, 0, 0, 0]},
@@ -231,7 +226,15 @@ links:
   - {name: swing, joint: {type: revolute, axis: [0, 0, 1]}, inertial: {mass: 1, com: [0.25, 0, 0], inertia: [0.001, 0.02, 0.02, 0, 0, 0]},
      collision: [{box: [0.5, 0.04, 0.04], origin: {xyz: [0.25, 0, 0]}}]}
 bases: [{name: crate, origin: {xyz: [0.3, 0.3, 0.5]}}, {name: drone, origin: {xyz: [-2, 0, 1]}}, {name: swing, origin: {xyz: [0, 0, 0.5]}}]
-)", "cell.yaml"));
+)";
+
+// Each robot of a cell is a multibody of its own, so free robots stand beside fixed ones: two
+// free bodies and a fixed arm in one world (one tree each). Without gravity the arm swings into
+// the first free body and pushes it; under gravity both free bodies fall exactly as Bullet's
+// semi-implicit Euler integrates a free fall, z_n = z_0 - g dt^2 n (n + 1) / 2, while the arm,
+// turning about the vertical, stays where it is.
+TEST(WorkCell, FreeRobotsBesideAFixedOneAreMultibodiesOfTheirOwn) {
+  const Model m = compile(read_yaml_robot(kCell, "cell.yaml"));
   const int crate = m.body_index("crate"), drone = m.body_index("drone");
   {
     sim::WorldOptions o;
@@ -288,6 +291,34 @@ links:
 bases: [{name: torso}]
 )", "bare.yaml"));
   test::expect_error([&] { sim::World w(bare, sim::WorldOptions{}); }, {"bare.yaml", "link 'torso'", "floating base needs a mass"});
+}
+
+// A controller of a model with two floating roots (the cell's crate and drone): under PD and
+// computed torque, away from the reference in every coordinate and moving, neither base's six
+// velocities get a torque, while the rotor's and the arm's joints do.
+TEST(WorkCell, ControllerGivesNoTorqueToAnyFreeBase) {
+  const Model m = compile(read_yaml_robot(kCell, "cell.yaml"));
+  std::vector<int> bases;
+  for (const JointInfo& j : m.joints)
+    if (j.type == JointType::Floating) bases.push_back(j.iv);
+  ASSERT_EQ(bases.size(), 2u);
+  const Eigen::VectorXd q = m.q_initial, v = Eigen::VectorXd::LinSpaced(m.nv, 0.3, -0.4);
+  Eigen::VectorXd q_ref(m.nq), tau(m.nv);
+  integrate(m, q, Eigen::VectorXd::LinSpaced(m.nv, -0.2, 0.25), 1.0, q_ref);
+  const Eigen::VectorXd v_ref = Eigen::VectorXd::Zero(m.nv), a_ref = Eigen::VectorXd::Constant(m.nv, 0.5);
+  Eigen::VectorXi saturated(m.nv);
+  for (sim::ControllerKind kind : {sim::ControllerKind::Pd, sim::ControllerKind::ComputedTorque}) {
+    sim::ControllerOptions o;
+    o.kind = kind;
+    sim::Controller c(m, o);
+    c.compute(q, v, q_ref, v_ref, a_ref, tau, saturated);
+    for (int iv : bases) {
+      EXPECT_EQ(tau.segment<6>(iv).norm(), 0.0) << sim::to_string(kind) << " base at v " << iv;
+      EXPECT_EQ(saturated.segment<6>(iv).sum(), 0);
+    }
+    for (const char* name : {"rotor", "swing"})
+      EXPECT_GT(std::abs(tau[m.joints[m.joint_index(name)].iv]), 1e-3) << sim::to_string(kind) << ' ' << name;
+  }
 }
 
 }  // namespace
