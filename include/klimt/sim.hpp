@@ -214,6 +214,8 @@ class World {
     Eigen::Vector3d com = Eigen::Vector3d::Zero(), p = Eigen::Vector3d::Zero(), L = Eigen::Vector3d::Zero();
   };
   Momentum momentum() const;
+  /// The same of some bodies (indices into model.bodies: a free robot, the bodies under its root).
+  Momentum momentum(const std::vector<int>& bodies) const;
   /// Contacts of the last step with a normal force above zero (built when asked for).
   const std::vector<Contact>& contacts() const;
 
@@ -322,14 +324,23 @@ class Controller {
 struct Recording {
   std::vector<std::string> joints;    ///< names, every joint of the model in its order
   std::vector<double> t;              ///< s
-  /// One vector (size joints) per sample; a floating root's entries are 0 (its pose is `base`).
+  /// One vector (size joints) per sample; a floating root's entries are 0 (its pose is in `bases`).
   std::vector<Eigen::VectorXd> q, qd, tau, qref;
-  int floating = -1;                  ///< index of the floating root in `joints`; -1: none
-  /// A floating robot (empty otherwise): the root's pose, x y z qw qx qy qz (world), and of all
-  /// its links the centre of mass, the linear momentum and the angular momentum about the centre
-  /// of mass (World::momentum), per sample.
-  std::vector<Eigen::Matrix<double, 7, 1>> base;
-  std::vector<Eigen::Vector3d> com, p, L;
+  /// A free robot: one floating root of the model and what it carries.
+  struct Base {
+    int joint = -1;  ///< the floating root's index in `joints`
+    /// Its columns are LABEL.base.x ... LABEL.L.z; empty: base.x ... L.z. The simulation gives
+    /// the floating joint's name when the model has several floating roots, nothing for one.
+    std::string label;
+    /// Per sample: the root's pose, x y z qw qx qy qz (world), and of the links under it the
+    /// centre of mass, the linear momentum and the angular momentum about the centre of mass
+    /// (World::momentum).
+    std::vector<Eigen::Matrix<double, 7, 1>> pose;
+    std::vector<Eigen::Vector3d> com, p, L;
+  };
+  std::vector<Base> bases;  ///< one per floating root, in model.joints order; empty: none
+  /// Whether joint i (an index into `joints`) is a floating root (its columns are its base's).
+  bool is_base(std::size_t i) const;
   /// Elastic joints: their names (model.motors order) and the motor positions at each sample.
   std::vector<std::string> motors;
   std::vector<Eigen::VectorXd> q_motor;
@@ -347,8 +358,8 @@ struct Recording {
   std::vector<Saturation> saturations;
 
   /// CSV: t, q.NAME..., qd.NAME..., tau.NAME..., qref.NAME... (every joint but a floating root),
-  /// energy, qm.NAME... for the motors of elastic joints, and for a floating robot base.x base.y base.z base.qw base.qx
-  /// base.qy base.qz com.x com.y com.z p.x p.y p.z L.x L.y L.z.
+  /// energy, qm.NAME... for the motors of elastic joints, and for each floating root base.x base.y base.z base.qw
+  /// base.qx base.qy base.qz com.x com.y com.z p.x p.y p.z L.x L.y L.z (each after LABEL. where it has a label).
   std::string csv() const;
 };
 

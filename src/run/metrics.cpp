@@ -45,10 +45,10 @@ void planned_at_samples(RunData& data) {
 std::string trajectory_csv(const RunData& data) {
   const Model& m = data.assembly->model;
   const sim::Recording& r = data.recording;
-  // Every joint but a floating root (whose pose is in the base columns).
+  // Every joint but the floating roots (whose poses are in the base columns).
   std::vector<int> joint;
   for (int j = 0; j < static_cast<int>(m.joints.size()); ++j)
-    if (j != r.floating) joint.push_back(j);
+    if (!r.is_base(j)) joint.push_back(j);
   std::ostringstream out;
   out.precision(9);
   out << "t";

@@ -30,6 +30,17 @@ void interpolate(const JointInput& input, double t, Eigen::VectorXd& value, Eige
   }
 }
 
+// The bodies under body `root` (itself included): a free robot and what is mounted on it.
+std::vector<int> bodies_under(const Model& m, int root) {
+  std::vector<int> out;
+  for (int b = 0; b < static_cast<int>(m.bodies.size()); ++b) {
+    int a = b;
+    while (a >= 0 && a != root) a = m.bodies[a].parent;
+    if (a == root) out.push_back(b);
+  }
+  return out;
+}
+
 }  // namespace
 
 struct Simulation::Impl {
@@ -57,10 +68,12 @@ struct Simulation::Impl {
   Recording recording;
   // Per joint (all movable joints, model.joints order), over every step.
   std::vector<double> max_error, max_tau, sum_tau2;
-  // The joints recorded and summarised (all but a floating root), the root's joint (-1: none),
-  // and per independent velocity its joint.
+  // The joints recorded and summarised (all but the floating roots), and per independent velocity
+  // its joint.
   std::vector<int> recorded, joint_of_v;
-  int floating = -1;
+  // Per floating root (Recording::bases order): the bodies under it, for its momentum.
+  std::vector<std::vector<int>> base_bodies;
+  void add_base(int joint);
   // A trajectory's samples have a rate per coordinate (nq); a floating robot has nq != nv: they
   // are sampled here and the one-coordinate joints' rates taken over (the root's are zero).
   Eigen::VectorXd v_coords, a_coords;
@@ -100,13 +113,12 @@ Simulation::Simulation(World& world, const SimulationOptions& options)
   s.was_saturated = Eigen::VectorXi::Zero(m.nv);
   for (size_t i = 0; i < m.joints.size(); ++i) {
     s.recording.joints.push_back(m.joints[i].name);
-    if (m.joints[i].type == JointType::Floating) {
-      s.floating = static_cast<int>(i);
-      s.recording.floating = s.floating;
-      continue;
-    }
-    s.recorded.push_back(static_cast<int>(i));
+    if (m.joints[i].type == JointType::Floating) s.add_base(static_cast<int>(i));
+    else s.recorded.push_back(static_cast<int>(i));
   }
+  // One free robot keeps the plain base.x columns; several are told apart by their joints' names.
+  if (s.recording.bases.size() > 1)
+    for (Recording::Base& b : s.recording.bases) b.label = m.joints[b.joint].name;
   s.joint_of_v.assign(m.nv, -1);
   for (int ji : m.independent)
     for (int c = 0; c < m.joints[ji].nv; ++c) s.joint_of_v[m.joints[ji].iv + c] = ji;
@@ -258,6 +270,13 @@ void Simulation::step() {
   s.wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+void Simulation::Impl::add_base(int joint) {
+  Recording::Base b;
+  b.joint = joint;
+  recording.bases.push_back(b);
+  base_bodies.push_back(bodies_under(model, model.joints[joint].body));
+}
+
 void Simulation::Impl::record() {
   const Model& m = model;
   const double t = world.time();
@@ -278,12 +297,13 @@ void Simulation::Impl::record() {
   r.tau.push_back(tq);
   r.qref.push_back(qr);
   if (!m.motors.empty()) r.q_motor.push_back(world.motor_q());
-  if (floating >= 0) {
-    r.base.push_back(world.q_all().segment<7>(m.joints[floating].iq_all));
-    const World::Momentum mo = world.momentum();
-    r.com.push_back(mo.com);
-    r.p.push_back(mo.p);
-    r.L.push_back(mo.L);
+  for (size_t i = 0; i < r.bases.size(); ++i) {
+    Recording::Base& b = r.bases[i];
+    b.pose.push_back(world.q_all().segment<7>(m.joints[b.joint].iq_all));
+    const World::Momentum mo = world.momentum(base_bodies[i]);
+    b.com.push_back(mo.com);
+    b.p.push_back(mo.p);
+    b.L.push_back(mo.L);
   }
   const double e = world.energy();
   r.energy.push_back(e);
@@ -333,13 +353,19 @@ Summary Simulation::summary() const {
   return out;
 }
 
+bool Recording::is_base(std::size_t i) const {
+  for (const Base& b : bases)
+    if (b.joint == static_cast<int>(i)) return true;
+  return false;
+}
+
 std::string Recording::csv() const {
   std::ostringstream out;
   out.precision(10);
   out << "t";
   for (const char* prefix : {"q.", "qd.", "tau.", "qref."})
     for (size_t i = 0; i < joints.size(); ++i)
-      if (static_cast<int>(i) != floating) out << ',' << prefix << joints[i];
+      if (!is_base(i)) out << ',' << prefix << joints[i];
   out << ",energy";
   for (const std::string& name : motors) out << ",qm." << name;
   base_columns_header(out, *this);
@@ -348,7 +374,7 @@ std::string Recording::csv() const {
     out << t[k];
     for (const std::vector<Eigen::VectorXd>* column : {&q, &qd, &tau, &qref})
       for (Eigen::Index i = 0; i < (*column)[k].size(); ++i)
-        if (i != floating) out << ',' << (*column)[k][i];
+        if (!is_base(i)) out << ',' << (*column)[k][i];
     out << ',' << energy[k];
     if (!motors.empty())
       for (Eigen::Index i = 0; i < q_motor[k].size(); ++i) out << ',' << q_motor[k][i];

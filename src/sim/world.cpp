@@ -105,6 +105,8 @@ void World::Impl::build_multibody() {
   }
   X_BC.assign(n, Eigen::Isometry3d::Identity());
   mass.assign(n, 0);
+  all_bodies.resize(n);
+  for (int i = 0; i < n; ++i) all_bodies[i] = i;
   inertia.assign(n, Eigen::Vector3d::Zero());
 
   // A moving body that carries no mass at all, itself or beyond it, would make Bullet's

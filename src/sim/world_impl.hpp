@@ -167,6 +167,7 @@ struct World::Impl {
   std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
   std::vector<Eigen::Isometry3d> X_BC;  // inertia frame in the body frame
   std::vector<double> mass;             // as simulated
+  std::vector<int> all_bodies;          // 0 .. n-1: momentum() of them all
   std::vector<Eigen::Vector3d> inertia;  // principal moments, as simulated
 
   struct Object {

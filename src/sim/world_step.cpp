@@ -478,18 +478,19 @@ double World::energy() const {
   return e;
 }
 
-World::Momentum World::momentum() const {
+World::Momentum World::momentum() const { return momentum(impl_->all_bodies); }
+
+World::Momentum World::momentum(const std::vector<int>& bodies) const {
   Impl& s = *impl_;
   s.link_velocities();
   Momentum out;
   double total = 0;
-  const int n = static_cast<int>(s.model.bodies.size());
-  for (int i = 0; i < n; ++i) {
+  for (int i : bodies) {
     out.com += s.mass[i] * to_eigen(s.link_transform(i).getOrigin());
     total += s.mass[i];
   }
   if (total > 0) out.com /= total;
-  for (int i = 0; i < n; ++i) {
+  for (int i : bodies) {
     const btTransform X = s.link_transform(i);
     const Eigen::Matrix3d R = to_eigen(X).linear();
     const Eigen::Vector3d w = s.omega(i), v = R * s.velocity(i);

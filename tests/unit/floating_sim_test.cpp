@@ -321,5 +321,43 @@ TEST(WorkCell, ControllerGivesNoTorqueToAnyFreeBase) {
   }
 }
 
+// The recording of that cell carries a set of base columns per free body, named by its floating
+// joint, with the momentum of what each carries: falling freely, the crate (2 kg) and the drone
+// with its rotor (1.1 kg) gain p_z = -m g t each, and the drone's centre of mass sits between it
+// and its rotor.
+TEST(WorkCell, RecordingHasBaseColumnsPerFreeBody) {
+  const Model m = compile(read_yaml_robot(kCell, "cell.yaml"));
+  sim::WorldOptions wo;
+  wo.ground = false;
+  sim::World world(m, wo);
+  sim::SimulationOptions so;
+  so.controller.kind = sim::ControllerKind::Passive;
+  sim::Simulation s(world, so);
+  s.run_until(0.5);
+  const sim::Recording& r = s.recording();
+  ASSERT_EQ(r.bases.size(), 2u);
+  const std::string crate = m.joints[m.bodies[m.body_index("crate")].joint].name,
+                    drone = m.joints[m.bodies[m.body_index("drone")].joint].name;
+  EXPECT_EQ(r.bases[0].label, crate);
+  EXPECT_EQ(r.bases[1].label, drone);
+  const std::string csv = r.csv(), header = csv.substr(0, csv.find('\n'));
+  for (const std::string& b : {crate, drone})
+    for (const char* c : {".base.x,", ".base.qz,", ".com.x,", ".p.z,"})
+      EXPECT_NE(header.find("," + b + c), std::string::npos) << b << c;
+  EXPECT_NE(header.find("," + drone + ".L.z"), std::string::npos);
+  EXPECT_EQ(header.find(",base.x"), std::string::npos);
+  EXPECT_EQ(header.find("q." + crate + ","), std::string::npos);
+  const double t = r.t.back(), g = 9.80665;
+  EXPECT_NEAR(t, 0.5, 1e-9);
+  EXPECT_NEAR(r.bases[0].p.back().z(), -2.0 * g * t, 1e-6);
+  EXPECT_NEAR(r.bases[1].p.back().z(), -1.1 * g * t, 1e-6);
+  const Eigen::Vector3d d = world.body_pose(m.body_index("drone")).translation();
+  EXPECT_LT((r.bases[1].com.back() - (d + Eigen::Vector3d(0, 0, 0.1 * 0.06 / 1.1))).norm(), 1e-9);
+  EXPECT_LT((r.bases[0].com.back() - world.body_pose(m.body_index("crate")).translation()).norm(), 1e-9);
+  // Every other joint keeps its columns (the rotor, the arm).
+  EXPECT_NE(header.find(",q.rotor,"), std::string::npos);
+  EXPECT_NE(header.find(",q.swing,"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace klimt
