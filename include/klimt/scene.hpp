@@ -159,7 +159,8 @@ std::string expand_path_variables(const std::string& text, const std::string& sc
 struct AssembledRobot {
   std::string name;
   JointScope scope;         ///< its independent joints in the assembly, by its own names, in its order
-  std::vector<int> joints;  ///< every movable joint of it (Model::joints indices)
+  std::vector<int> joints;  ///< every movable joint of it (Model::joints indices) but a floating root
+  int floating = -1;        ///< a free robot: its floating root (Model::joints index); -1: fixed
   FrameId tcp;              ///< its TCP in the assembly (invalid when it has none)
   std::string tcp_name;     ///< the TCP's name in the assembly
   std::string host;         ///< the robot it is mounted on; empty: the root

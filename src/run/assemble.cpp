@@ -240,9 +240,10 @@ AssembledRobot robot_in_assembly(const Loaded& l, const Model& m) {
     r.scope.names.push_back(j.name);
   }
   for (const JointInfo& j : l.own.joints) {
-    if (j.type == JointType::Floating) continue;  // its pose is the base's, not a joint's plot
     const int aj = m.joint_index(l.name(j.name));
-    if (aj >= 0) r.joints.push_back(aj);
+    if (aj < 0) continue;
+    if (j.type == JointType::Floating) r.floating = aj;  // its pose is the base's, not a joint's plot
+    else r.joints.push_back(aj);
   }
   return r;
 }

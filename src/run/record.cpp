@@ -127,6 +127,11 @@ void label_joints(RunData& data) {
   for (std::string& name : data.recording.joints) label(name);
   for (sim::Recording::Saturation& s : data.recording.saturations) label(s.joint);
   for (std::string& name : data.summary.joints) label(name);
+  // The base columns follow the joints: ROBOT.base.x in a scene of several robots, base.x alone.
+  if (data.assembly->robots.size() < 2) return;
+  for (sim::Recording::Base& b : data.recording.bases)
+    for (const AssembledRobot& r : data.assembly->robots)
+      if (r.floating == b.joint) b.label = r.name;
 }
 
 }  // namespace

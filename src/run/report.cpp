@@ -298,6 +298,19 @@ void objects(const RunData& d, json& report) {
   report["grasp_success"] = checked ? json(all) : json(nullptr);
 }
 
+// A free robot's base over the run: where it started and ended (world xyz) and its lowest and
+// highest z; null for a fixed robot.
+json free_base(const sim::Recording& rec, int joint) {
+  for (const sim::Recording::Base& b : rec.bases) {
+    if (b.joint != joint || b.pose.empty()) continue;
+    double lo = b.pose.front()[2], hi = lo;
+    for (const auto& x : b.pose) lo = std::min(lo, x[2]), hi = std::max(hi, x[2]);
+    const auto xyz = [](const Eigen::Matrix<double, 7, 1>& x) { return json{x[0], x[1], x[2]}; };
+    return {{"start", xyz(b.pose.front())}, {"end", xyz(b.pose.back())}, {"lowest_z", lo}, {"highest_z", hi}};
+  }
+  return nullptr;
+}
+
 }  // namespace
 
 std::string report_json(const RunData& d) {
@@ -325,7 +338,8 @@ std::string report_json(const RunData& d) {
                       {"model", scene.find_robot(r.name)->model},
                       {"mounted_on", r.host.empty() ? json(nullptr) : json(r.host)},
                       {"tcp", r.tcp.valid() ? json(r.tcp_name) : json(nullptr)},
-                      {"joints", names}});
+                      {"joints", names},
+                      {"free_base", free_base(d.recording, r.floating)}});
   }
   report["robots"] = robots;
   json joints = json::array();

@@ -369,6 +369,98 @@ TEST(Run, QuadrupedStandsCrouchesAndStandsUp) {
   expect_tracking(r, {"fl_hip", "fl_knee", "hr_hip", "hr_knee"}, 0.05);
 }
 
+// A scene's trajectory.csv as its header and rows.
+struct Table {
+  std::vector<std::string> head;
+  std::vector<std::vector<double>> rows;
+  long col(const std::string& name) const {
+    const long c = std::find(head.begin(), head.end(), name) - head.begin();
+    EXPECT_LT(c, static_cast<long>(head.size())) << name;
+    return c < static_cast<long>(head.size()) ? c : 0;
+  }
+  bool has(const std::string& name) const { return std::find(head.begin(), head.end(), name) != head.end(); }
+};
+Table read_table(const fs::path& path) {
+  Table t;
+  std::ifstream csv(path);
+  std::string line;
+  std::getline(csv, line);
+  for (std::stringstream ss(line); std::getline(ss, line, ',');) t.head.push_back(line);
+  while (std::getline(csv, line)) {
+    std::vector<double> v;
+    for (std::stringstream ss(line); std::getline(ss, line, ',');) v.push_back(std::stod(line));
+    t.rows.push_back(v);
+  }
+  return t;
+}
+
+// A work cell of free robots beside a fixed one (issue 11): two quadrupeds 1.5 m apart stand
+// under PD while an industrial arm beside them runs a ptp. Each dog's base has its own columns
+// (dog1.base.x ..., dog2.base.x ...) and stands at the height the same dog alone stands at (the
+// same scene without the other robots, run here too); the arm tracks its ptp.
+TEST(Run, TwoFreeQuadrupedsStandBesideAnArmRunningAPtp) {
+  const std::string dog = klimt::test::source_path("assets/robots/quadruped.yaml"),
+                    arm = klimt::test::source_path("assets/robots/industrial6.yaml");
+  const auto gains = [](const std::string& robot) {
+    std::string g;
+    for (const char* j : {"fl_hip", "fr_hip", "hl_hip", "hr_hip", "fl_knee", "fr_knee", "hl_knee", "hr_knee"})
+      g += "    - {robot: " + robot + ", joint: " + j + ", kp: 300, kd: 6}\n";
+    return g;
+  };
+  const std::string tail = "simulation:\n  dt: 0.001\n  controller: pd\n  settle: 0.5\n  gains:\n";
+  const fs::path cell = scratch() / "free_cell.yaml", alone = scratch() / "free_alone.yaml";
+  std::ofstream(cell) << "name: free_cell\nrobots:\n"
+                      << "  - {name: dog1, model: " << dog << ", base: {xyz: [0, 0, 0.42]}, floating: true}\n"
+                      << "  - {name: dog2, model: " << dog << ", base: {xyz: [1.5, 0, 0.42]}, floating: true}\n"
+                      << "  - {name: arm, model: " << arm << ", base: {xyz: [0.75, 1.5, 0], rpy: [0, 0, 1.5707963]}}\n"
+                      << "program:\n  - wait: 0.8\n  - ptp: {robot: arm, to: {a1: 1.0, a2: 0.4, a3: -0.3}, speed: 0.5}\n"
+                      << "  - wait: 0.3\n"
+                      << tail << gains("dog1") << gains("dog2");
+  fs::path dir;
+  const json r = run_scene(cell.string(), "--no-video --no-plots", dir);
+  ASSERT_FALSE(r.empty());
+  const Table t = read_table(dir / "trajectory.csv");
+  ASSERT_FALSE(t.rows.empty());
+  // The same dog alone, standing for as long (one robot: the plain base.x columns).
+  std::ofstream(alone) << "name: free_alone\nrobots:\n"
+                       << "  - {name: dog1, model: " << dog << ", base: {xyz: [0, 0, 0.42]}, floating: true}\n"
+                       << "program:\n  - wait: " << r["program_duration"].get<double>() << "\n"
+                       << tail << gains("dog1");
+  fs::path dir_alone;
+  const json ra = run_scene(alone.string(), "--no-video --no-plots", dir_alone);
+  ASSERT_FALSE(ra.empty());
+  const Table ta = read_table(dir_alone / "trajectory.csv");
+  ASSERT_EQ(ta.rows.size(), t.rows.size());
+  EXPECT_FALSE(ta.has("dog1.base.z"));
+  const double z_alone = ta.rows.back()[ta.col("base.z")];
+  EXPECT_NEAR(z_alone, 0.405, 0.01);  // measured 0.403964
+  EXPECT_FALSE(t.has("base.z"));
+  // Both dogs: their sixteen columns, standing level where they were dropped at the lone dog's height.
+  const double x0[] = {0, 1.5};
+  for (int i = 0; i < 2; ++i) {
+    const std::string d = i == 0 ? "dog1." : "dog2.";
+    for (const char* c : {"base.x", "base.y", "base.z", "base.qw", "base.qx", "base.qy", "base.qz", "com.x", "com.y",
+                          "com.z", "p.x", "p.y", "p.z", "L.x", "L.y", "L.z"})
+      EXPECT_TRUE(t.has(d + c)) << d + c;
+    const std::vector<double>& end = t.rows.back();
+    EXPECT_NEAR(end[t.col(d + "base.z")], z_alone, 1e-3) << d;  // measured 0.403964 both, alone too
+    EXPECT_LT(std::hypot(end[t.col(d + "base.x")] - x0[i], end[t.col(d + "base.y")]), 0.03) << d;
+    EXPECT_GT(end[t.col(d + "base.qw")], std::cos(0.05 / 2)) << d;  // level to 0.05 rad
+    EXPECT_LT(std::abs(end[t.col(d + "p.z")]), 0.05) << d;         // at rest
+    EXPECT_NEAR(end[t.col(d + "com.x")], x0[i], 0.03) << d;        // each dog's own centre of mass
+    const json& fb = r["robots"][i]["free_base"];
+    ASSERT_TRUE(fb.is_object()) << d;
+    EXPECT_NEAR(fb["end"][2].get<double>(), end[t.col(d + "base.z")], 1e-9) << d;
+    EXPECT_GT(fb["lowest_z"].get<double>(), 0.39) << d;  // never fell: measured 0.40315
+  }
+  EXPECT_TRUE(r["robots"][2]["free_base"].is_null());
+  // The dogs' joints under their robots' names; the arm reached its target and tracked on the way.
+  EXPECT_TRUE(t.has("q:dog2.fl_knee"));
+  EXPECT_NEAR(t.rows.back()[t.col("q:arm.a1")], 1.0, 0.01);
+  // Measured: arm.a1..a3 5.5, 4.2, 7.6 mrad (PD's default gains under gravity), the knees 21 and 16 mrad.
+  expect_tracking(r, {"arm.a1", "arm.a2", "arm.a3", "dog1.fl_knee", "dog2.hr_knee"}, 0.05);
+}
+
 // 10-90 % rise time of the unit step of omega^2 / (s^2 + 2 zeta omega s + omega^2), by bisection
 // on its closed form over the first rise.
 double second_order_rise_time(double omega, double zeta) {
