@@ -29,6 +29,19 @@ namespace klimt {
 
 // ---- The scene file ---------------------------------------------------------------------------
 
+/// A point-to-point loop closure on a robot's links (`closures:` of a scene robot): the closed
+/// loops its file cannot express (URDF has no closed chains; minitaur's five-bar legs). Point
+/// `a_pivot` of link `a` is held on point `b_pivot` of link `b` by a constraint of the simulation.
+/// Links are named as in the robot's own file; each pivot is in its own link's frame: the frame
+/// the link's joint moves (a URDF `<link>`'s frame, the child frame of its `<joint>`), NOT its
+/// inertial (centre-of-mass) frame as pybullet's createConstraint takes it. The two coincide
+/// where the link's `<inertial>` has no `<origin>`.
+struct SceneClosure {
+  std::string a, b;
+  Eigen::Vector3d a_pivot = Eigen::Vector3d::Zero(), b_pivot = Eigen::Vector3d::Zero();
+  std::string where;  ///< "scene.yaml:LINE: robot 'NAME': closure N"
+};
+
 /// A robot or gripper of the scene.
 struct SceneRobot {
   std::string name;
@@ -52,6 +65,9 @@ struct SceneRobot {
   /// `collision: {decompose: auto | hull}`: how its meshes become colliders, in place of the
   /// robot file's own setting (unset: the file's, by default auto).
   std::optional<MeshCollider> collider;
+  /// Loop closures on its links, added to the simulated world (the plan and the controller do
+  /// not know them: joints they drive, such as minitaur's knees, are best left passive).
+  std::vector<SceneClosure> closures;
   std::string where;  ///< "scene.yaml:LINE: robot 'NAME'"
 };
 
@@ -166,6 +182,14 @@ struct AssembledRobot {
   std::string where;
 };
 
+/// A scene closure (SceneClosure) in the assembly: bodies of the Model, pivots in their body
+/// frames.
+struct AssembledClosure {
+  int body_a = -1, body_b = -1;
+  Eigen::Vector3d p_A = Eigen::Vector3d::Zero(), p_B = Eigen::Vector3d::Zero();
+  std::string where;
+};
+
 /// The robots loaded, mounted into one chain and compiled.
 struct Assembly {
   Chain chain;
@@ -177,6 +201,8 @@ struct Assembly {
   /// robot's own file (`arm1.a1`, `arm2.a1`, `gripper.finger_joint`); with one robot, its own
   /// name.
   std::vector<std::string> joint_labels;
+  /// Every robot's `closures:`, in scene order; the pivots meet within 1 mm at q_start.
+  std::vector<AssembledClosure> closures;
   const AssembledRobot* find(const std::string& name) const;
 };
 

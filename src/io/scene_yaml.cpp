@@ -183,7 +183,7 @@ class SceneReader {
   }
 
   SceneRobot robot(const YAML::Node& n) const {
-    keys(n, "robot", {"name", "model", "base", "mount", "tcp", "initial", "floating", "collision"});
+    keys(n, "robot", {"name", "model", "base", "mount", "tcp", "initial", "floating", "collision", "closures"});
     SceneRobot r;
     if (!n["name"]) fail(n, "robot: needs a 'name'");
     r.name = str(n["name"], "robot name");
@@ -235,7 +235,30 @@ class SceneReader {
       else if (v == "hull") r.collider = MeshCollider::Hull;
       else fail(c["decompose"], what + ": decompose '" + v + "' (expected auto or hull)");
     }
+    if (n["closures"]) closures(n["closures"], r);
     return r;
+  }
+
+  // closures: [{a: LINK, a_pivot: [x, y, z], b: LINK, b_pivot: [x, y, z]}, ...]; the links are
+  // checked against the robot when it is loaded (assemble).
+  void closures(const YAML::Node& list, SceneRobot& r) const {
+    const std::string owner = "robot '" + r.name + "': closures";
+    if (!list.IsSequence() || list.size() == 0)
+      fail(list, owner + ": a list of {a: LINK, a_pivot: [x, y, z], b: LINK, b_pivot: [x, y, z]}");
+    for (const YAML::Node& n : list) {
+      SceneClosure c;
+      const std::string what = "robot '" + r.name + "': closure " + std::to_string(r.closures.size() + 1);
+      c.where = where(n) + ": " + what;
+      keys(n, what, {"a", "a_pivot", "b", "b_pivot"});
+      for (const char* k : {"a", "a_pivot", "b", "b_pivot"})
+        if (!n[k]) fail(n, what + ": needs '" + k + "' (a closure is {a: LINK, a_pivot: [x, y, z], b: LINK, b_pivot: [x, y, z]})");
+      c.a = str(n["a"], what + ": a");
+      c.b = str(n["b"], what + ": b");
+      if (c.a == c.b) fail(n["b"], what + ": a and b are both link '" + c.a + "' (a closure joins two links)");
+      c.a_pivot = vec3(n["a_pivot"], what + ": a_pivot");
+      c.b_pivot = vec3(n["b_pivot"], what + ": b_pivot");
+      r.closures.push_back(c);
+    }
   }
 
   SceneObject object(const YAML::Node& n) const {
@@ -366,7 +389,7 @@ class SceneReader {
         if (!g["joint"]) fail(g, "gain: needs 'joint'");
         gain.joint = str(g["joint"], "gain joint");
         if (g["robot"]) gain.robot = str(g["robot"], "gain robot");
-        if (g["kp"]) gain.kp = positive(g["kp"], "gain kp");
+        if (g["kp"]) gain.kp = non_negative(g["kp"], "gain kp");  // 0 with kd 0: a passive joint (PD)
         if (g["kd"]) gain.kd = non_negative(g["kd"], "gain kd");
         if (!gain.kp && !gain.kd) fail(g, "gain: give kp, kd or both");
         s.gains.push_back(gain);

@@ -2,6 +2,7 @@
 // of the paper: only on an RTCP), the whole compiled into one Model, and each robot's joints,
 // TCP and start configuration found in it.
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <iostream>
 #include <map>
@@ -9,6 +10,7 @@
 
 #include "klimt/error.hpp"
 #include "klimt/io.hpp"
+#include "klimt/kinematics.hpp"
 #include "klimt/scene.hpp"
 
 namespace klimt {
@@ -294,6 +296,37 @@ Eigen::VectorXd start_configuration(const std::vector<Loaded>& loaded, const Ass
   return q;
 }
 
+// Each robot's `closures:` on the bodies of the assembly: links by their own names (a mount may
+// rename them), pivots in the link frames, which are the body frames (every link is a body).
+// The start configuration must close every loop (a constraint that starts centimetres open
+// yanks the links together in the first steps): the pivots may miss each other by 1 mm at most.
+std::vector<AssembledClosure> closures_in_assembly(const std::vector<Loaded>& loaded, const Assembly& a) {
+  const Model& m = a.model;
+  std::vector<AssembledClosure> out;
+  Data d(m);
+  bool evaluated = false;
+  for (const Loaded& l : loaded) {
+    if (l.scene->closures.empty()) continue;
+    std::vector<std::string> names;
+    for (const Link& k : l.chain.links) names.push_back(k.name);
+    auto body = [&](const SceneClosure& c, const std::string& link, const char* key) {
+      const int b = l.chain.find_link(link) ? m.body_index(l.name(link)) : -1;
+      if (b < 0) throw Error(c.where + ": " + key + ": the robot has " + unknown_name("link", link, names));
+      return b;
+    };
+    if (!evaluated) fk(m, d, a.q_start), evaluated = true;
+    for (const SceneClosure& c : l.scene->closures) {
+      AssembledClosure ac{body(c, c.a, "a"), body(c, c.b, "b"), c.a_pivot, c.b_pivot, c.where};
+      const double gap = (d.X_WB[ac.body_a] * ac.p_A - d.X_WB[ac.body_b] * ac.p_B).norm();
+      if (!(gap <= 1e-3))
+        throw Error(c.where + ": the pivots on '" + c.a + "' and '" + c.b + "' lie " + format_number(std::round(gap * 1e4) / 10) +
+                    " mm apart in the start configuration (at most 1 mm: start the robot where its loops are closed, with 'initial:')");
+      out.push_back(ac);
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 Assembly assemble(const Scene& scene, const LoadOptions& options) {
@@ -311,6 +344,7 @@ Assembly assemble(const Scene& scene, const LoadOptions& options) {
       throw Error(r.where + ": tcp '" + loaded[i].scene->tcp + "': no such frame in the assembly (an RTCP that carries a robot is gone)");
   }
   a.q_start = start_configuration(loaded, a);
+  a.closures = closures_in_assembly(loaded, a);
   for (const JointInfo& j : a.model.joints) a.joint_labels.push_back(j.name);
   if (loaded.size() > 1)
     for (const Loaded& l : loaded)

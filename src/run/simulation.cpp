@@ -75,6 +75,15 @@ SimulationSetup build_simulation(const Scene& scene, const Assembly& assembly, c
   const sim::WorldOptions wo = ss.world;  // its self_collision_ignore is checked with the plan
   s.world = std::make_unique<sim::World>(m, wo);
   s.world->set_state(plan.q_start, Eigen::VectorXd::Zero(m.nv));
+  // The scene's loop closures, on the start state (add_point_closure takes off the part of a gap
+  // no motion can close, a planar linkage's normal).
+  for (const AssembledClosure& c : assembly.closures) {
+    try {
+      s.world->add_point_closure(c.body_a, c.p_A, c.body_b, c.p_B);
+    } catch (const Error& e) {
+      throw Error(c.where + ": " + e.what());
+    }
+  }
   for (size_t o = 0; o < scene.objects.size(); ++o) {
     sim::ObjectSpec spec = scene.objects[o].spec;
     spec.pose = object_poses[o];

@@ -25,6 +25,8 @@ const std::string kHead =
     "robots:\n"
     "  - {name: arm, model: ../assets/robots/industrial6.yaml}\n"
     "  - {name: hand, model: ../assets/grippers/four_finger.yaml, mount: {on: arm, at: RTCP}}\n";
+// A robot whose closures' entries start at line 6.
+const std::string kClosure = "name: t\nrobots:\n  - name: arm\n    model: x.yaml\n    closures:\n";
 // One free box (line 6) after the head, for program entries that hold objects (from line 8).
 const std::string kWithBox = kHead + "objects:\n  - {name: b, box: [0.1, 0.1, 0.1]}\n";
 
@@ -100,6 +102,23 @@ TEST(SceneErrors, EveryMessageNamesItsLine) {
       {"robots:\n  - {name: a, model: x.yaml}\n  - {name: b, model: y.yaml, mount: {on: c}}\n"
        "  - {name: c, model: z.yaml, mount: {on: b}}\n",
        "the mounts form a cycle", 3},
+      // Loop closures of a robot (the links are checked when the robot is loaded: stages_test).
+      {"robots:\n  - {name: arm, model: x.yaml, closures: 5}\n", "robot 'arm': closures: a list of {a: LINK, a_pivot", 2},
+      {"robots:\n  - {name: arm, model: x.yaml, closures: []}\n", "robot 'arm': closures: a list of", 2},
+      {kClosure + "      - 7\n", "robot 'arm': closure 1: expected a map", 6},
+      {kClosure + "      - {a: l1, a_pivot: [0, .nan, 0], b: l2, b_pivot: [0, 0, 0]}\n",
+       "robot 'arm': closure 1: a_pivot is '.nan' (expected a finite number)", 6},
+      {kClosure + "      - {a: l1, a_pivot: [0, 0, 0], b: l2, b_pivot: [0, 0, .inf]}\n",
+       "robot 'arm': closure 1: b_pivot is '.inf' (expected a finite number)", 6},
+      {kClosure + "      - {a: l1, a_pivot: [0, 0], b: l2, b_pivot: [0, 0, 0]}\n", "closure 1: a_pivot must be a list of 3 numbers", 6},
+      {kClosure + "      - {a: l1, a_pivot: 0.2, b: l2, b_pivot: [0, 0, 0]}\n", "closure 1: a_pivot must be a list of 3 numbers", 6},
+      {kClosure + "      - {a: l1, a_pivot: [0, x, 0], b: l2, b_pivot: [0, 0, 0]}\n", "closure 1: a_pivot is 'x'", 6},
+      {kClosure + "      - {a: l1, a_pivot: [0, 0, 0], b: l2}\n", "robot 'arm': closure 1: needs 'b_pivot'", 6},
+      {kClosure + "      - {a: l1, a_pivot: [0, 0, 0], b: l2, b_pivot: [0, 0, 0], c: l3}\n", "closure 1: unknown key 'c'", 6},
+      {kClosure + "      - {a: [l1], a_pivot: [0, 0, 0], b: l2, b_pivot: [0, 0, 0]}\n", "closure 1: a must be a (non-empty) text", 6},
+      {kClosure + "      - {a: l1, a_pivot: [0, 0, 0], b: l1, b_pivot: [0, 0, 0]}\n", "closure 1: a and b are both link 'l1'", 6},
+      {kClosure + "      - {a: l1, a_pivot: [0, 0, 0], b: l2, b_pivot: [0, 0, 0]}\n      - {a: l1, a_pivot: [0, 0, 0], b: l2, b_pivot: [1]}\n",
+       "robot 'arm': closure 2: b_pivot must be a list of 3 numbers", 7},
       // Objects.
       {kHead + "objects:\n  - {box: [1, 1, 1]}\n", "object: needs a 'name'", 6},
       {kHead + "objects:\n  - {name: b, box: [1, 0, 1]}\n", "box sizes must be positive", 6},

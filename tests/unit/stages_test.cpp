@@ -144,6 +144,86 @@ bases: [{name: base}]
   test::expect_error([&] { plan_scene(s, a); }, {"scene.yaml:6", "self_collision_ignore", "no link 'elbow'"});
 }
 
+// A parallelogram four-bar with `closures:` in the scene: two cranks of 0.1 m hang from the base
+// 0.2 m apart; a coupler of 0.2 m on the first crank's tip closes on the second's (a tree of
+// three revolute joints, one loop). Started tilted 0.3 rad and left to swing under gravity, the
+// cranks keep equal angles (a parallelogram's, in closed form) and the coupler stays level.
+const char* kFourBar = R"(
+name: four_bar
+links:
+  - name: base
+    successors: [{name: crank1, origin: {xyz: [0, 0, 0.5]}}, {name: crank2, origin: {xyz: [0.2, 0, 0.5]}}]
+  - name: crank1
+    joint: {type: revolute, axis: [0, 1, 0]}
+    limits: {lower: -3, upper: 3, velocity: 10, effort: 10}
+    inertial: {mass: 0.2, com: [0, 0, -0.05], inertia: [0.0002, 0.0002, 0.00002, 0, 0, 0]}
+    successors: [{name: coupler, origin: {xyz: [0, 0, -0.1]}}]
+  - name: coupler
+    joint: {type: revolute, axis: [0, 1, 0]}
+    limits: {lower: -3, upper: 3, velocity: 10, effort: 10}
+    inertial: {mass: 0.3, com: [0.1, 0, 0], inertia: [0.00002, 0.001, 0.001, 0, 0, 0]}
+  - name: crank2
+    joint: {type: revolute, axis: [0, 1, 0]}
+    limits: {lower: -3, upper: 3, velocity: 10, effort: 10}
+    inertial: {mass: 0.2, com: [0, 0, -0.05], inertia: [0.0002, 0.0002, 0.00002, 0, 0, 0]}
+bases: [{name: base}]
+)";
+
+std::string four_bar_scene(const std::string& closure) {
+  return "robots:\n  - {name: bar, model: bar.yaml, initial: {crank1: 0.3, crank2: 0.3, coupler: -0.3},\n"
+         "     closures: [" + closure + "]}\nprogram:\n  - wait: 0.1\nsimulation: {controller: passive}\n";
+}
+
+TEST_F(StagesTest, ASceneClosureClosesTheLoopInTheWorld) {
+  const test::TempDir tmp("klimt_stages");
+  std::ofstream(tmp.path() / "bar.yaml") << kFourBar;
+  const Scene s = read_scene_text(four_bar_scene("{a: coupler, a_pivot: [0.2, 0, 0], b: crank2, b_pivot: [0, 0, -0.1]}"),
+                                  (tmp.path() / "scene.yaml").string());
+  ASSERT_EQ(s.robots.front().closures.size(), 1u);
+  const Assembly a = assemble(s);
+  const Model& m = a.model;
+  ASSERT_EQ(a.closures.size(), 1u);
+  EXPECT_EQ(m.bodies[a.closures[0].body_a].name, "coupler");
+  EXPECT_EQ(m.bodies[a.closures[0].body_b].name, "crank2");
+  const ScenePlan p = plan_scene(s, a);
+  run::SimulationSetup sim = run::build_simulation(s, a, p, object_start_poses(s, a));
+  EXPECT_EQ(sim.world->stats().closure_constraints, 1);
+  EXPECT_LT(sim.world->closure_residual(), 1e-12);
+  const int iq1 = m.joints[m.joint_index("crank1")].iq_all, iq2 = m.joints[m.joint_index("crank2")].iq_all,
+            iqc = m.joints[m.joint_index("coupler")].iq_all;
+  double worst = 0, parallel = 0, level = 0, swing = 0;
+  while (sim.world->time() < 1.0) {
+    sim.simulation->step();
+    const Eigen::VectorXd& q = sim.world->q_all();
+    worst = std::max(worst, sim.world->closure_residual());
+    parallel = std::max(parallel, std::abs(q[iq1] - q[iq2]));
+    level = std::max(level, std::abs(q[iq1] + q[iqc]));
+    swing = std::max(swing, 0.3 - q[iq1]);
+  }
+  EXPECT_GT(swing, 0.5);     // it swings through the bottom to -0.3 rad: measured 0.6
+  EXPECT_LT(worst, 1e-8);    // measured 1.4e-15
+  EXPECT_LT(parallel, 1e-8);  // measured 1.4e-14
+  EXPECT_LT(level, 1e-8);    // measured 4.1e-15
+}
+
+// A closure's link is checked against the robot (with the nearest names), and its pivots must
+// meet in the start configuration.
+TEST_F(StagesTest, AClosureNamesItsUnknownLinkOrItsOpenStart) {
+  const test::TempDir tmp("klimt_stages");
+  std::ofstream(tmp.path() / "bar.yaml") << kFourBar;
+  const std::string scene = (tmp.path() / "scene.yaml").string();
+  const Scene unknown_a = read_scene_text(four_bar_scene("{a: couplr, a_pivot: [0.2, 0, 0], b: crank2, b_pivot: [0, 0, -0.1]}"), scene);
+  test::expect_error([&] { assemble(unknown_a); },
+                     {"scene.yaml:3", "robot 'bar': closure 1: a: the robot has no link named 'couplr'", "nearest: coupler"});
+  const Scene unknown_b = read_scene_text(
+      four_bar_scene("{a: coupler, a_pivot: [0.2, 0, 0], b: crank2, b_pivot: [0, 0, -0.1]}, {a: crank1, a_pivot: [0, 0, 0], b: crank3, b_pivot: [0, 0, 0]}"),
+      scene);
+  test::expect_error([&] { assemble(unknown_b); }, {"scene.yaml:3", "closure 2: b: the robot has no link named 'crank3'"});
+  const Scene open = read_scene_text(four_bar_scene("{a: coupler, a_pivot: [0.2, 0, 0], b: crank2, b_pivot: [0, 0, -0.15]}"), scene);
+  test::expect_error([&] { assemble(open); },
+                     {"scene.yaml:3", "closure 1: the pivots on 'coupler' and 'crank2' lie 50 mm apart", "'initial:'"});
+}
+
 TEST_F(StagesTest, AnUnreadableCollisionMeshIsAnError) {
   const test::TempDir tmp("klimt_stages");
   const fs::path dir = tmp.path();
