@@ -19,6 +19,8 @@ extern "C" {
 
 #include "klimt/dynamics.hpp"
 #include "klimt/io.hpp"
+#include "klimt/kinematics.hpp"
+#include "klimt/scene.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -334,12 +336,13 @@ TEST(Run, TwoArmsOnTheGroundHandAPartOver) {
   EXPECT_EQ(together, 2);
 }
 
-// A legged robot on a floating base (issue 11): the quadruped dropped from 1.5 cm stands at its
-// standing height (0.405 m less the knees' sag under kp 300, about 1 mm), crouches and stands up
-// again where it landed; trajectory.csv carries its base and momentum.
-TEST(Run, QuadrupedStandsCrouchesAndStandsUp) {
+// A legged robot on a floating base (issue 11): klimt's own quadruped (scenes/dog.yaml) dropped
+// from 1.5 cm stands at its standing height (0.405 m less the knees' sag under kp 300, about
+// 1 mm), crouches and stands up again where it landed; trajectory.csv carries its base and
+// momentum.
+TEST(Run, DogStandsCrouchesAndStandsUp) {
   fs::path dir;
-  const json r = run_scene("scenes/quadruped.yaml", "--no-video --no-plots", dir);
+  const json r = run_scene("scenes/dog.yaml", "--no-video --no-plots", dir);
   ASSERT_FALSE(r.empty());
   std::ifstream csv(dir / "trajectory.csv");
   std::string line;
@@ -367,6 +370,131 @@ TEST(Run, QuadrupedStandsCrouchesAndStandsUp) {
   EXPECT_LT(z_low, 0.34);  // crouched: measured 0.321
   EXPECT_LT(drift, 0.03);  // measured 0.019
   expect_tracking(r, {"fl_hip", "fl_knee", "hr_hip", "hr_knee"}, 0.05);
+}
+
+// Minitaur's pose from a trajectory.csv row: the base columns and every joint by name (one robot:
+// its own names) into independent coordinates.
+Eigen::VectorXd minitaur_q(const klimt::Model& m, const std::vector<std::string>& head, const std::vector<double>& row) {
+  Eigen::VectorXd q = m.q_initial;
+  auto at = [&](const std::string& name) {
+    const long c = std::find(head.begin(), head.end(), name) - head.begin();
+    EXPECT_LT(c, static_cast<long>(head.size())) << name;
+    return c < static_cast<long>(head.size()) ? row[c] : std::nan("");
+  };
+  for (const klimt::JointInfo& j : m.joints) {
+    if (j.iq < 0) continue;
+    if (j.type == klimt::JointType::Floating) {
+      int k = 0;
+      for (const char* c : {"base.x", "base.y", "base.z", "base.qw", "base.qx", "base.qy", "base.qz"}) q[j.iq + k++] = at(c);
+      q.segment<4>(j.iq + 3).normalize();
+    } else {
+      q[j.iq] = at("q:" + j.name);
+    }
+  }
+  return q;
+}
+
+// The lowest point of a body's collision shapes (boxes' corners, cylinders' rims) at data.X_WB.
+double lowest_point(const klimt::Model& m, const klimt::Data& d, int body) {
+  double low = 1e9;
+  for (const klimt::Geometry& g : m.collision[body]) {
+    const Eigen::Isometry3d X = d.X_WB[body] * g.origin.transform();
+    if (g.kind == klimt::Geometry::Kind::Box) {
+      for (int c = 0; c < 8; ++c) {
+        const Eigen::Vector3d corner(c & 1 ? 0.5 : -0.5, c & 2 ? 0.5 : -0.5, c & 4 ? 0.5 : -0.5);
+        low = std::min(low, (X * corner.cwiseProduct(g.size)).z());
+      }
+    } else if (g.kind == klimt::Geometry::Kind::Cylinder) {
+      for (int k = 0; k < 360; ++k)
+        for (double h : {-0.5, 0.5})
+          low = std::min(low, (X * Eigen::Vector3d(g.radius * std::cos(k * M_PI / 180), g.radius * std::sin(k * M_PI / 180),
+                                                   h * g.length)).z());
+    }
+  }
+  return low;
+}
+
+// Minitaur (scenes/quadruped.yaml, issue 11): a real legged robot whose legs are five-bar loops
+// the URDF cannot express, closed by the scene's `closures:`. Dropped from 0.1 m, it stands on
+// its eight PD motors (knees passive) within 1 cm of its standing height 2 s later, upright, its
+// loops closed and its four toes on the ground; then it crouches and stands up again.
+//
+// The standing height comes from the geometry, not from a run: the scene starts the robot upright
+// in the pose at which its loops close, its lowest point (the toes' collision boxes) `drop` above
+// the ground; standing upright in that same pose puts the base `drop` lower. What the motors'
+// PD gives way under the weight and the contacts' penetration come on top.
+TEST(Run, MinitaurDroppedFromATenthOfAMetreStandsOnItsClosedLegs) {
+  klimt::set_warning_handler([](const std::string&) {});  // the URDF's knee limits lack lower/upper
+  const klimt::Scene scene = klimt::read_scene(klimt::test::source_path("scenes/quadruped.yaml"));
+  const klimt::Assembly a = klimt::assemble(scene);
+  klimt::set_warning_handler({});
+  const klimt::Model& m = a.model;
+  ASSERT_EQ(a.closures.size(), 4u);
+  klimt::Data d(m);
+  const auto toes = [&](const Eigen::VectorXd& q) {  // the lowest point of each leg's two lower legs
+    klimt::fk(m, d, q);
+    std::vector<double> low;
+    for (const klimt::AssembledClosure& c : a.closures)
+      low.push_back(std::min(lowest_point(m, d, c.body_a), lowest_point(m, d, c.body_b)));
+    return low;
+  };
+  const auto lowest_of_all = [&](const Eigen::VectorXd& q) {
+    klimt::fk(m, d, q);
+    double low = 1e9;
+    for (size_t b = 0; b < m.bodies.size(); ++b) low = std::min(low, lowest_point(m, d, static_cast<int>(b)));
+    return low;
+  };
+  const auto gap = [&](const Eigen::VectorXd& q) {  // the loops' largest opening, by klimt's fk
+    klimt::fk(m, d, q);
+    double worst = 0;
+    for (const klimt::AssembledClosure& c : a.closures)
+      worst = std::max(worst, (d.X_WB[c.body_a] * c.p_A - d.X_WB[c.body_b] * c.p_B).norm());
+    return worst;
+  };
+  const double z_start = a.q_start[m.joints[0].iq + 2];
+  const double drop = lowest_of_all(a.q_start), z_standing = z_start - drop;
+  EXPECT_NEAR(drop, 0.1, 1e-3);     // measured 0.10008: standing height 0.16892 m, the scene's base 0.269
+  EXPECT_LT(gap(a.q_start), 1e-4);  // measured 9.8e-6: loops.json's pose is given to 4 digits
+
+  fs::path dir;
+  const json r = run_scene("scenes/quadruped.yaml", "--no-video --no-plots", dir);
+  ASSERT_FALSE(r.empty());
+  EXPECT_LT(r["residuals"]["closure"].get<double>(), 1e-4);  // Bullet's, every step: measured 8.6e-6
+  std::ifstream csv(dir / "trajectory.csv");
+  std::string line;
+  std::getline(csv, line);
+  std::vector<std::string> head;
+  for (std::stringstream ss(line); std::getline(ss, line, ',');) head.push_back(line);
+  double z_low = 1e9, drift = 0, worst_gap = 0;
+  std::vector<double> at2, last;
+  while (std::getline(csv, line)) {
+    std::vector<double> v;
+    for (std::stringstream ss(line); std::getline(ss, line, ',');) v.push_back(std::stod(line));
+    const Eigen::VectorXd q = minitaur_q(m, head, v);
+    if (std::abs(v[0] - 2.0) < 1e-9) at2 = v;
+    if (v[0] > 2.0) z_low = std::min(z_low, q[2]);
+    if (v[0] > 0.5) drift = std::max(drift, std::hypot(q[0], q[1]));
+    worst_gap = std::max(worst_gap, gap(q));
+    last = v;
+  }
+  ASSERT_FALSE(at2.empty());
+  for (const auto& [row, what] : {std::pair<const std::vector<double>*, const char*>{&at2, "2 s after the drop"}, {&last, "at the end"}}) {
+    SCOPED_TRACE(what);
+    const Eigen::VectorXd q = minitaur_q(m, head, *row);
+    // Measured 0.16690 m at 2 s and 0.16701 at the end: 2 mm below the geometry's, the motors'
+    // PD (kp 100) giving way by 0.0064 rad under the weight.
+    EXPECT_NEAR(q[2], z_standing, 0.01);
+    const Eigen::Quaterniond R(q[3], q[4], q[5], q[6]);
+    EXPECT_LT(std::acos(std::min(1.0, R.toRotationMatrix()(2, 2))), 0.02);  // upright: measured 0.0058 rad
+    EXPECT_LT(gap(q), 1e-4);  // measured 9.4e-6
+    for (double toe : toes(q)) {  // each toe on the ground: measured within 5e-6 m of it
+      EXPECT_GT(toe, -2e-3);
+      EXPECT_LT(toe, 2e-3);
+    }
+  }
+  EXPECT_LT(worst_gap, 1e-4);               // klimt's fk on the recorded states: measured 1.0e-5
+  EXPECT_LT(z_low, z_standing - 0.03);      // crouched: measured 0.1267 m, 4.2 cm below
+  EXPECT_LT(drift, 0.01);                   // measured 1.3 mm
 }
 
 // 10-90 % rise time of the unit step of omega^2 / (s^2 + 2 zeta omega s + omega^2), by bisection
