@@ -16,7 +16,8 @@
 # a knee gain would pull the knee to its planned value (the start's, the plan moves only motors)
 # against the linkage. kp 0 and kd 0 make them passive under PD: they follow the toes' closures.
 # The plan and its checks still carry them at their start values (the plan's picture of a knee
-# is wrong while the motors move; the simulation's is the linkage's).
+# is wrong while the motors move; the simulation's is the linkage's); report.json marks them
+# "passive" and leaves them out of the worst tracking error.
 #
 # `initial:` is loops.json's initial pose, at which the loops close (to 1e-5 m): motors at
 # motorDir * pi/2, knees at -motorDir * 2.1834 (motorDir -1 on the left, +1 on the right).

@@ -303,8 +303,11 @@ Eigen::VectorXd start_configuration(const std::vector<Loaded>& loaded, const Ass
 std::vector<AssembledClosure> closures_in_assembly(const std::vector<Loaded>& loaded, const Assembly& a) {
   const Model& m = a.model;
   std::vector<AssembledClosure> out;
+  bool any = false;
+  for (const Loaded& l : loaded) any = any || !l.scene->closures.empty();
+  if (!any) return out;
   Data d(m);
-  bool evaluated = false;
+  fk(m, d, a.q_start);
   for (const Loaded& l : loaded) {
     if (l.scene->closures.empty()) continue;
     std::vector<std::string> names;
@@ -314,7 +317,6 @@ std::vector<AssembledClosure> closures_in_assembly(const std::vector<Loaded>& lo
       if (b < 0) throw Error(c.where + ": " + key + ": the robot has " + unknown_name("link", link, names));
       return b;
     };
-    if (!evaluated) fk(m, d, a.q_start), evaluated = true;
     for (const SceneClosure& c : l.scene->closures) {
       AssembledClosure ac{body(c, c.a, "a"), body(c, c.b, "b"), c.a_pivot, c.b_pivot, c.where};
       const double gap = (d.X_WB[ac.body_a] * ac.p_A - d.X_WB[ac.body_b] * ac.p_B).norm();

@@ -8,6 +8,7 @@
 
 #include "klimt/response.hpp"
 #include "run/internal.hpp"
+#include "run/stages.hpp"
 
 namespace klimt::run {
 namespace {
@@ -57,8 +58,26 @@ bool is_robot(const std::string& body) { return body.rfind("link ", 0) == 0; }
 constexpr double kHeldLift = 0.005;
 
 // The figures of one stretch of the run.
+// Joints without a controller (PD with kp and kd 0 from the scene's gains: a passive knee that a
+// loop closure moves): their error against the plan is the linkage's motion, not a tracking
+// error. By Model::joints index.
+std::vector<bool> passive_joints(const RunData& d) {
+  const Model& m = d.assembly->model;
+  std::vector<bool> passive(m.joints.size(), false);
+  const sim::ControllerOptions c = controller_options(*d.scene, *d.assembly);
+  if (c.kind != sim::ControllerKind::Pd) return passive;
+  const sim::Gains g = sim::default_gains(m, c, c.q_gains);
+  for (size_t j = 0; j < m.joints.size(); ++j) {
+    const JointInfo& ji = m.joints[j];
+    if (ji.iv < 0 || ji.type == JointType::Floating) continue;
+    passive[j] = g.kp[ji.iv] == 0 && g.kd[ji.iv] == 0;
+  }
+  return passive;
+}
+
 json interval(const RunData& d, double t0, double t1, double wall, const std::vector<LimitEvent>& limits) {
   const Model& m = d.assembly->model;
+  const std::vector<bool> passive = passive_joints(d);
   const sim::Recording& r = d.recording;
   const auto [first, last] = samples_in(r, t0, t1);
   const size_t n = m.joints.size();
@@ -76,7 +95,8 @@ json interval(const RunData& d, double t0, double t1, double wall, const std::ve
   for (size_t j = 0; j < n; ++j) {
     const JointInfo& ji = m.joints[j];
     json jj = {{"name", r.joints[j]}, {"max_tracking_error", max_err[j]}};
-    worst_error = std::max(worst_error, max_err[j]);
+    if (passive[j]) jj["passive"] = true;  // its error is left out of the interval's worst
+    else worst_error = std::max(worst_error, max_err[j]);
     if (ji.iv >= 0) {
       jj["max_torque"] = max_tau[j];
       jj["rms_torque"] = count > 0 ? std::sqrt(sum_tau2[j] / count) : 0.0;

@@ -495,6 +495,15 @@ TEST(Run, MinitaurDroppedFromATenthOfAMetreStandsOnItsClosedLegs) {
   EXPECT_LT(worst_gap, 1e-4);               // klimt's fk on the recorded states: measured 1.0e-5
   EXPECT_LT(z_low, z_standing - 0.03);      // crouched: measured 0.1267 m, 4.2 cm below
   EXPECT_LT(drift, 0.01);                   // measured 1.3 mm
+  // The knees are passive (kp 0, kd 0): the report says so and leaves their motion against the
+  // plan (which holds them where they started) out of the worst tracking error; the motors track.
+  for (const json& j : r["overall"]["joints"]) {
+    const std::string name = j["name"];
+    EXPECT_EQ(j.value("passive", false), name.rfind("knee_", 0) == 0) << name;
+  }
+  expect_tracking(r, {"motor_front_leftL_joint", "motor_front_rightR_joint", "motor_back_leftR_joint", "motor_back_rightL_joint"},
+                  0.05);                                             // measured 0.036 rad at most
+  EXPECT_LT(r["overall"]["max_tracking_error"].get<double>(), 0.05);  // the knees' 0.37 left out
 }
 
 // 10-90 % rise time of the unit step of omega^2 / (s^2 + 2 zeta omega s + omega^2), by bisection
