@@ -742,6 +742,19 @@ TEST(Run, RefusesBadScenesBeforeWritingAnything) {
                  std::string(kArm) +
                      "  - {name: twin, model: ../assets/robots/industrial6.yaml, base: {xyz: [1.6, 0, 0], rpy: [0, 0, 3.14159265]}}\n",
                  {"robots 'arm' and 'twin' overlap at the start", "link 'twin/"});
+  // Loop closures: a link the robot does not have, a pivot that is no number, pivots that miss.
+  expect_refused("closure_link",
+                 "robots:\n  - {name: arm, model: ../assets/robots/industrial6.yaml,\n"
+                 "     closures: [{a: link1, a_pivot: [0, 0, 0], b: lnk2, b_pivot: [0, 0, 0]}]}\n",
+                 {":3:", "robot 'arm': closure 1: b: the robot has no link named 'lnk2'", "nearest: link2"});
+  expect_refused("closure_nan",
+                 "robots:\n  - {name: arm, model: ../assets/robots/industrial6.yaml,\n"
+                 "     closures: [{a: link1, a_pivot: [0, .nan, 0], b: link2, b_pivot: [0, 0, 0]}]}\n",
+                 {":3:", "robot 'arm': closure 1: a_pivot is '.nan' (expected a finite number)"});
+  expect_refused("closure_open",
+                 "robots:\n  - {name: arm, model: ../assets/robots/industrial6.yaml,\n"
+                 "     closures: [{a: link1, a_pivot: [0, 0, 0], b: link2, b_pivot: [0, 0, 0]}]}\n",
+                 {":3:", "robot 'arm': closure 1: the pivots on 'link1' and 'link2' lie", "mm apart in the start configuration"});
   // A run that diverges stops and says where (a divergence speed no motion stays under).
   expect_refused("diverges",
                  std::string(kArm) + "program:\n  - ptp: {robot: arm, to: [0.5, 0, 0, 0, 0, 0]}\n"
