@@ -35,6 +35,10 @@ Eigen::Matrix3d solid_inertia(const Geometry& g, double m) {
 
 SceneSubject scene_subject(const Scene& scene, const LoadOptions& load) {
   Assembly a = assemble(scene, load);
+  // The linearisation and the experiment are of the tree: a loop the scene closes would be open
+  // in them, and a robot whose legs fall apart is not the one the scene describes.
+  if (!a.closures.empty())
+    throw Error(a.closures.front().where + ": klimt response does not take a scene's loop closures (its linear model is of the open tree)");
   SceneSubject s;
   Model& m = a.model;
   const std::vector<Eigen::Isometry3d> poses = object_start_poses(scene, a);

@@ -157,6 +157,17 @@ TEST(ResponseCli, BadInputIsExit1WithOneLineNamingTheValue) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     for (const std::string& s : c.says) EXPECT_NE(r.err.find(s), std::string::npos) << "'" << s << "' not in " << r.err;
   }
+  // A scene whose robot has loop closures: the linear model would be of the open tree.
+  {
+    const std::string scene = (dir / "closed.yaml").string();
+    std::ofstream(scene) << "robots:\n  - {name: arm, model: " << src("assets/robots/industrial6.yaml")
+                         << ",\n     closures: [{a: link1, a_pivot: [0.15, 0, 0.25], b: link2, b_pivot: [0, 0, 0]}]}\n";
+    const CliRun r = klimt_cli(dir, "response " + scene + " --modes" + out);
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find("closed.yaml:3: robot 'arm': closure 1: klimt response does not take a scene's loop closures"),
+              std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
   // A non-positive stiffness or motor inertia in the file.
   for (const auto& [elastic, says] : std::vector<std::pair<std::string, std::string>>{
            {", elastic: {stiffness: 0, motor_inertia: 0.1}", "stiffness is 0 (must be positive)"},
