@@ -106,7 +106,10 @@ void World::Impl::build_multibody() {
   X_BC.assign(n, Eigen::Isometry3d::Identity());
   mass.assign(n, 0);
   all_bodies.resize(n);
-  for (int i = 0; i < n; ++i) all_bodies[i] = i;
+  for (int i = 0; i < n; ++i) {
+    all_bodies[i] = i;
+    trees[where.tree[i]].bodies.push_back(i);
+  }
   inertia.assign(n, Eigen::Vector3d::Zero());
 
   // A moving body that carries no mass at all, itself or beyond it, would make Bullet's

@@ -145,6 +145,10 @@ struct World::Impl {
     int roots = 0;           // bodies attached to the world (robots joined by a coupling)
     int links = 0;           // Bullet links: its bodies but a floating root, then its motors
     std::vector<btVector3> omega, vel;  // compTreeLinkVelocities' workspace (base first)
+    std::vector<int> bodies;            // the model's bodies in it
+    // A free tree's momentum as it must be (keep_free_momentum): known once measured.
+    bool momentum_known = false;
+    Eigen::Vector3d p = Eigen::Vector3d::Zero(), L = Eigen::Vector3d::Zero();
   };
   std::vector<Tree> trees;
   int floating_trees = 0;                    // the collision group bits of the free trees
@@ -234,6 +238,11 @@ struct World::Impl {
   void check_divergence();
   // Bullet's link velocities, per tree (Tree::omega, vel); omega and velocity read them by body.
   void link_velocities();
+  // The momentum of some bodies from Bullet's link states (after link_velocities()), their mass,
+  // and their rotational inertia about their centre of mass (world axes).
+  World::Momentum momentum_of(const std::vector<int>& bodies, double& total, Eigen::Matrix3d& I_c) const;
+  bool pushed_from_outside(int tree);
+  void keep_free_momentum();
   Eigen::Vector3d omega(int body) const { return to_eigen(trees[where.tree[body]].omega[link(body) + 1]); }
   Eigen::Vector3d velocity(int body) const { return to_eigen(trees[where.tree[body]].vel[link(body) + 1]); }
   void collect_contacts();

@@ -41,6 +41,16 @@ void World::set_state(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::R
   }
   s.update_transforms();
   s.read_state();
+  s.link_velocities();
+  for (Impl::Tree& t : s.trees) {
+    if (t.floating_root < 0) continue;
+    double total = 0;
+    Eigen::Matrix3d I_c;
+    const Momentum h = s.momentum_of(t.bodies, total, I_c);
+    t.p = h.p;
+    t.L = h.L;
+    t.momentum_known = true;
+  }
 }
 
 void World::set_motor_state(const Eigen::Ref<const Eigen::VectorXd>& theta, const Eigen::Ref<const Eigen::VectorXd>& theta_dot) {
@@ -189,6 +199,7 @@ void World::step() {
     s.apply_torques();
     s.world->stepSimulation(s.options.dt, 0, s.options.dt);
   }
+  s.keep_free_momentum();
   ++s.steps;
   s.time = s.steps * s.options.dt;
   s.read_state();
@@ -480,21 +491,85 @@ World::Momentum World::momentum() const { return momentum(impl_->all_bodies); }
 World::Momentum World::momentum(const std::vector<int>& bodies) const {
   Impl& s = *impl_;
   s.link_velocities();
-  Momentum out;
   double total = 0;
+  Eigen::Matrix3d I_c;
+  return s.momentum_of(bodies, total, I_c);
+}
+
+World::Momentum World::Impl::momentum_of(const std::vector<int>& bodies, double& total, Eigen::Matrix3d& I_c) const {
+  Momentum out;
+  total = 0;
   for (int i : bodies) {
-    out.com += s.mass[i] * to_eigen(s.link_transform(i).getOrigin());
-    total += s.mass[i];
+    out.com += mass[i] * to_eigen(link_transform(i).getOrigin());
+    total += mass[i];
   }
   if (total > 0) out.com /= total;
+  I_c.setZero();
   for (int i : bodies) {
-    const btTransform X = s.link_transform(i);
+    const btTransform X = link_transform(i);
     const Eigen::Matrix3d R = to_eigen(X).linear();
-    const Eigen::Vector3d w = s.omega(i), v = R * s.velocity(i);
-    out.p += s.mass[i] * v;
-    out.L += (to_eigen(X.getOrigin()) - out.com).cross(s.mass[i] * v) + R * s.inertia[i].cwiseProduct(w);
+    const Eigen::Vector3d w = omega(i), v = R * velocity(i), r = to_eigen(X.getOrigin()) - out.com;
+    out.p += mass[i] * v;
+    out.L += r.cross(mass[i] * v) + R * inertia[i].cwiseProduct(w);
+    I_c += R * inertia[i].asDiagonal() * R.transpose() + mass[i] * (r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose());
   }
   return out;
+}
+
+// Whether anything outside a free tree pushed it in the last step: a contact with another body,
+// an attached object, a closure to another tree, a wrench on its root, or the rotors of elastic
+// joints (links that momentum_of does not count).
+bool World::Impl::pushed_from_outside(int t) {
+  const btMultiBody* mb = trees[t].mb.get();
+  for (int k = 0; k < static_cast<int>(motor_tree.size()); ++k)
+    if (motor_tree[k] == t) return true;
+  for (const auto& o : objects)
+    if (o->attachment && o->attachment->getMultiBodyA() == mb) return true;
+  for (const PointClosure& c : point_closures)
+    if ((where.tree[c.body_a] == t) != (where.tree[c.body_b] == t)) return true;
+  const JointInfo& root = model.joints[model.bodies[trees[t].floating_root].joint];
+  if (!tau_all_applied.segment<6>(root.iv_all).isZero(0.0)) return true;
+  const auto in_tree = [&](const btCollisionObject* o) {
+    return o->getUserIndex2() == kKindLink && o->getUserIndex() < static_cast<int>(model.bodies.size()) &&
+           where.tree[o->getUserIndex()] == t;
+  };
+  for (int k = 0; k < dispatcher.getNumManifolds(); ++k) {
+    const btPersistentManifold* m = dispatcher.getInternalManifoldPointer()[k];
+    if (m->getNumContacts() > 0 && in_tree(m->getBody0()) != in_tree(m->getBody1())) return true;
+  }
+  return false;
+}
+
+// Bullet integrates a free multibody with semi-implicit Euler, which does not keep its momentum:
+// a free chain in zero gravity whose joints move gained 2.1e-4 of its linear momentum in a
+// second (FloatingSim.WithoutGravityMomentumIsKept). Where nothing outside the tree pushed it,
+// its linear momentum changes by gravity's impulse alone and its angular momentum about its
+// centre of mass not at all; a rigid twist added to its base (every link moves with it, the
+// joint velocities stay) takes off what the step got wrong: dv = dp / m, dw = I_c^-1 dL.
+void World::Impl::keep_free_momentum() {
+  bool measured = false;
+  for (int t = 0; t < static_cast<int>(trees.size()); ++t) {
+    Tree& tree = trees[t];
+    if (tree.floating_root < 0) continue;
+    if (!measured) link_velocities();
+    measured = true;
+    double total = 0;
+    Eigen::Matrix3d I_c;
+    const Momentum now = momentum_of(tree.bodies, total, I_c);
+    if (!tree.momentum_known || pushed_from_outside(t) || !(total > 0)) {
+      tree.p = now.p;
+      tree.L = now.L;
+      tree.momentum_known = true;
+      continue;
+    }
+    tree.p += total * options.gravity * options.dt;
+    const Eigen::Vector3d dw = I_c.ldlt().solve(Eigen::Vector3d(tree.L - now.L));
+    const Eigen::Vector3d dv = (tree.p - now.p) / total;
+    btMultiBody* mb = tree.mb.get();
+    const Eigen::Vector3d x_base = to_eigen(mb->getBaseWorldTransform().getOrigin());
+    mb->setBaseOmega(mb->getBaseOmega() + to_bt(dw));
+    mb->setBaseVel(mb->getBaseVel() + to_bt(Eigen::Vector3d(dv + dw.cross(x_base - now.com))));
+  }
 }
 
 const std::vector<Contact>& World::contacts() const {

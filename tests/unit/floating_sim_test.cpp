@@ -83,6 +83,9 @@ TEST(FloatingSim, BulletsFreeMultibodyFollowsKlimtsDynamics) {
   EXPECT_LT(b.twist, 0.6 * a.twist);
 }
 
+// A free chain in zero gravity whose joints move: its linear and angular momentum stay as they
+// were (World keeps them where nothing outside pushes: Bullet's semi-implicit Euler alone lost
+// 2.1e-4 of p in the second), and its centre of mass moves on the line p / m t.
 TEST(FloatingSim, WithoutGravityMomentumIsKept) {
   const Model m = compile(read_yaml_robot(kChain, "free_arm.yaml"));
   Eigen::VectorXd v(m.nv);
@@ -95,17 +98,20 @@ TEST(FloatingSim, WithoutGravityMomentumIsKept) {
     const sim::World::Momentum start = world.momentum();
     const double e0 = world.energy();
     EXPECT_GT(start.p.norm(), 0.1);  // it moves
+    EXPECT_GT(start.L.norm(), 0.01);  // and turns
     for (int k = 0; k < static_cast<int>(std::lround(1.0 / dt)); ++k) world.step();
     const sim::World::Momentum end = world.momentum();
-    return std::array<double, 4>{(end.p - start.p).norm(), (end.L - start.L).norm(), std::abs(world.energy() - e0) / e0,
-                                 (end.com - start.com - start.p / 4.6).norm()};
+    EXPECT_GT((world.q() - m.q_initial).tail(2).cwiseAbs().maxCoeff(), 0.5);  // the joints moved
+    return std::array<double, 4>{(end.p - start.p).norm() / start.p.norm(), (end.L - start.L).norm() / start.L.norm(),
+                                 std::abs(world.energy() - e0) / e0, (end.com - start.com - start.p / 4.6).norm()};
   };
   const std::array<double, 4> a = drift(1e-3), b = drift(5e-4);
-  EXPECT_LT(a[0], 2e-3);
-  EXPECT_LT(a[1], 4e-4);
-  EXPECT_LT(a[2], 1e-3);
-  EXPECT_LT(a[3], 1e-3);
-  for (int k = 0; k < 4; ++k) EXPECT_LT(b[k], 0.6 * a[k]) << k;
+  EXPECT_LT(a[0], 1e-9);  // measured 1e-15 (rounding)
+  EXPECT_LT(a[1], 1e-9);
+  EXPECT_LT(a[2], 1e-7);  // measured 1.0e-9
+  EXPECT_LT(a[3], 1e-6);  // m, measured 1.4e-8: the positions' first-order integration
+  EXPECT_LT(b[2], 0.6 * a[2]);
+  EXPECT_LT(b[3], 0.6 * a[3]);
 }
 
 // The quadruped of assets/robots, freed and dropped 1.5 cm onto the ground, holding its standing
