@@ -164,6 +164,9 @@ struct Extensions {
   Limits limits;
   std::optional<Inertial> inertial;
   std::vector<Geometry> visual, collision;
+  /// Links whose collisions with this one the simulator's self-collision leaves out (a klimt
+  /// robot file's `collision: {ignore: [[LINK, LINK], ...]}`); renamed with the links on mounting.
+  std::vector<std::string> collision_ignore;
   std::map<std::string, std::string> extras;  ///< free-form
 };
 

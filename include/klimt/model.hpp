@@ -96,6 +96,8 @@ struct Model {
   std::vector<LoopClosure> closures;
   std::vector<FrameInfo> frames;     ///< end effectors
   std::vector<std::vector<Geometry>> visual, collision;  ///< per body
+  /// Pairs of bodies the robot file leaves out of self-collision (Extensions::collision_ignore).
+  std::vector<std::pair<int, int>> collision_ignore;
   int nq_all = 0, nv_all = 0;  ///< all coordinates, dependent ones included
   int nq = 0, nv = 0;          ///< independent coordinates
   std::vector<int> independent;  ///< joints with independent coordinates, in order

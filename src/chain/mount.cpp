@@ -23,6 +23,7 @@ void rename_elements(Chain& chain, const std::map<std::string, std::string>& map
     if (!l.joint.name.empty()) re(l.joint.name);
     for (Successor& s : l.successors) re(s.name);
     for (std::string& d : l.depends.on) re(d);
+    for (std::string& other : l.ext.collision_ignore) re(other);
   }
   for (MountRecord& r : chain.mounts) {
     re(r.host_link);

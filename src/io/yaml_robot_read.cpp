@@ -42,7 +42,7 @@ class Reader {
       c.end_effectors.push_back(read_end_effector(n));
     for (const YAML::Node& n : seq(root["mounts"], "robot", "mounts")) c.mounts.push_back(read_mount(n));
     if (root["datasheet"]) c.datasheet = read_datasheet(root["datasheet"], c);
-    if (root["collision"]) set_mesh_collider(c, mesh_collider(root["collision"]));
+    if (root["collision"]) collision(root["collision"], c);
     return c;
   }
 
@@ -144,14 +144,24 @@ class Reader {
     return a;
   }
 
-  // collision: {decompose: auto | hull}, how the simulator makes colliders of the robot's meshes.
-  MeshCollider mesh_collider(const YAML::Node& n) const {
-    keys(n, "collision", {"decompose"});
-    if (!n["decompose"]) fail(n, "collision: needs 'decompose: auto' or 'decompose: hull'");
-    const std::string v = str(n["decompose"], "collision", "decompose");
-    if (v == "auto") return MeshCollider::Auto;
-    if (v == "hull") return MeshCollider::Hull;
-    fail(n["decompose"], "collision: decompose '" + v + "' (expected auto or hull)");
+  // collision: {decompose: auto | hull, ignore: [[LINK, LINK], ...]}: how the simulator makes
+  // colliders of the robot's meshes, and the pairs of its links self-collision leaves out.
+  void collision(const YAML::Node& n, Chain& c) const {
+    keys(n, "collision", {"decompose", "ignore"});
+    if (!n["decompose"] && !n["ignore"]) fail(n, "collision: needs 'decompose: auto|hull' or 'ignore: [[LINK, LINK], ...]'");
+    if (n["decompose"]) {
+      const std::string v = str(n["decompose"], "collision", "decompose");
+      if (v != "auto" && v != "hull") fail(n["decompose"], "collision: decompose '" + v + "' (expected auto or hull)");
+      set_mesh_collider(c, v == "auto" ? MeshCollider::Auto : MeshCollider::Hull);
+    }
+    for (const YAML::Node& pair : seq(n["ignore"], "collision", "ignore")) {
+      if (!pair.IsSequence() || pair.size() != 2) fail(pair, "collision: ignore: expected a pair of link names [LINK, LINK]");
+      const std::string a = str(pair[0], "collision", "ignore"), b = str(pair[1], "collision", "ignore");
+      for (const YAML::Node& name : {pair[0], pair[1]})
+        if (!c.find_link(name.as<std::string>())) fail(name, "collision: ignore: no link '" + name.as<std::string>() + "'");
+      if (a == b) fail(pair, "collision: ignore: a link paired with itself ('" + a + "')");
+      c.find_link(a)->ext.collision_ignore.push_back(b);
+    }
   }
 
   Limits limits(const YAML::Node& n, const std::string& ctx) const {

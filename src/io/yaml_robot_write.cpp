@@ -263,9 +263,19 @@ std::string write_yaml_robot(const Chain& chain, const std::string& out_dir) {
   for (const Link& l : chain.links)
     for (const auto* list : {&l.ext.visual, &l.ext.collision})
       for (const Geometry& g : *list) hull = hull || (g.kind == Geometry::Kind::Mesh && g.collider == MeshCollider::Hull);
-  if (hull)
-    e << YAML::Key << "collision" << YAML::Value << YAML::Flow << YAML::BeginMap << YAML::Key << "decompose"
-      << YAML::Value << "hull" << YAML::EndMap;
+  bool ignores = false;
+  for (const Link& l : chain.links) ignores = ignores || !l.ext.collision_ignore.empty();
+  if (hull || ignores) {
+    e << YAML::Key << "collision" << YAML::Value << YAML::Flow << YAML::BeginMap;
+    if (hull) e << YAML::Key << "decompose" << YAML::Value << "hull";
+    if (ignores) {
+      e << YAML::Key << "ignore" << YAML::Value << YAML::BeginSeq;
+      for (const Link& l : chain.links)
+        for (const std::string& other : l.ext.collision_ignore) e << YAML::Flow << YAML::BeginSeq << l.name << other << YAML::EndSeq;
+      e << YAML::EndSeq;
+    }
+    e << YAML::EndMap;
+  }
   e << YAML::Key << "links" << YAML::Value << YAML::BeginSeq;
   for (const Link& l : chain.links) emit_link(e, l, out_dir);
   e << YAML::EndSeq;

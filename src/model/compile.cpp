@@ -470,6 +470,16 @@ void add_frames(const Chain& chain, const detail::AttachmentGraph& graph, const 
 }
 
 // Expressions must evaluate to finite values at the initial configuration.
+// The robot file's pairs left out of self-collision, as bodies.
+void add_collision_ignore(const Context& ctx, const Chain& chain, Model& m) {
+  for (const Link& l : chain.links)
+    for (const std::string& other : l.ext.collision_ignore) {
+      const int a = m.body_index(l.name), b = m.body_index(other);
+      if (b < 0) ctx.fail(l.line, "link '" + l.name + "': collision ignore: no link '" + other + "'");
+      if (a >= 0) m.collision_ignore.emplace_back(a, b);
+    }
+}
+
 void check_initial_couplings(const Context& ctx, const Chain& chain, const Model& m) {
   Data data(m);
   expand_dependent(m, data, m.q_initial);
@@ -508,6 +518,7 @@ Model compile(const Chain& chain) {
   number_coordinates(m);
   add_closures(chain, graph, sp, body_of_link, m);
   add_frames(chain, graph, body_of_link, m);
+  add_collision_ignore(ctx, chain, m);
   m.classification = classify(chain);
   m.open_chains = decompose(chain);
   check_initial_couplings(ctx, chain, m);

@@ -218,6 +218,7 @@ std::vector<char> self_collision_exclusions(const Model& model, double tolerance
     for (int k = i + 1; k < n; ++k)
       if (rigid[i] == rigid[k] || carried_by(i, k) || carried_by(k, i)) exclude(i, k);
   for (const LoopClosure& c : model.closures) exclude_loop(model, c.body_a, c.body_b, out);
+  for (const auto& [a, b] : model.collision_ignore) exclude(a, b);
   // The links that coupled joints move (a gripper's fingers on its mimic joints), with what is
   // fixed to them: one mechanism, whose parts the coupling moves together (the real linkage's
   // pins hold them where their meshes meet). Union-find over the bodies of coupled joints.

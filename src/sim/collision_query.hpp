@@ -68,7 +68,8 @@ class CollisionQuery {
 /// The pairs of links of one robot that self-collision leaves out, as a body-pair matrix for
 /// Pairs::ignore: those that overlap by more than `tolerance` in the model's initial
 /// configuration, those one joint apart (bodies fixed to each other counting as one), the links
-/// of each closed loop, and the links of one coupled mechanism
+/// of each closed loop, the pairs the robot file lists (Model::collision_ignore), and the links
+/// of one coupled mechanism
 /// (the bodies of joints joined by couplings, with what is fixed to them: a gripper's fingers).
 std::vector<char> self_collision_exclusions(const Model& model, double tolerance);
 

@@ -179,6 +179,25 @@ TEST(SelfCollision, TheBaseStopsTheFoldingForearmUnlessThePairIsIgnored) {
   EXPECT_EQ(counted.stats().self_collision_ignored, 3);  // and the two pairs one joint apart
   o.self_collision_ignore = {{"base", "elbow"}};
   test::expect_error([&] { sim::World w(m, o); }, {"folder.yaml", "self_collision_ignore", "no link 'elbow'"});
+  // The robot file's own list does the same, and survives writing the file back.
+  Chain listed = read_yaml_robot(std::string(kFolder) + "collision: {ignore: [[fore, base]]}\n", "folder.yaml");
+  listed = read_yaml_robot(write_yaml_robot(listed, ""), "written.yaml");
+  const Model ml = compile(listed);
+  ASSERT_EQ(ml.collision_ignore.size(), 1u);
+  o.self_collision_ignore.clear();
+  sim::World with_list(ml, o);
+  EXPECT_EQ(with_list.stats().self_collision_ignored, 3);
+  EXPECT_GT([&] {
+    sim::World w(ml, o);
+    Eigen::VectorXd tau = Eigen::VectorXd::Zero(ml.nv);
+    tau[fore] = 2.0;
+    for (int k = 0; k < 1500; ++k) {
+      tau[upper] = -2000 * w.q()[upper] - 50 * w.v()[upper];
+      w.set_torque(tau);
+      w.step();
+    }
+    return w.q()[fore];
+  }(), 2.8);
 }
 
 }  // namespace

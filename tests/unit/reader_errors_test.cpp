@@ -307,6 +307,12 @@ const std::vector<Row> kYamlReaderRows = {
     {"name: r\ndatasheet:\n  kind: arm\n  reach_from: tool\n  sources: [s]\n", "(nor 'axis1')", 4},
     {"name: r\ndatasheet: {kind: arm}\n", "datasheet: needs 'sources'", 2},
     {"name: r\ndatasheet:\n  kind: arm\n  sources: []\n", "datasheet: 'sources' is empty", 4},
+    // The robot's collision switches: decompose, and the pairs self-collision leaves out.
+    {one_link("") + "collision: {}\n", "collision: needs 'decompose: auto|hull' or 'ignore", 5},
+    {one_link("") + "collision:\n  decompose: maybe\n", "collision: decompose 'maybe' (expected auto or hull)", 6},
+    {one_link("") + "collision:\n  ignore:\n    - [a]\n", "collision: ignore: expected a pair of link names", 7},
+    {one_link("") + "collision:\n  ignore:\n    - [a, elbow]\n", "collision: ignore: no link 'elbow'", 7},
+    {one_link("") + "collision:\n  ignore:\n    - [a, a]\n", "collision: ignore: a link paired with itself ('a')", 7},
 };
 
 // What compile() (model/compile.cpp, model/coupling.cpp) writes for a file the reader accepts.
