@@ -4,29 +4,6 @@
 
 namespace klimt::sim::world_detail {
 
-struct KeptPairs::StandIn : btCollisionAlgorithm {
-  btCollisionAlgorithm* kept;
-  StandIn(const btCollisionAlgorithmConstructionInfo& ci, btCollisionAlgorithm* k) : btCollisionAlgorithm(ci), kept(k) {}
-  ~StandIn() override {
-    // The pair has ended: no contact of it may stay. A buffer on the stack, as Bullet's own
-    // compound algorithms hold theirs (more manifolds than that grow the array: allocation).
-    btPersistentManifold* buffer[64];
-    btManifoldArray manifolds;
-    manifolds.initializeFromBuffer(buffer, 0, 64);
-    kept->getAllContactManifolds(manifolds);
-    for (int i = 0; i < manifolds.size(); ++i) manifolds[i]->clearManifold();
-  }
-  void processCollision(const btCollisionObjectWrapper* body0, const btCollisionObjectWrapper* body1,
-                        const btDispatcherInfo& info, btManifoldResult* result) override {
-    kept->processCollision(body0, body1, info, result);
-  }
-  btScalar calculateTimeOfImpact(btCollisionObject* body0, btCollisionObject* body1, const btDispatcherInfo& info,
-                                 btManifoldResult* result) override {
-    return kept->calculateTimeOfImpact(body0, body1, info, result);
-  }
-  void getAllContactManifolds(btManifoldArray& manifolds) override { kept->getAllContactManifolds(manifolds); }
-};
-
 // Two links' compounds collided child by child, through a table of child algorithms sized once:
 // each is made from the dispatcher's pool when the two children's boxes meet and given back
 // when they part. (Bullet's compound-compound algorithm keeps its child pairs in a hashed table
@@ -95,6 +72,29 @@ struct KeptPairs::ChildPairs : btCollisionAlgorithm {
   }
 };
 
+struct KeptPairs::StandIn : btCollisionAlgorithm {
+  ChildPairs* kept;
+  StandIn(const btCollisionAlgorithmConstructionInfo& ci, ChildPairs* k) : btCollisionAlgorithm(ci), kept(k) {}
+  // The pair has ended: its children's algorithms and manifolds go back to the pools, so that no
+  // contact of it stays in the solver's view.
+  ~StandIn() override;
+  void processCollision(const btCollisionObjectWrapper* body0, const btCollisionObjectWrapper* body1,
+                        const btDispatcherInfo& info, btManifoldResult* result) override;
+  btScalar calculateTimeOfImpact(btCollisionObject*, btCollisionObject*, const btDispatcherInfo&, btManifoldResult*) override {
+    return 1;  // no continuous collision detection for links (the world does not ask for it)
+  }
+  void getAllContactManifolds(btManifoldArray& manifolds) override;
+};
+
+KeptPairs::StandIn::~StandIn() {
+  for (btCollisionAlgorithm*& c : kept->child) kept->drop(c);
+}
+void KeptPairs::StandIn::processCollision(const btCollisionObjectWrapper* body0, const btCollisionObjectWrapper* body1,
+                                          const btDispatcherInfo& info, btManifoldResult* result) {
+  kept->processCollision(body0, body1, info, result);
+}
+void KeptPairs::StandIn::getAllContactManifolds(btManifoldArray& manifolds) { kept->getAllContactManifolds(manifolds); }
+
 KeptPairs::KeptPairs(btCollisionDispatcher& dispatcher, btCollisionConfiguration& config, int links, int link_kind)
     : dispatcher_(dispatcher),
       bullet_(config.getCollisionAlgorithmCreateFunc(COMPOUND_SHAPE_PROXYTYPE, COMPOUND_SHAPE_PROXYTYPE)),
@@ -107,9 +107,9 @@ KeptPairs::KeptPairs(btCollisionDispatcher& dispatcher, btCollisionConfiguration
 
 KeptPairs::~KeptPairs() {
   dispatcher_.registerCollisionCreateFunc(COMPOUND_SHAPE_PROXYTYPE, COMPOUND_SHAPE_PROXYTYPE, bullet_);
-  for (btCollisionAlgorithm* a : kept_) {
+  for (ChildPairs* a : kept_) {
     if (!a) continue;
-    a->~btCollisionAlgorithm();
+    a->~ChildPairs();
     dispatcher_.freeCollisionAlgorithm(a);
   }
 }
@@ -121,12 +121,12 @@ bool KeptPairs::is_link(const btCollisionObjectWrapper* w) const {
          o->getUserIndex2() == link_kind_ && o->getUserIndex() >= 0 && o->getUserIndex() < links_;
 }
 
-btCollisionAlgorithm*& KeptPairs::slot(const btCollisionObject* a, const btCollisionObject* b) {
+KeptPairs::ChildPairs*& KeptPairs::slot(const btCollisionObject* a, const btCollisionObject* b) {
   return kept_[static_cast<size_t>(a->getUserIndex()) * links_ + b->getUserIndex()];
 }
 
 void KeptPairs::keep(const btCollisionObject* a, const btCollisionObject* b) {
-  btCollisionAlgorithm*& kept = slot(a, b);
+  ChildPairs*& kept = slot(a, b);
   if (kept) return;
   const btCollisionObjectWrapper wa(nullptr, a->getCollisionShape(), a, a->getWorldTransform(), -1, -1);
   const btCollisionObjectWrapper wb(nullptr, b->getCollisionShape(), b, b->getWorldTransform(), -1, -1);
@@ -134,8 +134,8 @@ void KeptPairs::keep(const btCollisionObject* a, const btCollisionObject* b) {
   kept = make(ci, &wa, &wb);
 }
 
-btCollisionAlgorithm* KeptPairs::make(btCollisionAlgorithmConstructionInfo& ci, const btCollisionObjectWrapper* a,
-                                      const btCollisionObjectWrapper* b) {
+KeptPairs::ChildPairs* KeptPairs::make(btCollisionAlgorithmConstructionInfo& ci, const btCollisionObjectWrapper* a,
+                                       const btCollisionObjectWrapper* b) {
   const auto& ca = *static_cast<const btCompoundShape*>(a->getCollisionShape());
   const auto& cb = *static_cast<const btCompoundShape*>(b->getCollisionShape());
   child_pairs_ += ca.getNumChildShapes() * cb.getNumChildShapes();
@@ -148,7 +148,7 @@ btCollisionAlgorithm* KeptPairs::CreateFunc::CreateCollisionAlgorithm(btCollisio
                                                                       const btCollisionObjectWrapper* body1) {
   KeptPairs& o = *owner;
   if (ci.m_manifold || !o.is_link(body0) || !o.is_link(body1)) return o.bullet_->CreateCollisionAlgorithm(ci, body0, body1);
-  btCollisionAlgorithm*& kept = o.slot(body0->getCollisionObject(), body1->getCollisionObject());
+  ChildPairs*& kept = o.slot(body0->getCollisionObject(), body1->getCollisionObject());
   if (!kept) kept = o.make(ci, body0, body1);
   void* memory = ci.m_dispatcher1->allocateCollisionAlgorithm(sizeof(StandIn));
   return new (memory) StandIn(ci, kept);

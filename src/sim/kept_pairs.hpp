@@ -14,8 +14,9 @@ namespace klimt::sim::world_detail {
 // times in 500 steps of the Panda's PTP). Here the pairs of two robot links get an algorithm of
 // klimt's (ChildPairs: the children's convex pairs from Bullet's pools, in a table sized once),
 // kept for the world's life: Bullet's pair holds a stand-in from the dispatcher's pool that
-// forwards to it and, when the pair ends, empties its contact manifolds (their points would
-// otherwise stay in the solver's view). Link colliders are flat compounds (ShapeStore::add).
+// forwards to it and, when the pair ends, gives its children's algorithms and manifolds back to
+// the pools (their contacts would otherwise stay in the solver's view). Link colliders are flat
+// compounds (ShapeStore::add).
 // Bullet's dispatcher, whose list of contact manifolds can be given room: it grows on the heap
 // each time more manifolds exist than ever before.
 class Dispatcher : public btCollisionDispatcher {
@@ -47,16 +48,15 @@ class KeptPairs {
                                                    const btCollisionObjectWrapper* body0,
                                                    const btCollisionObjectWrapper* body1) override;
   };
-  btCollisionAlgorithm*& slot(const btCollisionObject* a, const btCollisionObject* b);
-  btCollisionAlgorithm* make(btCollisionAlgorithmConstructionInfo& ci, const btCollisionObjectWrapper* a,
-                             const btCollisionObjectWrapper* b);
+  ChildPairs*& slot(const btCollisionObject* a, const btCollisionObject* b);
+  ChildPairs* make(btCollisionAlgorithmConstructionInfo& ci, const btCollisionObjectWrapper* a, const btCollisionObjectWrapper* b);
   bool is_link(const btCollisionObjectWrapper* w) const;
 
   btCollisionDispatcher& dispatcher_;
   btCollisionAlgorithmCreateFunc* bullet_;  // Bullet's compound-compound algorithm, for the rest
   int links_, link_kind_;
   int child_pairs_ = 0;
-  std::vector<btCollisionAlgorithm*> kept_;  // per ordered pair of links, a * links + b
+  std::vector<ChildPairs*> kept_;  // per ordered pair of links, a * links + b
   CreateFunc create_;
 };
 
