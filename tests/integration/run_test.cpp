@@ -12,6 +12,7 @@ extern "C" {
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -516,6 +517,9 @@ double lowest_point(const klimt::Model& m, const klimt::Data& d, int body) {
 // the ground; standing upright in that same pose puts the base `drop` lower. What the motors'
 // PD gives way under the weight and the contacts' penetration come on top.
 TEST(Run, MinitaurDroppedFromATenthOfAMetreStandsOnItsClosedLegs) {
+  // The scene names the shared robots by ${KLIMT_SHARED_ROBOTS}, as run_scene's command line sets
+  // it: a checkout without shared/robots beside it (a clean clone elsewhere) has no other way.
+  ::setenv("KLIMT_SHARED_ROBOTS", KLIMT_SHARED_ROBOTS, 1);
   klimt::set_warning_handler([](const std::string&) {});  // the URDF's knee limits lack lower/upper
   const klimt::Scene scene = klimt::read_scene(klimt::test::source_path("scenes/quadruped.yaml"));
   const klimt::Assembly a = klimt::assemble(scene);
