@@ -146,9 +146,10 @@ bases: [{name: base}]
 TEST(SelfCollision, TheBaseStopsTheFoldingForearmUnlessThePairIsIgnored) {
   const Model m = compile(read_yaml_robot(kFolder, "folder.yaml"));
   const int upper = m.joints[m.joint_index("upper")].iq, fore = m.joints[m.joint_index("fore")].iq;
-  auto fold = [&](const sim::WorldOptions& o) {
-    sim::World w(m, o);
-    Eigen::VectorXd tau = Eigen::VectorXd::Zero(m.nv);
+  // The same joints in every model below (one file, its list of pairs added or not).
+  auto fold = [&](const Model& model, const sim::WorldOptions& o) {
+    sim::World w(model, o);
+    Eigen::VectorXd tau = Eigen::VectorXd::Zero(model.nv);
     tau[fore] = 2.0;  // folds the forearm over, down towards the base
     for (int k = 0; k < 1500; ++k) {
       // The upper arm held upright by a stiff PD.
@@ -162,9 +163,9 @@ TEST(SelfCollision, TheBaseStopsTheFoldingForearmUnlessThePairIsIgnored) {
   o.ground = false;
   o.gravity.setZero();
   EXPECT_TRUE(o.self_collision);
-  const double stopped = fold(o);
+  const double stopped = fold(m, o);
   o.self_collision = false;
-  const double free = fold(o);
+  const double free = fold(m, o);
   o.self_collision = true;
   // The forearm, at phi = pi - q from hanging straight down from the elbow (z 0.5), crosses the
   // base's top (z 0.2) at 0.3 tan(phi) from the axis; it meets the base (half width 0.1, its own
@@ -174,7 +175,7 @@ TEST(SelfCollision, TheBaseStopsTheFoldingForearmUnlessThePairIsIgnored) {
   EXPECT_LT(stopped, 2.72);
   EXPECT_GT(stopped, 2.6);
   o.self_collision_ignore = {{"base", "fore"}};
-  EXPECT_GT(fold(o), 2.8);
+  EXPECT_GT(fold(m, o), 2.8);
   sim::World counted(m, o);
   EXPECT_EQ(counted.stats().self_collision_ignored, 3);  // and the two pairs one joint apart
   o.self_collision_ignore = {{"base", "elbow"}};
@@ -187,17 +188,7 @@ TEST(SelfCollision, TheBaseStopsTheFoldingForearmUnlessThePairIsIgnored) {
   o.self_collision_ignore.clear();
   sim::World with_list(ml, o);
   EXPECT_EQ(with_list.stats().self_collision_ignored, 3);
-  EXPECT_GT([&] {
-    sim::World w(ml, o);
-    Eigen::VectorXd tau = Eigen::VectorXd::Zero(ml.nv);
-    tau[fore] = 2.0;
-    for (int k = 0; k < 1500; ++k) {
-      tau[upper] = -2000 * w.q()[upper] - 50 * w.v()[upper];
-      w.set_torque(tau);
-      w.step();
-    }
-    return w.q()[fore];
-  }(), 2.8);
+  EXPECT_GT(fold(ml, o), 2.8);
 }
 
 }  // namespace
